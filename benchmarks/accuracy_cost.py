@@ -140,9 +140,8 @@ def plot_errors(curves: list[dict], path: str) -> None:
         if not pts:
             continue
         w = np.array([p["wall_s"] for p in pts])
-        line = ax.plot(
-            w, [p["rel_err_fit"] for p in pts], "o-", ms=3, label=f"N={c['particles']}, R={c['replicas']} (fit)"
-        )
+        tag = f"alpha={c.get('alpha', ALPHA):g}, N={c['particles']}, R={c['replicas']}"
+        line = ax.plot(w, [p["rel_err_fit"] for p in pts], "o-", ms=3, label=f"{tag} (fit)")
         ax.plot(
             w,
             [p["rel_err_direct"] for p in pts],
@@ -150,7 +149,7 @@ def plot_errors(curves: list[dict], path: str) -> None:
             ms=3,
             color=line[0].get_color(),
             mfc="none",
-            label=f"N={c['particles']}, R={c['replicas']} (direct)",
+            label=f"{tag} (direct)",
         )
     first = next(c["points"][0] for c in curves if c["points"])
     ws = np.geomspace(first["wall_s"], max(p["wall_s"] for c in curves for p in c["points"]), 20)
@@ -284,9 +283,8 @@ def main(argv=None) -> int:
         save()
         _csv(os.path.join(args.out, "finite_n.csv"), results["finite_n"])
     if "finite_n" in results:
-        plot_dependence(
-            results["finite_n"], "particles", os.path.join(args.out, "accuracy_cost_N.png"), "particles N", logx=True
-        )
+        rows = [r | {"inverse_n": 1.0 / r["particles"]} for r in results["finite_n"]]
+        plot_dependence(rows, "inverse_n", os.path.join(args.out, "accuracy_cost_N.png"), "1 / N (particles)")
     print(json.dumps({k: v for k, v in results.items() if k.startswith("first")}, indent=1))
     return 0
 
