@@ -10,8 +10,13 @@ In reduced units, eta* = eta / eta0 with eta0 the elastic first-Sonine viscosity
 
 The exponential is fitted to ln J'(t), weighted by its standard errors, on the documented window
 0 <= t <= ``FIT_WINDOW`` / lambda_Sonine (J' falls to about 20% there). The direct integral uses the
-trapezoidal rule up to t_c = ``CUTOFF`` / lambda (J' below 5%) and the fitted exponential beyond it as the
-tail correction, J'(t_c) exp(-omega0 t_c) / (lambda + omega0).
+trapezoidal rule up to t_c = ``CUTOFF`` / lambda (or the end of the lag window, if that comes first) and
+the fitted exponential beyond it as the tail correction, J'(t_c) exp(-omega0 t_c) / (lambda + omega0).
+J'(t) decays more slowly than its early exponential at later times (in the elastic limit the initial rate
+is the first-Sonine one, while the integral exceeds the first-Sonine eta by 2%), so the cut-off is late:
+at t_c = 3 / lambda the early-rate tail underestimated the elastic eta* by 0.4% (N = 500, 32 replicas,
+t = 16000, seed 7: 1.0165 +- 0.0017 against 1.0207 at 5 / lambda and 1.0212 at 6 / lambda). The price of
+the later cut-off is noise: the error of the direct integral about doubles (0.0032 at 5 / lambda, seed 31).
 """
 
 from __future__ import annotations
@@ -20,8 +25,8 @@ import numpy as np
 
 #: Fit window in units of the first-Sonine decay time 1 / lambda_S.
 FIT_WINDOW = 1.5
-#: Cut-off of the direct integral in units of the fitted decay time 1 / lambda.
-CUTOFF = 3.0
+#: Cut-off of the direct integral in units of the fitted decay time 1 / lambda (J' near 1% of J'(0)).
+CUTOFF = 5.0
 
 
 def exponential_fit(t: np.ndarray, j: np.ndarray, j_err: np.ndarray, t_max: float) -> tuple[float, float]:
@@ -38,8 +43,7 @@ def exponential_fit(t: np.ndarray, j: np.ndarray, j_err: np.ndarray, t_max: floa
 
 def integral(t: np.ndarray, j: np.ndarray, omega0: float, lam: float) -> float:
     """Integral_0^inf J(t) exp(-omega0 t) dt: trapezoids to CUTOFF / lambda plus the exponential tail."""
-    t_c = CUTOFF / lam
-    sel = t <= t_c
+    sel = t <= min(CUTOFF / lam, t[-1])
     f = j[sel] * np.exp(-omega0 * t[sel])
     head = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t[sel])))
     return head + float(f[-1]) / (lam + omega0)

@@ -38,10 +38,10 @@ def test_reproduce_quick(tmp_path):
 def test_elastic_viscosity_beyond_first_sonine():
     """alpha = 1: the direct Green-Kubo integral resolves the Chapman-Enskog eta* = 1.022 of hard disks
     (D. M. Gass, J. Chem. Phys. 54, 1898 (1971)) from the first Sonine value 1 (4 sigma apart)."""
-    r = experiments.viscosity(jd.Scene(particles=500, replicas=32), 1.0, time=4000.0, seed=31, progress=False)[0]
+    r = experiments.viscosity(jd.Scene(particles=500, replicas=32), 1.0, time=16000.0, seed=31, progress=False)[0]
     err = r["eta_star_direct_err"]
     assert abs(r["eta_star_direct"] - 1.022) < 3 * err
-    assert abs(r["eta_star_direct"] - 1.0) > 4 * err or err > 0.006, (r["eta_star_direct"], err)
+    assert abs(r["eta_star_direct"] - 1.0) > 4 * err, (r["eta_star_direct"], err)
 
 
 @pytest.mark.parametrize("alpha", [0.9, 0.6, 0.2])
