@@ -1,4 +1,4 @@
-"""Heavier statistical validations: ``pytest -m slow`` (about 15 minutes on 2 cores)."""
+"""Heavier statistical validations: ``pytest -m slow`` (about 4 minutes on 2 cores)."""
 
 import json
 import subprocess
