@@ -52,6 +52,8 @@ def integral(t: np.ndarray, j: np.ndarray, omega0: float, lam: float) -> float:
 def viscosity(t, j, j_err, *, omega0: float, v0: float, nu0: float, lambda_guess: float) -> dict:
     """eta* by the exponential fit (Eq. 27) and by the direct integral (Eq. 24), one J'(t) curve."""
     j0, lam = exponential_fit(t, j, j_err, FIT_WINDOW / lambda_guess)
+    if not lam + omega0 > 0:
+        raise ValueError(f"J'(t) exp(-omega0 t) does not decay in the fit window: lambda + omega0 = {lam + omega0}")
     return {
         "j_prime_0_fit": j0,
         "lambda_eta": lam,

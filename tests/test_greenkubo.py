@@ -32,6 +32,25 @@ def test_integral_tail_correction_is_exact_for_an_exponential():
     assert abs(value - 1 / 2.5) < 1e-4
 
 
+def test_direct_integral_of_a_slower_late_decay():
+    """J'(t) = 0.9 exp(-2.5 t) + 0.1 exp(-1.5 t), slower late (as the elastic J'(t)): the direct integral,
+    cut at 5 / lambda of the early fit, is within 0.3% of the exact 0.9 / 2.5 + 0.1 / 1.5 (it is 0.1% off;
+    cut at 3 / lambda, 0.6%)."""
+    t = np.arange(120) * 0.05
+    j = 0.9 * np.exp(-2.5 * t) + 0.1 * np.exp(-1.5 * t)
+    out = greenkubo.viscosity(t, j, np.full_like(t, 1e-4), omega0=0.0, v0=1.0, nu0=0.5, lambda_guess=2.5)
+    exact = 0.9 / 2.5 + 0.1 / 1.5
+    assert abs(out["eta_star_direct"] - exact) < 0.003 * exact
+    assert out["eta_star"] < 0.99 * exact  # the exponential fit misses the slow part
+
+
+def test_a_growing_correlation_is_refused():
+    t = np.arange(120) * 0.05
+    j = 0.5 * np.exp(0.1 * t)
+    with pytest.raises(ValueError, match="does not decay"):
+        greenkubo.viscosity(t, j, np.full_like(t, 1e-3), omega0=0.0, v0=1.0, nu0=0.5, lambda_guess=2.5)
+
+
 def _synthetic(kind, c):
     if kind == "maxwell":
         return np.exp(-(c**2)) / np.pi
