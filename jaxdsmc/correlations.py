@@ -203,7 +203,6 @@ class ShearCorrelation:
         new = inside & (carry["count"] % self.self_every == 0)
         slot = (carry["count"] // self.self_every) % m
         put = lambda key, val: carry[key].at[slot].set(jnp.where(new, val, carry[key][slot]))  # noqa: E731
-        ns = carry["s_bin"].shape[1]
         return {
             **carry,
             "s_bin": put("s_bin", bins[:ns]),

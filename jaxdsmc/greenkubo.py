@@ -42,7 +42,8 @@ def exponential_fit(t: np.ndarray, j: np.ndarray, j_err: np.ndarray, t_max: floa
 
 
 def integral(t: np.ndarray, j: np.ndarray, omega0: float, lam: float) -> float:
-    """Integral_0^inf J(t) exp(-omega0 t) dt: trapezoids to CUTOFF / lambda plus the exponential tail."""
+    """Integral_0^inf J(t) exp(-omega0 t) dt: trapezoids to CUTOFF / lambda (at most to the last lag) plus
+    the exponential tail."""
     sel = t <= min(CUTOFF / lam, t[-1])
     f = j[sel] * np.exp(-omega0 * t[sel])
     head = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t[sel])))
