@@ -1,0 +1,89 @@
+"""Output files written whole or not at all, and strict JSON.
+
+Every file the tool writes goes through ``write_atomic``: the bytes go to a temporary file in the target's
+folder, are flushed and fsynced, and the temporary file is renamed over the target (``os.replace`` is
+atomic on POSIX), so an interrupted write leaves the old file or none, never a partial one.
+
+JSON is strict (RFC 8259 has no NaN or Infinity): ``to_strict`` replaces every non-finite float by null
+and records where, so that the caller can say why in its "warnings".
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Callable
+
+import numpy as np
+
+
+def write_atomic(path: str | os.PathLike, data: bytes | str) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, rename)."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data.encode() if isinstance(data, str) else data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_with(path: str | os.PathLike, writer: Callable[[str], None]) -> None:
+    """Atomic write for libraries that want a file name (``writer(tmp_path)``, e.g. ``fig.savefig``)."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    base, ext = os.path.splitext(os.path.basename(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{base}.", suffix=f".tmp{ext}")
+    os.close(fd)
+    try:
+        writer(tmp)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def to_strict(obj, path: str = "", nulled: list[str] | None = None):
+    """``obj`` with NumPy scalars and arrays made plain and every non-finite float replaced by None.
+
+    The JSON paths of the replaced values are appended to ``nulled`` (e.g. ``"temperature[3]"``).
+    """
+    if isinstance(obj, dict):
+        return {k: to_strict(v, f"{path}.{k}" if path else str(k), nulled) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_strict(v, f"{path}[{i}]", nulled) for i, v in enumerate(obj)]
+    if isinstance(obj, np.ndarray):
+        return to_strict(obj.tolist(), path, nulled)
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        x = float(obj)
+        if math.isfinite(x):
+            return x
+        if nulled is not None:
+            nulled.append(path)
+        return None
+    return obj
+
+
+def dumps(obj, nulled: list[str] | None = None) -> str:
+    """Strict JSON text of ``obj`` (see ``to_strict``)."""
+    return json.dumps(to_strict(obj, nulled=nulled), indent=1, allow_nan=False) + "\n"
+
+
+def write_json(path: str | os.PathLike, obj, nulled: list[str] | None = None) -> None:
+    """Write ``obj`` as strict JSON, atomically."""
+    write_atomic(path, dumps(obj, nulled))
