@@ -15,6 +15,13 @@ from jaxdsmc.observables import StationaryAverages, TemperatureTrace
 from jaxdsmc.runner import Run
 
 
+class Unmeasurable(ValueError):
+    """A quantity that the data of a run cannot give (too short a run, too few points, a fit that fails).
+
+    The experiments report such a quantity as null with this message in their "warnings".
+    """
+
+
 def mean_sem(samples, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Mean and standard error of the mean along ``axis`` (NaN error for fewer than two samples)."""
     x = np.asarray(samples, np.float64)
@@ -64,7 +71,9 @@ def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarr
     edges = lo + (hi - lo) * np.arange(obs.blocks) / obs.blocks
     first = int(np.searchsorted(edges, lo if start is None else start - 1e-12 * (hi - lo)))
     if first >= obs.blocks:
-        raise ValueError(f"no averaging block starts after t = {start}")
+        raise Unmeasurable(f"no averaging block starts after t = {start:g} (the window ends at t = {hi:g})")
+    if not np.any(acc["duration"][..., first:] > 0):
+        raise Unmeasurable(f"the run stopped at t = {run.time:g}, before the averages from t = {edges[first]:g} began")
     sel = {k: v[..., first:] for k, v in acc.items() if np.ndim(v) == 3}
     return {
         "temperature": ratio_stats(sel["temperature"], sel["duration"]),
@@ -76,11 +85,9 @@ def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarr
 
 
 def temperature_trace(run: Run) -> tuple[np.ndarray, np.ndarray]:
-    """Grid times (points,) and the temperature (points, R, grid) on it."""
+    """Grid times (points,) and the temperature (points, R, grid) on it (NaN where not reached)."""
     obs = next(o for o in run.scene.observables if isinstance(o, TemperatureTrace))
     acc = observable(run, TemperatureTrace)
-    if np.any(acc["overflow"] > 0):
-        raise RuntimeError("the temperature grid is finer than the collision steps; use fewer trace points")
     times = np.arange(obs.points) * float(acc["spacing"].reshape(-1)[0])
     return times, acc["values"]
 
@@ -95,7 +102,7 @@ def haff_fit(times: np.ndarray, temperature: np.ndarray, start: float) -> dict[s
     """
     sel = (times >= start) & np.all(np.isfinite(temperature), axis=0)
     if sel.sum() < 3:
-        raise ValueError("fewer than three trace points after the transient: run longer or skip less")
+        raise Unmeasurable(f"fewer than three trace points measured in every replica after t = {start:g}")
     y = temperature[:, sel] ** -0.5
     slope, intercept = np.polyfit(times[sel], y.T, 1)
     z = math.sqrt(2) * slope

@@ -1,20 +1,25 @@
 """The ``jaxdsmc`` command line.
 
-Bad input ends the program with one line on stderr and exit code 2, before anything is run or written.
+Bad input ends the program with one line on stderr and exit code 2, before anything is run or written;
+an internal failure ends it with one line and exit code 3 (``INTERNAL``). Output files are strict JSON,
+CSV and PNG written atomically (``jaxdsmc._io``); a quantity that cannot be measured is null in the JSON,
+with the reason in its "warnings" and on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
 
 import numpy as np
 
-from jaxdsmc import _validate, experiments
+from jaxdsmc import _io, _validate, experiments
 from jaxdsmc.scene import DTYPES, Scene
+
+#: Exit codes: bad input (argparse's convention), an internal failure, an interrupt outside the run loop.
+BAD_INPUT, INTERNAL, INTERRUPTED = 2, 3, 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -42,6 +47,16 @@ def _common(p: argparse.ArgumentParser, *, time: str, particles: str = "10000", 
     p.add_argument("--transient", default=None, help="time discarded before averaging (default: automatic)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    checkpoint_flags(p)
+
+
+def checkpoint_flags(p: argparse.ArgumentParser) -> None:
+    """--checkpoint and --checkpoint-every; ``_settings`` hands them to the experiment, which hands them to
+    ``jaxdsmc.simulate``."""
+    p.add_argument("--checkpoint", default=None, metavar="PATH", help="save the run to PATH; resume from it if present")
+    p.add_argument(
+        "--checkpoint-every", default="60", metavar="SECONDS", help="wall time between checkpoints, > 0; default 60"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -70,6 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         p.add_argument(flag, default=None, help=f"{help_} (default: the paper's run, see the README)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    checkpoint_flags(p)
     return parser
 
 
@@ -99,14 +115,20 @@ def _settings(args) -> dict:
         out["transient"] = _validate.real("transient", args.transient, 0.0, out["time"], hi_open=True)
     if getattr(args, "omega0", None) is not None:
         out["omega0"] = _validate.real("omega0", args.omega0, 0.0)
+    every = _validate.real("checkpoint_every", args.checkpoint_every, 0.0, lo_open=True)
+    if args.checkpoint is not None:
+        out |= {"checkpoint": args.checkpoint, "checkpoint_every": every}
     return out
 
 
-def _fmt(value, err=None, digits=5) -> str:
-    if value is None:
-        return "nan"
-    if err is None or (isinstance(err, float) and math.isnan(err)):
+def _fmt(value, err=None, digits=5, with_err=True) -> str:
+    """``value +- err``; "n/a" for a quantity that could not be measured (None), "+- n/a" for its error."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "n/a"
+    if not with_err:
         return f"{value:.{digits}f}"
+    if err is None or (isinstance(err, float) and not math.isfinite(err)):
+        return f"{value:.{digits}f} +- n/a"
     return f"{value:.{digits}f} +- {err:.{digits}f}"
 
 
@@ -122,7 +144,8 @@ def _footer(r: dict) -> list[str]:
         f"collisions per particle  {r['collisions_per_particle']:.1f}   acceptance {r['acceptance']:.3f}   "
         f"g_max violations {r['gmax_violations']}   max |V_cm|/v0 {r['max_com_speed']:.2e}",
         f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s), "
-        f"{r['collisions_per_s'] / 1e6:.2f} M collisions/s" + ("   INTERRUPTED" if r["interrupted"] else ""),
+        f"{_fmt(r['collisions_per_s'] and r['collisions_per_s'] / 1e6, digits=2, with_err=False)} M collisions/s"
+        + ("   INTERRUPTED" if r["interrupted"] else ""),
     ]
 
 
@@ -130,7 +153,9 @@ def report_cool(r: dict) -> str:
     lines = [f"jaxdsmc cool: {_header(r)}", "", "       t     T(t)                    Haff fit"]
     times, temp, err, haff = r["times"], r["temperature"], r["temperature_err"], r["haff_temperature"]
     for i in range(0, len(times), max(1, len(times) // 10)):
-        lines.append(f"  {times[i]:7.2f}  {_fmt(temp[i], err[i], 6):22s}  {haff[i]:.6f}")
+        lines.append(
+            f"  {times[i]:7.2f}  {_fmt(temp[i], err[i], 6):22s}  {_fmt(haff and haff[i], digits=6, with_err=False)}"
+        )
     lines += [
         "",
         f"zeta0 (Haff fit, t >= {r['transient']:.2f})     {_fmt(r['zeta0'], r['zeta0_err'])}   "
@@ -164,9 +189,10 @@ def _viscosity_lines(r: dict) -> list[str]:
         f"T_st {_fmt(r['temperature'], r['temperature_err'])}   v0_st {_fmt(r['v0'], r['v0_err'])}   "
         f"zeta0 {_fmt(r['zeta0'], r['zeta0_err'])}   a2 {_fmt(r['a2'], r['a2_err'])}",
         f"J'(0)  = {_fmt(r['j_prime_0'], r['j_prime_0_err'])}    J1(0) = {_fmt(r['j1_0'], r['j1_0_err'])} "
-        f"(exact v0_st^2/2 = {r['v0'] ** 2 / 2:.5f})    J2(0) = {_fmt(r['j2_0'], r['j2_0_err'])}",
+        f"(exact v0_st^2/2 = {_fmt(r['v0'] and r['v0'] ** 2 / 2, with_err=False)})    "
+        f"J2(0) = {_fmt(r['j2_0'], r['j2_0_err'])}",
         f"lambda = {_fmt(r['lambda_eta'], r['lambda_eta_err'], 4)}  (first Sonine {r['lambda_eta_sonine']:.4f}; "
-        f"fit 0 <= t <= {r['fit_window']:.3f})",
+        f"fit 0 <= t <= {_fmt(r['fit_window'], digits=3, with_err=False)})",
         f"eta* (Eq. 27, exponential fit) = {_fmt(r['eta_star'], r['eta_star_err'], 4)}",
         f"eta* (Eq. 24, direct integral) = {_fmt(r['eta_star_direct'], r['eta_star_direct_err'], 4)}",
         f"eta* first Sonine: standard {r['eta_star_sonine']:.4f}, modified {r['eta_star_modified_sonine']:.4f}",
@@ -184,19 +210,31 @@ def report_viscosity(r: dict) -> str:
 
 
 def table(results: list[dict]) -> str:
-    """One line per alpha: the reproduction table."""
+    """One line per alpha: the reproduction table ("n/a" where a quantity could not be measured)."""
     head = (
         f"{'alpha':>5} {'eta*':>8} {'+-':>6} {'direct':>8} {'+-':>6} {'Sonine':>7} {'modif.':>7} "
         f"{'lambda':>7} {'+-':>6} {'J`(0)':>7} {'+-':>6} {'J1(0)':>7} {'+-':>6} {'J2(0)':>7} {'+-':>6}"
     )
+    cols = [
+        ("eta_star", 8, 4),
+        ("eta_star_err", 6, 4),
+        ("eta_star_direct", 8, 4),
+        ("eta_star_direct_err", 6, 4),
+        ("eta_star_sonine", 7, 4),
+        ("eta_star_modified_sonine", 7, 4),
+        ("lambda_eta", 7, 4),
+        ("lambda_eta_err", 6, 4),
+        ("j_prime_0", 7, 4),
+        ("j_prime_0_err", 6, 4),
+        ("j1_0", 7, 4),
+        ("j1_0_err", 6, 4),
+        ("j2_0", 7, 4),
+        ("j2_0_err", 6, 4),
+    ]
     rows = [head]
     for r in results:
-        rows.append(
-            f"{r['alpha']:5.2f} {r['eta_star']:8.4f} {r['eta_star_err']:6.4f} {r['eta_star_direct']:8.4f} "
-            f"{r['eta_star_direct_err']:6.4f} {r['eta_star_sonine']:7.4f} {r['eta_star_modified_sonine']:7.4f} "
-            f"{r['lambda_eta']:7.4f} {r['lambda_eta_err']:6.4f} {r['j_prime_0']:7.4f} {r['j_prime_0_err']:6.4f} "
-            f"{r['j1_0']:7.4f} {r['j1_0_err']:6.4f} {r['j2_0']:7.4f} {r['j2_0_err']:6.4f}"
-        )
+        cells = [f"{_fmt(r[k], digits=d, with_err=False):>{w}}" for k, w, d in cols]
+        rows.append(f"{r['alpha']:5.2f} " + " ".join(cells))
     return "\n".join(rows)
 
 
@@ -236,32 +274,61 @@ CSV_KEYS = (
 )
 
 
+def _warn(results: list[dict]) -> None:
+    """Every warning of the results, once, on stderr."""
+    seen = []
+    for r in results:
+        seen += [w for w in r.get("warnings", []) if w not in seen]
+    for w in seen:
+        print(f"jaxdsmc: warning: {w}", file=sys.stderr)
+
+
+def _strict(result: dict):
+    """``result`` as strict JSON data; values that are not finite become null, and say so in "warnings"."""
+    nulled: list[str] = []
+    data = _io.to_strict(result, nulled=nulled)
+    if nulled:
+        shown = ", ".join(nulled[:5]) + (f" and {len(nulled) - 5} more" if len(nulled) > 5 else "")
+        note = f"{len(nulled)} values that could not be measured are null: {shown}"
+        data["warnings"] = [*data.get("warnings", []), note]
+        result["warnings"] = data["warnings"]
+    return data
+
+
+def _out_folder(name: str, path: str) -> None:
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise ValueError(f"{name}: the folder of {path!r} does not exist")
+    if os.path.isdir(path):
+        raise ValueError(f"{name}: {path!r} is a folder, not a file")
+
+
 def reproduce(args) -> int:
     base = QUICK if args.quick else DEFAULT
     for key, value in base.items():
         if getattr(args, key) is None:
             setattr(args, key, value)
-    try:
-        scene = _scene(args)
-        settings = _settings(args)
-        os.makedirs(args.out, exist_ok=True)
-    except (ValueError, OSError) as exc:
-        print(f"jaxdsmc: error: {exc}", file=sys.stderr)
-        return 2
+    scene = _scene(args)
+    settings = _settings(args)
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise ValueError(f"out: {args.out!r} exists and is not a folder")
+    if not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
+        raise ValueError(f"out: the folder above {args.out!r} does not exist")
+    os.makedirs(args.out, exist_ok=True)
     from jaxdsmc import figures
 
     results = experiments.viscosity(scene, np.array(ALPHAS), progress=not args.quiet, **settings)
+    data = [_strict(r) for r in results]
     out = args.out
     figures.fig1_dlnchi(next(r for r in results if abs(r["alpha"] - 0.6) < 1e-9), os.path.join(out, "fig1_dlnchi.png"))
     figures.fig2_eta(results, os.path.join(out, "fig2_eta.png"))
     figures.fig3_j0(results, os.path.join(out, "fig3_j0.png"))
     figures.correlation(results[::2], os.path.join(out, "j_prime.png"))
-    with open(os.path.join(out, "results.json"), "w") as fh:
-        json.dump(results, fh, indent=1)
-    with open(os.path.join(out, "results.csv"), "w") as fh:
-        fh.write(",".join(CSV_KEYS) + "\n")
-        for r in results:
-            fh.write(",".join(f"{r[k]:.6g}" if r[k] is not None else "nan" for k in CSV_KEYS) + "\n")
+    _io.write_json(os.path.join(out, "results.json"), data)
+    csv = [",".join(CSV_KEYS)]
+    for r in data:
+        csv.append(",".join("" if r[k] is None else f"{r[k]:.6g}" for k in CSV_KEYS))
+    _io.write_atomic(os.path.join(out, "results.csv"), "\n".join(csv) + "\n")
     r = results[0]
     print(
         f"jaxdsmc reproduce: d={r['dim']}  N={r['particles']}  replicas={r['replicas']} per alpha  "
@@ -269,28 +336,45 @@ def reproduce(args) -> int:
     )
     print(table(results))
     print(f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s); figures and tables in {out}")
+    _warn(results)
+    return 0
+
+
+def _command(args) -> int:
+    if args.command == "reproduce":
+        return reproduce(args)
+    scene = _scene(args)
+    settings = _settings(args)
+    if args.json:
+        _out_folder("json", args.json)
+    run, report = COMMANDS[args.command]
+    result = run(scene, progress=not args.quiet, **settings)
+    data = _strict(result)
+    print(report(result))
+    _warn([result])
+    if args.json:
+        _io.write_json(args.json, data)
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line; every failure is one line on stderr: exit 2 for bad input (ValueError, an
+    unusable output path), 3 for an internal failure, 130 for an interrupt outside the run loop."""
     args = build_parser().parse_args(argv)
-    if args.command == "reproduce":
-        return reproduce(args)
     try:
-        scene = _scene(args)
-        settings = _settings(args)
-        if args.json and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
-            raise ValueError(f"json: the folder of {args.json!r} does not exist")
+        return _command(args)
     except ValueError as exc:
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
-        return 2
-    run, report = COMMANDS[args.command]
-    result = run(scene, progress=not args.quiet, **settings)
-    print(report(result))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(result, fh, indent=1)
-    return 0
+        return BAD_INPUT
+    except OSError as exc:
+        print(f"jaxdsmc: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        return BAD_INPUT
+    except KeyboardInterrupt:
+        print("jaxdsmc: interrupted", file=sys.stderr)
+        return INTERRUPTED
+    except Exception as exc:  # a bug: one line instead of a traceback, with a distinct exit code
+        print(f"jaxdsmc: internal error ({type(exc).__name__}): {exc}", file=sys.stderr)
+        return INTERNAL
 
 
 if __name__ == "__main__":

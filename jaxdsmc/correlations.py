@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
-from jaxdsmc import _pairs, dynamics
+from jaxdsmc import _pairs, _validate, dynamics
 
 F64 = jnp.float64
 
@@ -61,7 +61,7 @@ class ShearCorrelation:
     ----------
     lags, lag_time : lag grid t_k = k lag_time, k < lags (real time).
     bins, max_speed : speed bins over [0, max_speed * speed) (``speed`` from the run settings, the
-        expected thermal speed); the last bin also holds faster particles.
+        expected thermal speed); the last bin also holds faster particles, which are counted in ``F``.
     origins : ring of active time origins; must cover lags * lag_time of folds.
     per_fold : bound on the lag points of one origin that fall in one sweep.
     self_every, self_origins, self_lags, self_particles : J1(t) from every ``self_every``-th origin
@@ -79,6 +79,14 @@ class ShearCorrelation:
     self_origins: int = 2
     self_lags: int = 24
     self_particles: int = 2048
+
+    def __post_init__(self):
+        for name, lo in (("lags", 2), ("bins", 4), ("origins", 1), ("per_fold", 1), ("self_every", 0)):
+            _validate.integer(f"ShearCorrelation.{name}", getattr(self, name), lo, 10**7)
+        for name in ("self_origins", "self_lags", "self_particles"):
+            _validate.integer(f"ShearCorrelation.{name}", getattr(self, name), 1, 10**7)
+        _validate.real("ShearCorrelation.lag_time", self.lag_time, 0.0, lo_open=True)
+        _validate.real("ShearCorrelation.max_speed", self.max_speed, 0.0, lo_open=True)
 
     @property
     def window(self) -> float:
@@ -115,6 +123,7 @@ class ShearCorrelation:
             "SW": zeros(),
             "H": zeros(b),
             "S0": zeros(b),
+            "F": zeros(),  # particles faster than the last bin (counted in it), weighted like H
         }
         if self.self_every:
             m, ns = self.self_origins, min(n, self.self_particles)
@@ -219,7 +228,8 @@ class ShearCorrelation:
         q = traceless(v)
         a = dynamics.particle_sum(q)
         speed = jnp.sqrt(dynamics.squared_norm(v))
-        bins = jnp.clip(jnp.floor(speed / carry["dv"].astype(v.dtype)).astype(jnp.int32), 0, self.bins - 1)
+        bin_of = jnp.floor(speed / carry["dv"].astype(v.dtype)).astype(jnp.int32)
+        bins = jnp.clip(bin_of, 0, self.bins - 1)
         # holding time of the folded state: until the collisions of the next step, at half its d tau,
         # with the number of processed candidates at the run's average (it does not depend on the velocities)
         k_eff = state.candidates.astype(F64) / jnp.maximum(state.steps, 1)
@@ -264,6 +274,7 @@ class ShearCorrelation:
             "SW": carry["SW"] + w,
             "H": carry["H"] + w * counts,
             "S0": carry["S0"] + w * q2,
+            "F": carry["F"] + w * jnp.sum(bin_of >= self.bins, dtype=F64),
         }
         if self.self_every:
             new = self._self_part(scene, new, state, q, inside, w, t_origin, bins)

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from jaxdsmc import analysis, theory
+from jaxdsmc import _validate, analysis, theory
 from jaxdsmc.correlations import ShearCorrelation
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace
 from jaxdsmc.runner import Run, simulate
@@ -23,8 +23,29 @@ TRANSIENT_COLLISIONS = 5.0
 
 
 def _num(x) -> float | None:
+    """A measured number for JSON: None where it is not finite (the caller says why in "warnings")."""
     x = float(np.asarray(x).reshape(-1)[0])
-    return None if math.isnan(x) else x
+    return x if math.isfinite(x) else None
+
+
+def _measured(warnings: list[str], what: str, fn, *args):
+    """``fn(*args)``, or None with the reason appended to ``warnings`` where the data cannot give it."""
+    try:
+        return fn(*args)
+    except analysis.Unmeasurable as exc:
+        warnings.append(f"{what}: {exc}")
+        return None
+
+
+def _check_elastic_streaming(alpha, omega0) -> None:
+    """The steady representation needs a cooling gas: at alpha = 1 the streaming only heats (T grows as
+    exp(2 omega0 t)), so there is no steady state to measure."""
+    alpha, omega0 = np.broadcast_arrays(np.asarray(alpha, float), np.asarray(omega0, float))
+    if np.any((alpha == 1.0) & (omega0 > 0)):
+        raise ValueError(
+            "omega0 must be 0 at alpha = 1: an elastic gas heated by the streaming never becomes stationary "
+            f"(its temperature grows as exp(2 omega0 t)); got omega0 = {np.max(omega0[alpha == 1.0]):g}"
+        )
 
 
 def maxwell_collision_rate(temperature, dim: int):
@@ -50,24 +71,44 @@ def _common(run: Run) -> dict:
         "collisions_per_particle": float(np.mean(2 * np.asarray(s.collisions) / scene.particles)),
         "max_com_speed": float(np.max(s.max_com_speed)),
         "gmax_violations": int(np.sum(s.violations)),
-        "acceptance": float(np.sum(s.collisions) / np.sum(s.candidates)),
-        "collisions_per_s": float(np.sum(s.collisions) / max(run.wall_time - run.compile_time, 1e-9)),
+        "acceptance": float(np.sum(s.collisions) / max(int(np.sum(s.candidates)), 1)),
+        # after a resume the counters hold the earlier processes' collisions too
+        "collisions_per_s": None
+        if run.resumed_at is not None
+        else float(np.sum(s.collisions) / max(run.wall_time - run.compile_time, 1e-9)),
         "interrupted": run.interrupted,
+        "resumed_at": run.resumed_at,
         "wall_time_s": run.wall_time,
         "compile_time_s": run.compile_time,
     }
 
 
-def _hcs_averages(st: dict, alpha: float, dim: int) -> dict:
-    """zeta0 from the energy loss and a2 with their errors, and their first Sonine values (theory)."""
+def _hcs_averages(st: dict | None, alpha: float, dim: int) -> dict:
+    """zeta0 from the energy loss and a2 with their errors (None without averages), and their first
+    Sonine values (theory)."""
+    get = (lambda key, i: None) if st is None else (lambda key, i: _num(st[key][i]))  # noqa: E731
     return {
-        "zeta0_energy": _num(st["zeta0_energy"][0]),
-        "zeta0_energy_err": _num(st["zeta0_energy"][1]),
+        "zeta0_energy": get("zeta0_energy", 0),
+        "zeta0_energy_err": get("zeta0_energy", 1),
         "zeta0_sonine": float(theory.zeta0(alpha, dim)),
-        "a2": _num(st["a2"][0]),
-        "a2_err": _num(st["a2"][1]),
+        "a2": get("a2", 0),
+        "a2_err": get("a2", 1),
         "a2_sonine": float(theory.a2(alpha, dim)),
     }
+
+
+def _run_warnings(run: Run) -> list[str]:
+    out = []
+    if run.interrupted:
+        out.append(f"interrupted at t = {run.time:g}: the results cover the run up to there")
+    if run.resumed_at is not None:
+        out.append(
+            f"resumed from the checkpoint at t = {run.resumed_at:g}: wall times and the collision rate are null "
+            "or cover this process only"
+        )
+    if run.scene.replicas < 2:
+        out.append("one replica: error bars come from the scatter of time blocks (or are null)")
+    return out
 
 
 def cool(
@@ -79,36 +120,44 @@ def cool(
     transient: float | None = None,
     trace_points: int = 201,
     progress: bool = True,
+    **run_options,
 ) -> dict:
     """Free cooling from a Maxwellian at T(0) = 1/2, fitted with Haff's law after the transient.
 
     The default transient is the time by which each particle has had ``TRANSIENT_COLLISIONS``
     collisions, estimated from the measured T(t) with the Maxwellian collision rate (at most half the run),
-    rounded up to the next averaging block.
+    rounded up to the next averaging block. ``run_options`` go to ``simulate`` (``checkpoint``,
+    ``checkpoint_every``). A quantity the run cannot give is None, with the reason in "warnings".
     """
     scene = scene.replace(streaming=False, observables=(TemperatureTrace(trace_points), StationaryAverages()))
-    run = simulate(scene, Params(alpha=alpha), time=time, seed=seed, progress=progress)
+    run = simulate(scene, Params(alpha=alpha), time=time, seed=seed, progress=progress, **run_options)
+    warnings = _run_warnings(run)
     times, temps = analysis.temperature_trace(run)
     if transient is None:
-        rate = maxwell_collision_rate(np.nanmean(temps[0], axis=0), scene.dim)
-        cpp = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(times))])
-        transient = float(min(np.interp(TRANSIENT_COLLISIONS, cpp, times), time / 2))
-    st = analysis.stationary(run, transient)
-    transient = st["start"]
-    t_mean, t_err = analysis.mean_sem(temps[0], axis=0)
-    fit = analysis.haff_fit(times, temps[0], transient)
+        ok = np.all(np.isfinite(temps[0]), axis=0)
+        transient = time / 2
+        if ok.sum() >= 2:
+            t_ok, rate = times[ok], maxwell_collision_rate(np.mean(temps[0][:, ok], axis=0), scene.dim)
+            cpp = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t_ok))])
+            transient = float(min(np.interp(TRANSIENT_COLLISIONS, cpp, t_ok), time / 2))
+    st = _measured(warnings, "zeta0 (energy loss rate) and a2", analysis.stationary, run, transient)
+    transient = transient if st is None else st["start"]
+    with np.errstate(invalid="ignore"):
+        t_mean, t_err = analysis.mean_sem(temps[0], axis=0)
+    fit = _measured(warnings, "zeta0 (Haff fit)", analysis.haff_fit, times, temps[0], transient)
     out = _common(run)
     out.update(
         {
             "transient": transient,
             "times": times.tolist(),
-            "temperature": t_mean.tolist(),
+            "temperature": [_num(x) for x in t_mean],
             "temperature_err": [_num(e) for e in t_err],
-            "haff_temperature": analysis.haff_law(times, fit["t0"], fit["zeta0"]).tolist(),
-            "haff_t0": _num(fit["t0"]),
-            "zeta0": _num(fit["zeta0"]),
-            "zeta0_err": _num(fit["zeta0_err"]),
+            "haff_temperature": None if fit is None else analysis.haff_law(times, fit["t0"], fit["zeta0"]).tolist(),
+            "haff_t0": None if fit is None else _num(fit["t0"]),
+            "zeta0": None if fit is None else _num(fit["zeta0"]),
+            "zeta0_err": None if fit is None else _num(fit["zeta0_err"]),
             **_hcs_averages(st, alpha, scene.dim),
+            "warnings": warnings,
         }
     )
     return out
@@ -129,42 +178,55 @@ def steady(
     transient: float | None = None,
     trace_points: int = 201,
     progress: bool = True,
+    **run_options,
 ) -> dict:
     """The steady representation (Eq. 14): T_st, v0_st, zeta0 = 2 omega0 / v0_st (Eq. 10), a2.
 
     The default transient is max(10, 5/omega0) (the temperature relaxes at the rate omega0), at most half
-    the run.
+    the run. alpha = 1 needs omega0 = 0 (see ``_check_elastic_streaming``). ``run_options`` go to
+    ``simulate``. A quantity the run cannot give is None, with the reason in "warnings".
     """
     omega0 = default_omega0(alpha, scene.dim) if omega0 is None else omega0
+    params = Params(alpha=alpha, omega0=omega0)
+    _check_elastic_streaming(alpha, omega0)
+    time = _validate.real("time", time, 0.0, lo_open=True)
     if transient is None:
         transient = min(max(10.0, 5.0 / omega0) if omega0 > 0 else 10.0, time / 2)
+    transient = _validate.real("transient", transient, 0.0, time, hi_open=True)
     scene = scene.replace(streaming=True, observables=(TemperatureTrace(trace_points), StationaryAverages()))
-    run = simulate(scene, Params(alpha=alpha, omega0=omega0), time=time, seed=seed, progress=progress)
-    st = analysis.stationary(run, transient)
-    transient = st["start"]
-    t_st, t_err = (float(x[0]) for x in st["temperature"])
-    v0 = math.sqrt(2 * t_st)
-    v0_err = v0 * t_err / (2 * t_st)
-    zeta0 = 2 * omega0 / v0
+    run = simulate(scene, params, time=time, seed=seed, progress=progress, **run_options)
+    warnings = _run_warnings(run)
+    st = _measured(warnings, "T_st, v0_st, zeta0 and a2", analysis.stationary, run, transient)
+    t_st = t_err = v0 = v0_err = zeta0 = zeta0_err = None
+    if st is not None:
+        transient = st["start"]
+        t_st, t_err = (_num(x) for x in st["temperature"])
+        v0 = math.sqrt(2 * t_st)
+        zeta0 = 2 * omega0 / v0
+        if t_err is not None:
+            v0_err = v0 * t_err / (2 * t_st)
+            zeta0_err = zeta0 * v0_err / v0
     times, temps = analysis.temperature_trace(run)
-    t_mean, t_trace_err = analysis.mean_sem(temps[0], axis=0)
+    with np.errstate(invalid="ignore"):
+        t_mean, t_trace_err = analysis.mean_sem(temps[0], axis=0)
     out = _common(run)
     out.update(
         {
             "omega0": omega0,
             "transient": transient,
             "temperature": t_st,
-            "temperature_err": _num(t_err),
+            "temperature_err": t_err,
             "v0": v0,
-            "v0_err": _num(v0_err),
+            "v0_err": v0_err,
             "zeta0": zeta0,
-            "zeta0_err": _num(zeta0 * v0_err / v0),
+            "zeta0_err": zeta0_err,
             **_hcs_averages(st, alpha, scene.dim),
-            "collision_rate": _num(st["collision_rate"][0]),
-            "collision_rate_err": _num(st["collision_rate"][1]),
+            "collision_rate": None if st is None else _num(st["collision_rate"][0]),
+            "collision_rate_err": None if st is None else _num(st["collision_rate"][1]),
             "times": times.tolist(),
-            "temperature_trace": t_mean.tolist(),
+            "temperature_trace": [_num(x) for x in t_mean],
             "temperature_trace_err": [_num(e) for e in t_trace_err],
+            "warnings": warnings,
         }
     )
     return out
@@ -201,6 +263,25 @@ def viscosity_scene(scene: Scene, correlation: ShearCorrelation | None = None) -
     return scene.replace(streaming=True, observables=(StationaryAverages(), correlation))
 
 
+#: The measured keys of ``jaxdsmc.viscosity.measure`` (all null when the run cannot give them).
+MEASURED = tuple(
+    f"{k}{e}"
+    for k in (
+        "v0",
+        "temperature",
+        "zeta0",
+        "j_prime_0",
+        "j1_0",
+        "j2_0",
+        "j_prime_0_fit",
+        "lambda_eta",
+        "eta_star",
+        "eta_star_direct",
+    )
+    for e in ("", "_err")
+) + ("fit_window", "times", "j_prime", "j_prime_err", "fast_fraction", "distribution")
+
+
 def viscosity(
     scene: Scene,
     alpha,
@@ -212,14 +293,24 @@ def viscosity(
     target_error: float | None = None,
     progress: bool = True,
     correlation: ShearCorrelation | None = None,
+    **run_options,
 ) -> list[dict]:
     """Green-Kubo shear viscosity (Eqs. 24-29 of the seed paper) at one or several alpha, batched.
 
     All points run in one compiled call (``scene.replicas`` replicas each). With ``target_error`` the run
     stops once the relative standard error of eta* (Eq. 27) is at most that at every point, with
-    ``time`` as the cap. Returns one JSON-ready dict per point (see ``jaxdsmc.viscosity.measure``).
+    ``time`` as the cap (the error is checked every 5% of ``time``, so the stopping point is a function of
+    the seed). Returns one JSON-ready dict per point (see ``jaxdsmc.viscosity.measure``); a quantity the
+    run cannot give is None, with the reason in "warnings". ``run_options`` go to ``simulate``.
     """
+    time = _validate.real("time", time, 0.0, lo_open=True)
+    if target_error is not None:
+        target_error = _validate.real("target_error", target_error, 0.0, 1.0, lo_open=True)
+    Params(alpha=alpha, omega0=0.0 if omega0 is None else omega0)  # validates alpha and omega0
     alpha, om, speed, start = _steady_setup(alpha, scene.dim, omega0, time, transient)
+    _check_elastic_streaming(alpha, om)
+    for t0 in start:
+        _validate.real("transient", t0, 0.0, time, hi_open=True)
     vscene = viscosity_scene(scene, correlation)
     params = Params(alpha=alpha, omega0=om)
     history = []
@@ -228,9 +319,12 @@ def viscosity(
         if partial.time <= float(np.max(start)) + 2 * vscene.observables[1].window:
             return False
         try:
-            rel = [m["eta_star_err"] / m["eta_star"] for m in (measure(partial, p) for p in range(alpha.size))]
-        except (ValueError, RuntimeError):
+            ms = [measure(partial, p) for p in range(alpha.size)]
+        except analysis.Unmeasurable:
             return False
+        if any(m["eta_star_err"] is None or not m["eta_star"] for m in ms):
+            return False
+        rel = [m["eta_star_err"] / abs(m["eta_star"]) for m in ms]
         history.append((partial.time, partial.wall_time, max(rel)))
         return max(rel) <= target_error
 
@@ -243,14 +337,21 @@ def viscosity(
         speed=speed,
         progress=progress,
         monitor=converged if target_error else None,
-        monitor_every=3.0,
+        **run_options,
     )
     out = []
     common = _common(run)
     stat = analysis.observable(run, StationaryAverages)
     for p in range(alpha.size):
-        m = measure(run, p)
-        a2 = analysis.ratio_stats(stat["a2"][p : p + 1], stat["a2_weight"][p : p + 1])
+        warnings = _run_warnings(run)
+        try:
+            m = measure(run, p)
+            warnings += m.pop("warnings")
+        except analysis.Unmeasurable as exc:
+            m = dict.fromkeys(MEASURED)
+            warnings.append(f"the Green-Kubo quantities are null: {exc}")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            a2 = analysis.ratio_stats(stat["a2"][p : p + 1], stat["a2_weight"][p : p + 1])
         m |= {
             **{
                 k: common[k]
@@ -264,6 +365,7 @@ def viscosity(
                     "gmax_violations",
                     "max_com_speed",
                     "interrupted",
+                    "resumed_at",
                 )
             },
             "alpha": float(alpha[p]),
@@ -276,6 +378,11 @@ def viscosity(
             "convergence": [list(h) for h in history],
             "wall_time_s": run.wall_time,
             "compile_time_s": run.compile_time,
+            "omega0": float(om[p]),
+            "eta_star_sonine": float(theory.eta_star(alpha[p], scene.dim)),
+            "eta_star_modified_sonine": float(theory.eta_star(alpha[p], scene.dim, kind="modified")),
+            "lambda_eta_sonine": float(theory.shear_decay_rate(alpha[p], scene.dim)),
+            "warnings": warnings,
         }
         out.append(m)
     return out

@@ -8,20 +8,25 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from jaxdsmc import theory  # noqa: E402
+from jaxdsmc import _io, theory  # noqa: E402
 
 
 def _finish(fig, ax, path):
     ax.legend(frameon=False)
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
+    _io.write_with(path, lambda tmp: fig.savefig(tmp, dpi=150))
     plt.close(fig)
+
+
+def _values(results: list[dict], key: str) -> np.ndarray:
+    """One value per result, NaN where it could not be measured (None): matplotlib leaves those out."""
+    return np.array([np.nan if r[key] is None else r[key] for r in results], float)
 
 
 def fig1_dlnchi(result: dict, path, max_err: float = 0.4) -> None:
     """(ln chi)' against c = v / v0_st: numerical derivative (circles) and the fitted function (line)."""
-    d = result["distribution"]
-    c, cm = np.asarray(d["c"]), np.asarray(d["c_derivative"])
+    d = result["distribution"] or {"c": [], "c_derivative": [], "dlnchi": [], "dlnchi_err": []}  # null: not measured
+    c, cm = np.asarray(d["c"], float), np.asarray(d["c_derivative"], float)
     y, e = np.asarray(d["dlnchi"]), np.asarray(d["dlnchi_err"], float)
     ok = np.isfinite(y) & np.isfinite(e) & (e < max_err)
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
@@ -46,7 +51,7 @@ def fig1_dlnchi(result: dict, path, max_err: float = 0.4) -> None:
 def fig2_eta(results: list[dict], path) -> None:
     """eta* against alpha with error bars, and the standard and modified first Sonine curves."""
     dim = results[0]["dim"]
-    a = np.array([r["alpha"] for r in results])
+    a = np.array(_values(results, "alpha"))
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     grid = np.linspace(0.0, 1.0, 201)
     ax.plot(grid, theory.eta_star(grid, dim), "-", color="k", lw=1.2, label="first Sonine (standard)")
@@ -55,8 +60,8 @@ def fig2_eta(results: list[dict], path) -> None:
     )
     ax.errorbar(
         a,
-        [r["eta_star"] for r in results],
-        [r["eta_star_err"] for r in results],
+        _values(results, "eta_star"),
+        _values(results, "eta_star_err"),
         fmt="o",
         ms=5,
         capsize=2,
@@ -64,8 +69,8 @@ def fig2_eta(results: list[dict], path) -> None:
     )
     ax.errorbar(
         a + 0.012,
-        [r["eta_star_direct"] for r in results],
-        [r["eta_star_direct_err"] for r in results],
+        _values(results, "eta_star_direct"),
+        _values(results, "eta_star_direct_err"),
         fmt="s",
         mfc="none",
         ms=4,
@@ -81,14 +86,14 @@ def fig2_eta(results: list[dict], path) -> None:
 
 def fig3_j0(results: list[dict], path) -> None:
     """J'(0) (filled) and its self part J1(0) (open) against alpha; the exact J1(0) = 1/2 (v0_st = 1)."""
-    a = np.array([r["alpha"] for r in results])
-    v2 = np.array([r["v0"] ** 2 for r in results])
+    a = np.array(_values(results, "alpha"))
+    v2 = _values(results, "v0") ** 2
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     ax.axhline(0.5, color="k", lw=0.8, ls=":", label=r"exact $J^{(1)}(0) = 1/2$")
     ax.errorbar(
         a,
-        [r["j_prime_0"] for r in results] / v2,
-        [r["j_prime_0_err"] for r in results] / v2,
+        _values(results, "j_prime_0") / v2,
+        _values(results, "j_prime_0_err") / v2,
         fmt="o",
         ms=5,
         capsize=2,
@@ -96,8 +101,8 @@ def fig3_j0(results: list[dict], path) -> None:
     )
     ax.errorbar(
         a,
-        [r["j1_0"] for r in results] / v2,
-        [r["j1_0_err"] for r in results] / v2,
+        _values(results, "j1_0") / v2,
+        _values(results, "j1_0_err") / v2,
         fmt="o",
         mfc="none",
         ms=7,
@@ -113,10 +118,11 @@ def fig3_j0(results: list[dict], path) -> None:
 def correlation(results: list[dict], path) -> None:
     """J'(t) on a log scale for each result, with the fitted exponentials."""
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    for r in results:
-        t, j, e = np.asarray(r["times"]), np.asarray(r["j_prime"]), np.asarray(r["j_prime_err"], float)
+    for r in (r for r in results if r["times"] is not None):
+        t, j, e = (np.asarray(r[k], float) for k in ("times", "j_prime", "j_prime_err"))
         line = ax.errorbar(t, j, e, fmt=".", ms=3, lw=0.6, label=rf"$\alpha$ = {r['alpha']:g}")
-        ax.plot(t, r["j_prime_0_fit"] * np.exp(-r["lambda_eta"] * t), "-", lw=0.8, color=line[0].get_color())
+        if r["lambda_eta"] is not None:
+            ax.plot(t, r["j_prime_0_fit"] * np.exp(-r["lambda_eta"] * t), "-", lw=0.8, color=line[0].get_color())
     ax.set_yscale("log")
     ax.set_ylim(1e-3, 1)
     ax.set_xlabel(r"time $t$  (units $\ell / v_0(T(0))$)")

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from jaxdsmc.analysis import Unmeasurable
+
 #: Fit window in units of the first-Sonine decay time 1 / lambda_S.
 FIT_WINDOW = 1.5
 #: Cut-off of the direct integral in units of the fitted decay time 1 / lambda (J' near 1% of J'(0)).
@@ -33,7 +35,7 @@ def exponential_fit(t: np.ndarray, j: np.ndarray, j_err: np.ndarray, t_max: floa
     """Weighted straight-line fit of ln J(t) for 0 <= t <= t_max (points with J > 0): (J(0), lambda)."""
     sel = (t <= t_max) & (j > 0) & np.isfinite(j)
     if sel.sum() < 3:
-        raise ValueError("fewer than three positive points of J'(t) in the fit window")
+        raise Unmeasurable(f"fewer than three positive points of J'(t) in the fit window 0 <= t <= {t_max:.3g}")
     y = np.log(j[sel])
     err = j_err[sel] / j[sel]
     weights = 1 / np.maximum(err, 1e-12) if np.all(np.isfinite(err)) else None  # 1/sigma, as polyfit wants
@@ -43,8 +45,8 @@ def exponential_fit(t: np.ndarray, j: np.ndarray, j_err: np.ndarray, t_max: floa
 
 def integral(t: np.ndarray, j: np.ndarray, omega0: float, lam: float) -> float:
     """Integral_0^inf J(t) exp(-omega0 t) dt: trapezoids to CUTOFF / lambda (at most to the last lag) plus
-    the exponential tail."""
-    sel = t <= min(CUTOFF / lam, t[-1])
+    the exponential tail; ``lam + omega0`` > 0 (a decaying integrand)."""
+    sel = t <= (min(CUTOFF / lam, t[-1]) if lam > 0 else t[-1])
     f = j[sel] * np.exp(-omega0 * t[sel])
     head = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t[sel])))
     return head + float(f[-1]) / (lam + omega0)
@@ -54,7 +56,9 @@ def viscosity(t, j, j_err, *, omega0: float, v0: float, nu0: float, lambda_guess
     """eta* by the exponential fit (Eq. 27) and by the direct integral (Eq. 24), one J'(t) curve."""
     j0, lam = exponential_fit(t, j, j_err, FIT_WINDOW / lambda_guess)
     if not lam + omega0 > 0:
-        raise ValueError(f"J'(t) exp(-omega0 t) does not decay in the fit window: lambda + omega0 = {lam + omega0}")
+        raise Unmeasurable(
+            f"J'(t) exp(-omega0 t) does not decay in the fit window: lambda + omega0 = {lam + omega0:.3g} <= 0"
+        )
     return {
         "j_prime_0_fit": j0,
         "lambda_eta": lam,

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
-from jaxdsmc import dynamics
+from jaxdsmc import _validate, dynamics
 from jaxdsmc.state import State, StepInfo
 
 F64 = jnp.float64
@@ -36,37 +36,34 @@ def _scale_at(scene, state: State, t: jax.Array, omega0: jax.Array) -> jax.Array
 class TemperatureTrace:
     """The temperature T(t) on the grid t_g = g * end / (points - 1), g = 0 .. points - 1.
 
-    T(t_g) is exact: the state holding at t_g, scaled to t_g. A step may cross at most ``per_step``
-    grid points; more would be counted in ``overflow`` (the grid is then finer than the steps).
+    T(t_g) is exact: the state holding at t_g, scaled to t_g. Every step writes all the grid points it
+    crosses (a masked O(points) write, cheap next to the K candidate slots), so any number of particles,
+    however long its steps, gets the whole trace; points not reached yet stay NaN.
     """
 
     points: int = 201
-    per_step: int = 4
+
+    def __post_init__(self):
+        _validate.integer("TemperatureTrace.points", self.points, 2, 10**6)
 
     def init(self, scene, state, settings):
-        spacing = settings["end"] / (self.points - 1)
         return {
             "values": jnp.full((self.points,), jnp.nan, F64),
             "next": jnp.zeros((), jnp.int32),
-            "spacing": spacing,
-            "overflow": jnp.zeros((), jnp.int32),
+            "spacing": settings["end"] / (self.points - 1),
         }
 
     def grid(self, carry) -> jax.Array:
         return jnp.arange(self.points) * carry["spacing"]
 
     def on_step(self, scene, carry, before: State, after: State, info: StepInfo, params, pairs):
-        idx = carry["next"] + jnp.arange(self.per_step, dtype=jnp.int32)
+        idx = jnp.arange(self.points, dtype=jnp.int32)
         tg = idx * carry["spacing"]
-        hit = (tg < after.time) & (idx < self.points)
+        hit = (idx >= carry["next"]) & (tg < after.time)
         s = _scale_at(scene, before, tg, jnp.asarray(params.omega0, F64))
         energy = jnp.where(tg < info.collision_time, before.energy, after.energy)
-        value = s * s * energy / (scene.particles * scene.dim)
-        old = carry["values"].at[idx].get(mode="fill", fill_value=jnp.nan)
-        values = carry["values"].at[idx].set(jnp.where(hit, value, old), mode="drop")
-        nxt = carry["next"] + jnp.sum(hit, dtype=jnp.int32)
-        missed = (nxt < self.points) & (nxt * carry["spacing"] < after.time)
-        return {**carry, "values": values, "next": nxt, "overflow": carry["overflow"] + missed}
+        values = jnp.where(hit, s * s * energy / (scene.particles * scene.dim), carry["values"])
+        return {**carry, "values": values, "next": carry["next"] + jnp.sum(hit, dtype=jnp.int32)}
 
     def on_fold(self, scene, carry, state, params):
         return carry
@@ -86,6 +83,9 @@ class StationaryAverages:
     """
 
     blocks: int = 100
+
+    def __post_init__(self):
+        _validate.integer("StationaryAverages.blocks", self.blocks, 1, 10**6)
 
     def init(self, scene, state, settings):
         zeros = jnp.zeros((self.blocks,), F64)

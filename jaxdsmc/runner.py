@@ -4,14 +4,16 @@ Walkers are vmapped and, when JAX sees several devices, sharded over them with `
 CPU, ``jaxdsmc`` asks XLA for one host device per core when it is imported before JAX). The host loop
 calls one compiled chunk after another until every walker has passed the requested time; a progress bar
 appears for runs longer than a few seconds. An interrupt (Ctrl-C) ends the run after the last finished
-chunk, which is kept. The randomness of a walker is a function of (seed, walker, sweep) only, so the
-result does not depend on the chunking or the number of devices, and the same seed reproduces it bitwise.
+chunk, which is kept. The randomness of a walker is a function of (seed, walker, its sweep count) only and
+each walker stops at its first sweep past the end, so the result does not depend on the chunking, the
+number of devices or checkpoint cuts (``jaxdsmc.checkpoint``), and the same seed reproduces it bitwise.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+import os
 import sys
 import time as _time
 from dataclasses import dataclass
@@ -24,6 +26,7 @@ from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
 from jaxdsmc import _validate, dynamics
+from jaxdsmc import checkpoint as _checkpoint
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.state import State
 
@@ -36,6 +39,7 @@ class Run:
 
     ``states`` holds the final state of every walker as NumPy arrays with a leading walker axis of length
     points * replicas, ordered (point, replica); ``params`` has one value per parameter point.
+    ``resumed_at``: the simulated time at which the run resumed from a checkpoint (None for a fresh run).
     """
 
     scene: Scene
@@ -48,6 +52,7 @@ class Run:
     wall_time: float
     compile_time: float
     interrupted: bool
+    resumed_at: float | None = None
 
     @property
     def points(self) -> int:
@@ -77,20 +82,32 @@ def _mesh(walkers: int) -> Mesh:
 
 @functools.lru_cache(maxsize=32)
 def _chunk_fn(scene: Scene, mesh: Mesh):
-    """Compiled: ``n`` sweeps of every walker, from sweep number ``sweep0``; both traced, so one
-    compilation serves every chunk length and every parameter value. Cached per (scene, mesh)."""
+    """Compiled: ``n`` sweeps of every walker whose time is below ``target`` (the others keep their state);
+    ``target`` and ``n`` are traced, so one compilation serves every chunk and every parameter value.
+    Cached per (scene, mesh).
 
-    def one(state, params, key_data, sweep0, n):
-        key = jax.random.wrap_key_data(key_data)
+    A walker's sweep draws its randomness from (its key, its own sweep count), and a walker stops at its
+    first sweep past ``target``: the state at the end of a run (or at a monitor time) is a function of
+    (seed, walker) only, whatever the chunking, the devices or where a checkpoint cut the run.
+    """
 
+    def one(state, params, key_data):
+        key = jax.random.fold_in(
+            jax.random.wrap_key_data(key_data), (state.steps // scene.steps_per_fold).astype(jnp.uint32)
+        )
+        return dynamics.sweep(scene, key, state, params)[0]
+
+    def chunk(states, params, key_data, target, n):
         def body(i, st):
-            return dynamics.sweep(scene, jax.random.fold_in(key, sweep0 + i), st, params)[0]
+            new = jax.vmap(one)(st, params, key_data)
+            done = st.time >= target
+            keep = lambda a, b: jnp.where(done.reshape(done.shape + (1,) * (a.ndim - 1)), b, a)  # noqa: E731
+            return lax.cond(jnp.any(done), lambda: jax.tree.map(keep, new, st), lambda: new)
 
-        return lax.fori_loop(jnp.uint32(0), n, body, state)
+        return lax.fori_loop(jnp.uint32(0), n, body, states)
 
-    batched = jax.vmap(one, in_axes=(0, 0, 0, None, None))
     spec = P(AXIS)
-    sharded = jax.shard_map(batched, mesh=mesh, in_specs=(spec, spec, spec, P(), P()), out_specs=spec, check_vma=False)
+    sharded = jax.shard_map(chunk, mesh=mesh, in_specs=(spec, spec, spec, P(), P()), out_specs=spec, check_vma=False)
     return jax.jit(sharded, donate_argnums=0)
 
 
@@ -101,6 +118,40 @@ def _init_fn(scene: Scene, directional):
         return dynamics.init(scene, key, temperature=temperature, directional=directional, settings=settings)
 
     return jax.jit(jax.vmap(one, in_axes=(0, None, 0)))
+
+
+class SimulationError(RuntimeError):
+    """The simulation itself failed (a walker's time or temperature stopped being a finite number)."""
+
+
+def _check_inputs(scene, params, *, chunks, monitor, monitor_every, checkpoint, checkpoint_every) -> None:
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be a jaxdsmc.Scene, got {type(scene).__name__}")
+    if not isinstance(params, Params):
+        raise ValueError(f"params must be a jaxdsmc.Params, got {type(params).__name__}")
+    _validate.integer("chunks", chunks, 1)
+    if monitor is not None and not callable(monitor):
+        raise ValueError(f"monitor must be a callable monitor(run) -> bool or None, got {monitor!r}")
+    if monitor_every is not None:
+        _validate.real("monitor_every", monitor_every, 0.0, lo_open=True)
+    if checkpoint is not None:
+        if not isinstance(checkpoint, (str, os.PathLike)) or not os.fspath(checkpoint):
+            raise ValueError(f"checkpoint must be a file path or None, got {checkpoint!r}")
+        folder = os.path.dirname(os.path.abspath(checkpoint))
+        if not os.path.isdir(folder):
+            raise ValueError(f"checkpoint: the folder of {os.fspath(checkpoint)!r} does not exist")
+        if os.path.isdir(checkpoint):
+            raise ValueError(f"checkpoint: {os.fspath(checkpoint)!r} is a folder, not a file")
+    _validate.real("checkpoint_every", checkpoint_every, 0.0, lo_open=True)
+
+
+def _per_point(name: str, value, points: int, lo: float, lo_open: bool) -> np.ndarray:
+    """A scalar or one value per point, each a finite number >= lo (> lo if lo_open)."""
+    x = np.asarray(value, dtype=object) if not isinstance(value, (np.ndarray, jax.Array)) else np.asarray(value)
+    if x.ndim > 1 or (x.ndim == 1 and x.size not in (1, points)):
+        raise ValueError(f"{name} must be a scalar or have one value per point ({points}), got shape {x.shape}")
+    vals = [_validate.real(name, v, lo, lo_open=lo_open) for v in np.ravel(x)]
+    return np.broadcast_to(np.asarray(vals, np.float64), (points,)).copy()
 
 
 def simulate(
@@ -116,7 +167,9 @@ def simulate(
     progress: bool = True,
     chunks: int = 100,
     monitor=None,
-    monitor_every: float = 10.0,
+    monitor_every: float | None = None,
+    checkpoint: str | os.PathLike | None = None,
+    checkpoint_every: float = 60.0,
 ) -> Run:
     """Run every walker from a Maxwellian at ``temperature`` until real time ``time``.
 
@@ -138,33 +191,74 @@ def simulate(
     chunks : int
         Aim for about this many compiled chunks (progress and interrupt granularity).
     monitor : callable, optional
-        ``monitor(run) -> bool`` on the run so far, every ``monitor_every`` seconds of wall time or 5% of
-        ``time``, whichever comes first; the run stops early when it returns True (for example once an
-        error bar is small enough).
+        ``monitor(run) -> bool`` on the run so far, at the simulated times ``monitor_every``, 2
+        ``monitor_every``, ... (default every 5% of ``time``); the run stops early when it returns True
+        (for example once an error bar is small enough). Every walker is stopped at its first sweep past
+        each of those times before the monitor sees the run, so the result does not depend on wall time.
+    checkpoint : path, optional
+        Save the run there every ``checkpoint_every`` seconds of wall time, on an interrupt and at the
+        end (``jaxdsmc.checkpoint``); if the file exists, the run resumes from it (it must come from the
+        same settings) and ends bitwise as the uninterrupted run would.
+
+    The final state of every walker is its state after its first sweep past ``time``: a function of
+    (seed, walker) only, the same for any chunking, number of devices or checkpoint cuts.
     """
     t_end = _validate.real("time", time, 0.0, lo_open=True)
     seed = _validate.integer("seed", seed, 0, 2**63 - 1)
-    temperature = _validate.real("temperature", temperature, 0.0, lo_open=True)
+    _check_inputs(
+        scene,
+        params,
+        chunks=chunks,
+        monitor=monitor,
+        monitor_every=monitor_every,
+        checkpoint=checkpoint,
+        checkpoint_every=checkpoint_every,
+    )
+    tiny, huge = (1e-30, 1e30) if scene.dtype == "float32" else (1e-290, 1e290)  # |v|^2 stays normal
+    temperature = _validate.real(f"temperature (for {scene.dtype})", temperature, tiny, huge)
     pparams, points = _walker_params(params)
-    window = (0.0, t_end) if window is None else window
-    window = tuple(np.broadcast_to(np.asarray(w, np.float64), (points,)).copy() for w in window)
-    if not np.all((0 <= window[0]) & (window[0] < window[1])):
+    lo, hi = (0.0, t_end) if window is None else window
+    window = (_per_point("window start", lo, points, 0.0, False), _per_point("window end", hi, points, 0.0, True))
+    if not np.all(window[0] < window[1]):
         raise ValueError(f"window must satisfy 0 <= start < end, got {window}")
-    speed = np.broadcast_to(np.asarray(math.sqrt(2 * temperature) if speed is None else speed, np.float64), (points,))
+    speed = _per_point("speed", math.sqrt(2 * temperature) if speed is None else speed, points, 0.0, True)
     walkers = points * scene.replicas
     wparams = jax.tree.map(lambda x: np.repeat(x, scene.replicas), pparams)
     mesh = _mesh(walkers)
     sharding = NamedSharding(mesh, P(AXIS))
     key_data = jax.random.key_data(jax.random.split(jax.random.key(seed), walkers))
+    every = t_end / 20 if monitor_every is None else float(monitor_every)
+    target = min(every, t_end) if monitor is not None else t_end
 
     start = _time.perf_counter()
     rep = lambda x: np.repeat(x, scene.replicas)  # noqa: E731
     settings = {"start": rep(window[0]), "end": rep(window[1]), "speed": rep(speed)}
     states = _init_fn(scene, directional)(key_data, temperature, settings)
+    run_settings = _checkpoint.describe(
+        {
+            "scene": scene,
+            "params": pparams,
+            "seed": seed,
+            "time": t_end,
+            "window": window,
+            "speed": speed,
+            "temperature": temperature,
+            "directional": directional,
+            "monitor_every": every if monitor is not None else None,
+        }
+    )
+    done, resumed_at = 0, None
+    if checkpoint is not None:
+        loaded = _checkpoint.load(checkpoint, run_settings, jax.device_get(states))
+        if loaded is not None:
+            states, saved = loaded
+            done, target, resumed_at = int(saved["sweeps"]), float(saved["target"]), float(saved["time"])
     states, wp, kd = jax.device_put((states, wparams, key_data), sharding)
     chunk = _chunk_fn(scene, mesh)
-    states = chunk(states, wp, kd, jnp.uint32(0), jnp.uint32(1))  # compiles; one sweep
-    reached = float(jnp.min(states.time))
+    first = 0 if done else 1  # a fresh run compiles with one sweep (a first pace); a resumed one with none
+    states = chunk(states, wp, kd, jnp.float64(target), jnp.uint32(first))
+    done += first
+    reached = min(float(jnp.min(states.time)), t_end)
     compile_time = _time.perf_counter() - start
 
     from tqdm.auto import tqdm
@@ -177,8 +271,8 @@ def simulate(
         leave=False,
         bar_format="{l_bar}{bar}| t = {n:.1f} / {total:g} [{elapsed}<{remaining}]",
     )
-    done, interrupted = 1, False
-    bar.update(min(reached, t_end))
+    interrupted = False
+    bar.update(reached)
 
     def result(states_now) -> Run:
         return Run(
@@ -192,37 +286,56 @@ def simulate(
             wall_time=_time.perf_counter() - start,
             compile_time=compile_time,
             interrupted=interrupted,
+            resumed_at=resumed_at,
         )
 
-    checked, timer = _time.perf_counter(), start  # the first sweep ran with the compilation: a safe first pace
-    timed, checked_at = 0, t_end / 20
+    def save(host_states) -> None:
+        progress_now = {"sweeps": done, "target": target, "time": float(np.min(host_states.time))}
+        _checkpoint.save(checkpoint, run_settings, host_states, progress_now)
+
+    timer, timed, saved_at = start, 0, _time.perf_counter()  # the first sweep ran with the compilation
     try:
-        while reached < t_end:
-            if monitor is not None and (_time.perf_counter() - checked > monitor_every or reached >= checked_at):
-                if monitor(result(jax.device_get(states))):
+        while True:
+            if reached >= target:
+                if target >= t_end or (monitor is not None and monitor(result(jax.device_get(states)))):
                     break
-                checked, checked_at = _time.perf_counter(), reached + t_end / 20
-            # sweeps to the end at the slowest walker's pace so far, at most about a chunk's share of the
-            # run and about two seconds of wall time (progress, monitor and interrupt stay responsive)
-            per_sweep = max(reached, 1e-300) / done
+                target = min(target + every, t_end)
+                continue
+            # sweeps to the target at the slowest walker's pace so far, at most about a chunk's share of
+            # the run and about two seconds of wall time (progress, monitor and interrupt stay responsive);
+            # the chunking does not change the result (see _chunk_fn)
+            per_sweep = max(reached, 1e-300) / max(done, 1)
             wall_per_sweep = (_time.perf_counter() - timer) / max(done - timed, 1)
             n = max(
                 1,
                 min(
-                    math.ceil((t_end - reached) / per_sweep * 1.02),
+                    math.ceil((target - reached) / per_sweep * 1.02),
                     math.ceil(t_end / chunks / per_sweep),
                     math.ceil(2.0 / max(wall_per_sweep, 1e-9)),
                 ),
             )
             timer, timed = _time.perf_counter(), done
-            states = chunk(states, wp, kd, jnp.uint32(done), jnp.uint32(n))
+            states = chunk(states, wp, kd, jnp.float64(target), jnp.uint32(n))
             done += n
-            new = min(float(jnp.min(states.time)), t_end)
+            times = np.asarray(jax.device_get(states.time))
+            if not np.all(np.isfinite(times)):
+                bad = np.flatnonzero(~np.isfinite(times))
+                raise SimulationError(
+                    f"the time of walker(s) {bad[:4].tolist()} became {times[bad[0]]} by sweep {done}: their "
+                    f"velocities under- or overflowed {scene.dtype} (a temperature too small or too large); "
+                    "use float64 or a shorter run"
+                )
+            new = min(float(times.min()), t_end)
             bar.update(new - reached)
             reached = new
+            if checkpoint is not None and _time.perf_counter() - saved_at >= checkpoint_every:
+                save(jax.device_get(states))
+                saved_at = _time.perf_counter()
     except KeyboardInterrupt:
         interrupted = True
     finally:
         bar.close()
     host = jax.device_get(states)
+    if checkpoint is not None:
+        save(host)
     return result(host)

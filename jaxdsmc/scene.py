@@ -101,7 +101,10 @@ class Scene:
 
 
 def _checkable(x) -> bool:
-    # Tracers, vmap axis specs and pytree sentinels pass through unflattening unchecked.
+    # Tracers, vmap axis specs and pytree sentinels pass through unflattening unchecked; concrete jax
+    # arrays are values like NumPy's.
+    if isinstance(x, jax.Array):
+        return not isinstance(x, jax.core.Tracer)
     return isinstance(x, (int, float, str, bytes, list, tuple, np.ndarray, np.generic))
 
 

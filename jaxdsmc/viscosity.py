@@ -32,9 +32,39 @@ def _jackknife(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _subsets(x: np.ndarray) -> np.ndarray:
-    """Sums over all replicas, then over all but one: (R + 1, ...) from per-replica x (R, ...)."""
+    """Sums over all replicas, then over all but one: (R + 1, ...) from per-replica x (R, ...); only the
+    total (1, ...) for one replica (nothing is left when it is left out)."""
     total = x.sum(axis=0)
+    if x.shape[0] < 2:
+        return total[None]
     return np.concatenate([total[None], total[None] - x], axis=0)
+
+
+def _number(x) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def _green_kubo(t, j_prime, jp_err, *, omega0, v0, nu0, lambda_guess) -> tuple[list[dict], list[str]]:
+    """``greenkubo.viscosity`` of every subset (all replicas first, then the leave-one-out ones); a subset
+    whose fit fails gets NaN, and the reasons come back as warnings."""
+    out, failed = [], []
+    for i in range(j_prime.shape[0]):
+        try:
+            out.append(
+                greenkubo.viscosity(t, j_prime[i], jp_err, omega0=omega0, v0=v0[i], nu0=nu0, lambda_guess=lambda_guess)
+            )
+        except analysis.Unmeasurable as exc:
+            out.append(dict.fromkeys(("j_prime_0_fit", "lambda_eta", "eta_star", "eta_star_direct"), np.nan))
+            failed.append((i, str(exc)))
+    warnings = []
+    if failed and failed[0][0] == 0:
+        warnings.append(f"eta*, lambda and J'(0) of the fit are null: {failed[0][1]}")
+    elif failed:
+        warnings.append(
+            f"the errors of eta* and lambda are null: the fit failed on {len(failed)} of the "
+            f"{j_prime.shape[0] - 1} leave-one-out samples ({failed[0][1]})"
+        )
+    return out, warnings
 
 
 def _correlations(s: dict, psi_b: np.ndarray, n: int, v0: np.ndarray, n_comp: int, n_self: int) -> dict:
@@ -74,14 +104,19 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
     scene = run.scene
     obs = next(o for o in scene.observables if isinstance(o, ShearCorrelation))
     acc = {k: v[point] for k, v in analysis.observable(run, ShearCorrelation).items()}
-    if np.any(acc["overflow"] > 0):
-        raise RuntimeError("correlation ring overflow: raise ShearCorrelation.origins or per_fold")
-    stat = {k: v[point] for k, v in analysis.observable(run, StationaryAverages).items()}
     lo, hi = run.window[0][point], run.window[1][point]
+    if np.any(acc["overflow"] > 0):
+        raise analysis.Unmeasurable("correlation ring overflow: raise ShearCorrelation.origins or per_fold")
+    if not np.all(acc["SW"] > 0):
+        raise analysis.Unmeasurable(
+            f"no time origin of the correlations yet: the run stopped at t = {run.time:g}, before t = {lo:g}"
+        )
+    stat = {k: v[point] for k, v in analysis.observable(run, StationaryAverages).items()}
     blocks = next(o for o in scene.observables if isinstance(o, StationaryAverages)).blocks
     first = int(np.searchsorted(lo + (hi - lo) * np.arange(blocks) / blocks, lo if start is None else start))
     n, dim, n_comp, reps = scene.particles, scene.dim, components(scene.dim), scene.replicas
     alpha, omega0 = float(run.params.alpha[point]), float(run.params.omega0[point])
+    warnings = [] if reps >= 2 else ["one replica: the jackknife error bars are null (use 2 or more replicas)"]
 
     # the origins still in the ring: contract them as the fold would have
     ring = _per_walker_ring(acc, obs)
@@ -99,11 +134,14 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
     per_rep = acc["H"][:, :-1] / (acc["SW"][:, None] * n)
     shells = distribution.shell_volume(edges_v[:-2], edges_v[1:-1], dim)
     dens, dens_rep = frac / shells, per_rep / shells
-    dens_err = analysis.mean_sem(dens_rep, axis=0)[1] if reps >= 2 else np.sqrt(dens[0] / np.maximum(s["H"][0, :-1], 1))
+    if reps >= 2:
+        dens_err = analysis.mean_sem(dens_rep, axis=0)[1]
+    else:  # fit weights only: Poisson, as if the N particles of every time origin were independent samples
+        dens_err = dens[0] / np.sqrt(np.maximum(frac[0] * n * float(acc["count"][0]), 1))
     maxwellian = alpha == 1.0
     if maxwellian:
         # elastic: chi is the Maxwellian and Phi = 2 c_x c_y exactly (psi = -2)
-        psi_b = np.full((reps + 1, obs.bins), -2.0)
+        psi_b = np.full((v0.size, obs.bins), -2.0)
         theta = None
     else:
         theta = distribution.fit_log_chi(centres_v[:-1], dens, dens_err)[0]
@@ -119,10 +157,22 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
     jp_err = analysis.mean_sem(per["j_prime"], axis=0)[1] if reps >= 2 else np.full(obs.lags, np.nan)
     nu0 = theory.nu0(dim)
     lam_s = float(theory.shear_decay_rate(alpha, dim))
-    gk = [
-        greenkubo.viscosity(t, corr["j_prime"][i], jp_err, omega0=omega0, v0=v0[i], nu0=nu0, lambda_guess=lam_s)
-        for i in range(reps + 1)
-    ]
+    gk, failed = _green_kubo(t, corr["j_prime"], jp_err, omega0=omega0, v0=v0, nu0=nu0, lambda_guess=lam_s)
+    warnings += failed
+    lam = gk[0]["lambda_eta"]
+    if lam > 0 and greenkubo.CUTOFF / lam > t[-1]:
+        warnings.append(
+            f"the direct integral ends at the end of the lag window, t = {t[-1]:.3g} < {greenkubo.CUTOFF:g} / lambda "
+            f"= {greenkubo.CUTOFF / lam:.3g}; the rest is the fitted exponential tail"
+        )
+    # particles faster than the last speed bin are counted in it (the distribution fit leaves it out)
+    fast = float(acc["F"].sum() / (acc["SW"].sum() * n))
+    if fast > 0:
+        warnings.append(
+            f"a fraction {fast:.2g} of the particles (time-weighted) had speeds above the last speed bin, "
+            f"c > {dv * obs.bins / v0[0]:.3g}: counted in that bin, which the "
+            "distribution fit leaves out"
+        )
     stack = lambda key: np.array([g[key] for g in gk])  # noqa: E731
     val = {}
     for key, x in [
@@ -138,7 +188,7 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
         ("eta_star_direct", stack("eta_star_direct")),
     ]:
         m, e = _jackknife(x)
-        val[key], val[f"{key}_err"] = float(m), float(e)
+        val[key], val[f"{key}_err"] = _number(m), _number(e)
     out = {
         "alpha": alpha,
         "omega0": omega0,
@@ -150,6 +200,8 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
         "times": t.tolist(),
         "j_prime": corr["j_prime"][0].tolist(),
         "j_prime_err": jp_err.tolist(),
+        "fast_fraction": fast,
+        "warnings": warnings,
     }
     if "j1" in corr:
         j1, j1_err = _jackknife(corr["j1"])

@@ -1,0 +1,233 @@
+"""Faults and extreme input: bad input everywhere (one line, exit 2 / ValueError, no file), the analysis of
+runs too small or too short for a quantity (null with a warning, no traceback), device-count independence."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxdsmc as jd
+from jaxdsmc import cli, experiments
+from jaxdsmc.correlations import ShearCorrelation
+
+# --- bad input on the command line: one line on stderr, exit 2, no file ---------------------------------
+
+STEADY = ["steady", "--alpha", "0.5"]
+CLI_CASES = [
+    (["cool", "--alpha", "inf"], "alpha"),
+    (["cool", "--alpha", "0.5", "--time", "nan"], "time"),
+    (["cool", "--alpha", "0.5", "--time", "inf"], "time"),
+    (["cool", "--alpha", "0.5", "--seed", "-1"], "seed"),
+    (["cool", "--alpha", "0.5", "--seed", "1.5"], "seed"),
+    (["cool", "--alpha", "0.5", "--replicas", "2.5"], "replicas"),
+    (["cool", "--alpha", "0.5", "--particles", "1e9x"], "particles"),
+    (["cool", "--alpha", "0.5", "--particles", "100", "--pairs", "51"], "pairs"),
+    (["cool", "--alpha", "0.5", "--transient", "-1"], "transient"),
+    (["cool", "--alpha", "0.5", "--time", "10", "--transient", "10"], "transient"),
+    ([*STEADY, "--omega0", "nan"], "omega0"),
+    ([*STEADY, "--omega0", "inf"], "omega0"),
+    (["steady", "--alpha", "1", "--omega0", "0.3"], "omega0"),
+    ([*STEADY, "--checkpoint-every", "0"], "checkpoint_every"),
+    ([*STEADY, "--checkpoint-every", "nan"], "checkpoint_every"),
+    ([*STEADY, "--checkpoint", "/nonexistent-folder/run.ck"], "checkpoint"),
+    ([*STEADY, "--json", "/nonexistent-folder/out.json"], "json"),
+    (["viscosity", "--alpha", "0.5", "--target-error", "1.5"], "target_error"),
+    (["viscosity", "--alpha", "0.5", "--target-error", "-0.1"], "target_error"),
+    (["viscosity", "--alpha", "1", "--omega0", "0.2"], "omega0"),
+    (["viscosity", "--alpha", "0.5", "--dim", "2.0001"], "dim"),
+    (["reproduce", "--out", "OUT", "--time", "-5"], "time"),
+    (["reproduce", "--out", "OUT", "--dtype", "int8"], "dtype"),
+    (["reproduce", "--out", "OUT", "--seed", "x"], "seed"),
+    (["reproduce", "--out", "OUT", "--checkpoint-every", "-1"], "checkpoint_every"),
+    (["reproduce", "--out", "/nonexistent-folder/a/b"], "out"),
+]
+
+
+@pytest.mark.parametrize("args,name", CLI_CASES)
+def test_cli_bad_input(tmp_path, capsys, args, name):
+    args = [str(tmp_path / "repro") if a == "OUT" else a for a in args]
+    extra = ["--json", str(tmp_path / "out.json")] if args[0] != "reproduce" and "--json" not in args else []
+    tiny = ["--particles", "20", "--replicas", "1", "--time", "1"]  # should a check be missing: a short run
+    assert cli.main([args[0], *tiny, *args[1:], *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and name in err and "Traceback" not in err, err
+    assert list(tmp_path.iterdir()) == []  # no partial file, no output folder
+
+
+def test_cli_json_path_that_is_a_folder(tmp_path, capsys):
+    assert cli.main([*STEADY, "--json", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+
+
+# --- bad input in the Python API: a ValueError naming the parameter ---------------------------------------
+
+SMALL = jd.Scene(particles=20)
+API_CASES = [
+    (lambda: jd.Params(alpha=jnp.array([0.5, 1.2])), "alpha"),
+    (lambda: jd.Params(alpha=np.array([0.5, np.nan])), "alpha"),
+    (lambda: jd.Params(alpha=0.5, omega0=np.inf), "omega0"),
+    (lambda: jd.Params(alpha=0.5, omega0=jnp.array(-0.1)), "omega0"),
+    (lambda: jd.Scene(particles=np.inf), "particles"),
+    (lambda: jd.Scene(replicas=True), "replicas"),
+    (lambda: jd.Scene(dim="2"), "dim"),
+    (lambda: jd.TemperatureTrace(points=1), "points"),
+    (lambda: jd.StationaryAverages(blocks=0), "blocks"),
+    (lambda: ShearCorrelation(lag_time=0.0), "lag_time"),
+    (lambda: ShearCorrelation(bins=2), "bins"),
+    (lambda: ShearCorrelation(max_speed=math.nan), "max_speed"),
+    (lambda: ShearCorrelation(self_particles=0), "self_particles"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=math.inf, progress=False), "time"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, chunks=0, progress=False), "chunks"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, speed=-1.0, progress=False), "speed"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, speed=math.nan, progress=False), "speed"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, window=(2.0, 1.0), progress=False), "window"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, window=(math.nan, 1.0), progress=False), "window"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=[0.5, 0.6]), time=1.0, speed=[1, 2, 3], progress=False), "speed"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, temperature=1e-40, progress=False), "temperature"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, monitor=3, progress=False), "monitor"),
+    (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, checkpoint_every=0, progress=False), "checkpoint"),
+    (lambda: jd.simulate(SMALL, 0.5, time=1.0, progress=False), "params"),
+    (lambda: jd.simulate({"particles": 20}, jd.Params(alpha=0.5), time=1.0, progress=False), "scene"),
+    (lambda: experiments.cool(SMALL, 0.5, time=1.0, trace_points=0, progress=False), "points"),
+    (lambda: experiments.steady(SMALL, 0.5, time=1.0, transient=2.0, progress=False), "transient"),
+    (lambda: experiments.steady(SMALL, 1.0, omega0=0.1, time=1.0, progress=False), "omega0"),
+    (lambda: experiments.viscosity(SMALL, [0.5, 1.5], time=1.0, progress=False), "alpha"),
+    (lambda: experiments.viscosity(SMALL, 0.5, time=1.0, target_error=0.0, progress=False), "target_error"),
+]
+
+
+@pytest.mark.parametrize("make,name", API_CASES)
+def test_api_bad_input(make, name):
+    with pytest.raises(ValueError, match=name) as info:
+        make()
+    assert "\n" not in str(info.value)
+
+
+# --- legal but extreme input: a result with nulls and warnings, never a traceback --------------------------
+
+
+def test_two_particles_cool_gives_a_trace_and_no_traceback(tmp_path, capsys):
+    """The issue's first traceback: N = 2 (steps far longer than the trace's grid spacing)."""
+    path = tmp_path / "c.json"
+    code = cli.main(
+        ["cool", "--alpha", "0.5", "--particles", "2", "--replicas", "4", "--time", "5", "--quiet"]
+        + [
+            "--json",
+            str(path),
+        ]
+    )
+    assert code == 0
+    data = json.loads(path.read_text())
+    assert all(t is not None for t in data["temperature"])  # every grid point measured
+    # two particles with zero total momentum have |v_1| = |v_2|: a2 = (d / (d + 2)) - 1 = -1/2 exactly
+    assert data["a2"] == pytest.approx(-0.5, abs=1e-6)
+
+
+def test_one_replica_viscosity_has_values_and_null_errors(tmp_path, capsys):
+    """The issue's second traceback: one replica, no jackknife; eta* measured, its error null and said so."""
+    path = tmp_path / "v.json"
+    args = ["viscosity", "--alpha", "0.6", "--particles", "300", "--replicas", "1", "--time", "40", "--quiet"]
+    assert cli.main([*args, "--json", str(path)]) == 0
+    data = json.loads(path.read_text())
+    assert data["j1_0"] is not None and data["j1_0_err"] is None
+    assert any("one replica" in w for w in data["warnings"])
+    assert "jaxdsmc: warning: one replica" in capsys.readouterr().err
+
+
+def test_run_stopped_before_the_averages_is_analysed_with_nulls():
+    """A run that ends (as an early Ctrl-C would leave it) before its averaging window: every measured
+    quantity null, each with its reason; and the exact identity check of the window still runs."""
+    scene = experiments.viscosity_scene(jd.Scene(particles=200, replicas=2))
+    run = jd.simulate(scene, jd.Params(alpha=0.7, omega0=0.3), time=2.0, window=(5.0, 10.0), progress=False)
+    from jaxdsmc import analysis
+    from jaxdsmc.viscosity import measure
+
+    with pytest.raises(analysis.Unmeasurable, match="no time origin"):
+        measure(run)
+    with pytest.raises(analysis.Unmeasurable, match="stopped at t"):
+        analysis.stationary(run)
+
+
+def test_non_decaying_correlation_is_null_with_its_reason():
+    from jaxdsmc import greenkubo
+    from jaxdsmc.analysis import Unmeasurable
+
+    t = np.arange(60) * 0.05
+    with pytest.raises(Unmeasurable, match="does not decay"):
+        greenkubo.viscosity(t, 0.5 * np.exp(0.3 * t), np.full(60, 0.01), omega0=0.1, v0=1.0, nu0=2.5, lambda_guess=1.8)
+    # lambda <= 0 < lambda + omega0: integrable, the direct integral runs to the end of the window
+    out = greenkubo.viscosity(
+        t, 0.5 * np.exp(0.05 * t), np.full(60, 0.01), omega0=0.5, v0=1.0, nu0=2.5, lambda_guess=1.8
+    )
+    assert out["lambda_eta"] < 0 and math.isfinite(out["eta_star_direct"])
+
+
+def test_fast_particles_are_counted_and_reported():
+    """Bins scaled for a far smaller thermal speed: the particles beyond the last bin are counted (not
+    hidden in it) and reported in the warnings."""
+    scene = experiments.viscosity_scene(jd.Scene(particles=300, replicas=2))
+    run = jd.simulate(scene, jd.Params(alpha=0.7, omega0=0.3), time=30.0, window=(5.0, 30.0), speed=0.1, progress=False)
+    from jaxdsmc.viscosity import measure
+
+    m = measure(run)
+    # against the share of the final velocities above the last bin's edge (8 * 0.1): binomial error over
+    # the 600 particles (the time-weighted share of the run has the smaller error)
+    speeds = np.linalg.norm(np.asarray(run.states.velocities, np.float64), axis=-1)
+    direct = float(np.mean(speeds >= 0.8))
+    assert abs(m["fast_fraction"] - direct) < 4 * np.sqrt(direct * (1 - direct) / speeds.size), (m, direct)
+    assert any("above the last speed bin" in w for w in m["warnings"])
+
+
+def test_sigint_like_interrupt_before_any_average_gives_a_result(capsys):
+    """An interrupt during the first chunk (monitor raising KeyboardInterrupt, as Ctrl-C does): the run
+    returns, marked interrupted, and the experiment reports nulls with reasons instead of raising."""
+    calls = []
+
+    def stop(run):
+        calls.append(run.time)
+        raise KeyboardInterrupt
+
+    scene = jd.Scene(particles=100, replicas=2, observables=(jd.StationaryAverages(),))
+    run = jd.simulate(scene, jd.Params(alpha=0.7), time=10.0, window=(8.0, 10.0), monitor=stop, progress=False)
+    assert run.interrupted and run.time < 8.0 and calls
+    from jaxdsmc import analysis
+
+    with pytest.raises(analysis.Unmeasurable):
+        analysis.stationary(run)
+
+
+# --- device-count independence ---------------------------------------------------------------------------
+
+_DEVICE_SCRIPT = """
+import hashlib, json, sys
+import jaxdsmc as jd, jax
+from jaxdsmc import experiments
+s = experiments.steady(jd.Scene(particles=200, replicas=4), 0.7, time=15.0, seed=4, progress=False)
+v = experiments.viscosity(jd.Scene(particles=200, replicas=4), 0.7, time=20.0, seed=5, progress=False)[0]
+drop = {"wall_time_s", "compile_time_s", "collisions_per_s", "convergence"}
+out = {k: x for k, x in s.items() if k not in drop} | {"v_" + k: x for k, x in v.items() if k not in drop}
+print(jax.device_count(), hashlib.sha256(json.dumps(out, sort_keys=True, default=str).encode()).hexdigest())
+"""
+
+
+@pytest.mark.xfail(strict=True, reason="float32 block sums differ with the walkers per device (being fixed)")
+def test_device_count_does_not_change_the_numbers():
+    """JAXDSMC_HOST_DEVICES = 1, 2, 4 (walkers sharded over 1, 2, 4 XLA devices): bitwise the same results
+    of steady and viscosity (hash of every number in their JSON but the wall times)."""
+    hashes = {}
+    for n in (1, 2, 4):
+        env = dict(os.environ, JAXDSMC_HOST_DEVICES=str(n))
+        env.pop("XLA_FLAGS", None)
+        proc = subprocess.run(
+            [sys.executable, "-c", _DEVICE_SCRIPT], capture_output=True, text=True, timeout=300, env=env
+        )
+        assert proc.returncode == 0, proc.stderr
+        count, digest = proc.stdout.split()
+        assert int(count) == n
+        hashes[n] = digest
+    assert len(set(hashes.values())) == 1, hashes
