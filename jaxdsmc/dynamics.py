@@ -185,18 +185,27 @@ def select(scene: Scene, state: State, draws: Draws) -> tuple[jax.Array, jax.Arr
     return cand, arrival, won[0] & won[1], owner
 
 
+def ordered_sum(x: jax.Array, axis: int = 0) -> jax.Array:
+    """Sum along ``axis`` in a fixed pairwise order, written as elementwise adds of halves (which XLA does
+    not reassociate): the result does not depend on how many walkers share a device, where XLA's
+    reductions vectorise differently for different batch sizes (and round differently)."""
+    axis = axis % x.ndim
+    while x.shape[axis] > 1:
+        n = x.shape[axis]
+        h = n // 2
+        head = lax.slice_in_dim(x, 0, h, axis=axis) + lax.slice_in_dim(x, h, 2 * h, axis=axis)
+        x = head if n % 2 == 0 else jnp.concatenate([head, lax.slice_in_dim(x, 2 * h, n, axis=axis)], axis=axis)
+    return jnp.squeeze(x, axis)
+
+
 def particle_sum(x: jax.Array) -> jax.Array:
-    """Sum over the leading (particle) axis in float64, at float32 cost: blocks of about a hundred are
-    summed in the input precision, the block sums in float64 (a float64 pass over all particles costs
-    XLA:CPU several times more)."""
-    n = x.shape[0]
-    block = next((b for b in range(128, 31, -1) if n % b == 0), None)
-    if block is None:
-        block = 128
-        x = jnp.pad(x, [(0, -n % block)] + [(0, 0)] * (x.ndim - 1))
-    # the block sums as a product with a vector of ones: XLA:CPU runs that as a dense kernel
-    partial_sums = jnp.einsum("nb...,b->n...", x.reshape(-1, block, *x.shape[1:]), jnp.ones(block, x.dtype))
-    return jnp.sum(partial_sums.astype(F64), axis=0)
+    """Sum over the leading (particle) axis in float64, at float32 cost: blocks of 128 are summed in the
+    input precision, the block sums in float64 (a float64 pass over all particles costs XLA:CPU several
+    times more); both in the fixed order of ``ordered_sum``."""
+    n, block = x.shape[0], 128
+    x = jnp.pad(x, [(0, -n % block)] + [(0, 0)] * (x.ndim - 1))
+    partial_sums = ordered_sum(x.reshape(-1, block, *x.shape[1:]), axis=1)
+    return ordered_sum(partial_sums.astype(F64), axis=0)
 
 
 def squared_norm(x: jax.Array) -> jax.Array:
@@ -264,7 +273,7 @@ def collide(
     u = _pairs.put(u, jnp.where(accepted, cand, jnp.uint32(scene.particles)), new, True)
     vmax2 = jnp.maximum(state.vmax2, jnp.max(bound))
     gmax2 = 4 * state.vmax2 * (1 + 16 * eps)
-    sums = jnp.sum(rows, axis=-1)
+    sums = ordered_sum(rows, axis=-1)
     n_valid, n_accepted, n_violated = (sums[i].astype(jnp.int32) for i in range(3))
     energy_loss = sums[3].astype(F64)
     log_prob = sums[4].astype(F64) if scene.score else jnp.zeros((), F64)
@@ -321,8 +330,8 @@ def fold(scene: Scene, state: State, params: Params) -> State:
     u = ((u - com.astype(u.dtype)) * s.astype(u.dtype)) if scene.streaming else u - com.astype(u.dtype)
     u2 = squared_norm(u)
     energy = particle_sum(u2)
-    v0 = jnp.sqrt(2 * energy / (n * d))
-    com_speed = s * jnp.sqrt(jnp.sum(com * com)) / v0
+    # one sqrt of the ratio (a division by a sqrt becomes an rsqrt, rounded by vector width)
+    com_speed = s * jnp.sqrt(squared_norm(com) / (2 * energy / (n * d)))
     state = dataclasses.replace(
         state,
         velocities=u,

@@ -134,7 +134,10 @@ class StationaryAverages:
         u2 = dynamics.squared_norm(state.velocities)
         a2 = (d / (d + 2)) * n * dynamics.particle_sum(u2 * u2) / state.energy**2 - 1
         # expected holding time of the folded state (scale 1): d tau of a full step of K candidates
-        weight = 1.0 / jnp.sqrt(state.vmax2.astype(F64))
+        # (sqrt(x) / x, not 1 / sqrt(x): XLA rewrites the latter into an rsqrt whose rounding depends on
+        # the vector width, i.e. on the walkers per device)
+        vmax2 = state.vmax2.astype(F64)
+        weight = jnp.sqrt(vmax2) / vmax2
         block, inside = self._block(carry, state.time)
         w = jnp.where(inside, weight, 0.0)
         return {

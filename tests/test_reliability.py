@@ -215,7 +215,6 @@ print(jax.device_count(), hashlib.sha256(json.dumps(out, sort_keys=True, default
 """
 
 
-@pytest.mark.xfail(strict=True, reason="float32 block sums differ with the walkers per device (being fixed)")
 def test_device_count_does_not_change_the_numbers():
     """JAXDSMC_HOST_DEVICES = 1, 2, 4 (walkers sharded over 1, 2, 4 XLA devices): bitwise the same results
     of steady and viscosity (hash of every number in their JSON but the wall times)."""
