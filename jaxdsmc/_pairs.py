@@ -3,14 +3,14 @@
 Under ``vmap`` over walkers, XLA's batched gather and scatter index with (walker, particle) coordinate
 pairs, built by a concatenation per step. These versions batch instead by flattening the walkers into one
 array of rows and offsetting the labels (one 1-D index per row), which XLA:CPU runs faster. The float
-versions carry their own gradients (a scatter-add for the gather, the cotangent's rows for the scatter),
-so that ``jax.grad`` works through them as through the plain operations. Labels are uint32 (no wrap-around
-of negative indices to handle); for ``put`` and ``scatter_max`` a label >= N drops its write.
+versions carry their own forward-mode rules (``custom_jvp``): both are linear in the table and the rows, so
+the tangent is the same gather or scatter applied to the tangents, written with plain indexing, which JAX
+transposes for reverse mode. So ``jax.jvp`` and ``jax.grad`` work through them as through the plain
+operations. Labels are uint32 (no wrap-around of negative indices to handle); for ``put`` and
+``scatter_max`` a label >= N drops its write.
 """
 
 from __future__ import annotations
-
-from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -71,25 +71,20 @@ def _take_vmap(axis_size, in_batched, u, index):
     return rows.reshape(*flat_i.shape, flat_u.shape[-1]), True
 
 
-@partial(jax.custom_vjp, nondiff_argnums=(0,))
-def _take_d(n, u, index):
+@jax.custom_jvp
+def _take_d(u, index):
     return _take(u, index)
 
 
-def _take_fwd(n, u, index):
-    return _take(u, index), index
-
-
-def _take_bwd(n, index, ct):
-    return jnp.zeros((n, ct.shape[-1]), ct.dtype).at[index].add(ct, mode="drop"), None
-
-
-_take_d.defvjp(_take_fwd, _take_bwd)
+@_take_d.defjvp
+def _take_jvp(primals, tangents):
+    u, index = primals
+    return _take(u, index), _take_plain(tangents[0], index)
 
 
 def take(u: jax.Array, index: jax.Array) -> jax.Array:
     """u[index] for u (N, d) and distinct uint32 labels ``index`` (..., all < N): (..., d)."""
-    return _take_d(u.shape[-2], u, index)
+    return _take_d(u, index)
 
 
 def _put_plain(u, index, values, ghosts):
@@ -115,20 +110,15 @@ def _make_put(ghosts: bool):
         out = _rows_set(flat_u, flat_i.reshape(-1), values.reshape(-1, values.shape[-1]), mode)
         return out.reshape(shape), True
 
-    @jax.custom_vjp
+    @jax.custom_jvp
     def put_d(u, index, values):
         return put_v(u, index, values)
 
-    def fwd(u, index, values):
-        return put_v(u, index, values), index
+    @put_d.defjvp
+    def put_jvp(primals, tangents):
+        u, index, values = primals
+        return put_v(u, index, values), _put_plain(tangents[0], index, tangents[2], ghosts)
 
-    def bwd(index, ct):
-        n = ct.shape[-2]
-        ct_u = _put_plain(ct, index, jnp.zeros(index.shape + ct.shape[-1:], ct.dtype), ghosts)
-        rows = ct.at[jnp.minimum(index, jnp.uint32(n - 1))].get(mode="promise_in_bounds")
-        return ct_u, None, jnp.where((index < jnp.uint32(n))[..., None], rows, 0)
-
-    put_d.defvjp(fwd, bwd)
     return put_d
 
 

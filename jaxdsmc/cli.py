@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from jaxdsmc import _validate, experiments
+from jaxdsmc import _validate, experiments, restitution
 from jaxdsmc.scene import DTYPES, Scene
 
 
@@ -42,6 +42,8 @@ def _common(p: argparse.ArgumentParser, *, time: str, particles: str = "10000", 
     p.add_argument("--transient", default=None, help="time discarded before averaging (default: automatic)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--law", default="constant", help="restitution law: constant (default) or exponential")
+    p.add_argument("--g-c", default=None, help="speed scale g_c > 0 of the exponential law (--alpha is alpha_inf)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -77,7 +79,13 @@ def _scene(args) -> Scene:
     dim = _validate.integer("dim", args.dim, 2, 3)
     n = _validate.integer("particles", args.particles, 2)
     pairs = None if args.pairs is None else _validate.integer("pairs", args.pairs, 1, n // 2)
+    law = restitution.law(args.law)
+    if args.command != "cool" and not law.steady:
+        raise ValueError(
+            f"law: {args.law!r} has no steady representation (alpha depends on the impact speed); use cool"
+        )
     return Scene(
+        restitution=law,
         dim=dim,
         particles=n,
         replicas=_validate.integer("replicas", args.replicas, 1),
@@ -99,6 +107,12 @@ def _settings(args) -> dict:
         out["transient"] = _validate.real("transient", args.transient, 0.0, out["time"], hi_open=True)
     if getattr(args, "omega0", None) is not None:
         out["omega0"] = _validate.real("omega0", args.omega0, 0.0)
+    if getattr(args, "law", "constant") == "exponential":
+        if args.g_c is None:
+            raise ValueError("g_c: the exponential law needs --g-c, a number in (0, inf)")
+        out["g_c"] = _validate.real("g_c", args.g_c, 0.0, lo_open=True)
+    elif getattr(args, "g_c", None) is not None:
+        raise ValueError("g_c: only the exponential law (--law exponential) has a speed scale")
     return out
 
 
@@ -127,16 +141,32 @@ def _footer(r: dict) -> list[str]:
 
 
 def report_cool(r: dict) -> str:
-    lines = [f"jaxdsmc cool: {_header(r)}", "", "       t     T(t)                    Haff fit"]
-    times, temp, err, haff = r["times"], r["temperature"], r["temperature_err"], r["haff_temperature"]
-    for i in range(0, len(times), max(1, len(times) // 10)):
-        lines.append(f"  {times[i]:7.2f}  {_fmt(temp[i], err[i], 6):22s}  {haff[i]:.6f}")
-    lines += [
+    haff = r["haff_temperature"]
+    law = "" if haff is not None else f"  law=exponential (alpha_inf={r['alpha']:g}, g_c={r['g_c']:g})"
+    lines = [
+        f"jaxdsmc cool: {_header(r)}{law}",
         "",
-        f"zeta0 (Haff fit, t >= {r['transient']:.2f})     {_fmt(r['zeta0'], r['zeta0_err'])}   "
-        f"(first Sonine {r['zeta0_sonine']:.5f})",
+        "       t     T(t)                  " + ("  Haff fit" if haff else ""),
+    ]
+    times, temp, err = r["times"], r["temperature"], r["temperature_err"]
+    for i in range(0, len(times), max(1, len(times) // 10)):
+        lines.append(
+            (f"  {times[i]:7.2f}  {_fmt(temp[i], err[i], 6):22s}  " + (f"{haff[i]:.6f}" if haff else "")).rstrip()
+        )
+    lines.append("")
+    if haff is not None:
+        lines.append(
+            f"zeta0 (Haff fit, t >= {r['transient']:.2f})     {_fmt(r['zeta0'], r['zeta0_err'])}   "
+            f"(first Sonine {r['zeta0_sonine']:.5f})"
+        )
+    else:
+        lines.append(
+            f"no Haff law: the restitution depends on the impact speed (averages below over t >= {r['transient']:.2f})"
+        )
+    sonine = lambda key: f"   (first Sonine {r[key]:.5f})" if r[key] is not None else ""  # noqa: E731
+    lines += [
         f"zeta0 (energy loss rate)          {_fmt(r['zeta0_energy'], r['zeta0_energy_err'])}",
-        f"a2 of the scaled distribution     {_fmt(r['a2'], r['a2_err'])}   (first Sonine {r['a2_sonine']:.5f})",
+        f"a2 of the scaled distribution     {_fmt(r['a2'], r['a2_err'])}{sonine('a2_sonine')}",
         *_footer(r),
     ]
     return "\n".join(lines)

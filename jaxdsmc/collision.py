@@ -39,7 +39,8 @@ def contact_term(g: jax.Array, uniforms: jax.Array) -> tuple[jax.Array, jax.Arra
         return term, c2 * (gx * gx + gy * gy)
     gz = g[..., 2]
     g2 = gx * gx + gy * gy + gz * gz
-    g_norm = jnp.sqrt(g2)
+    positive = g2 > 0  # the derivative of |g| at g = 0 is undefined: take it as 0 there
+    g_norm = jnp.where(positive, jnp.sqrt(jnp.where(positive, g2, 1)), 0)
     z = 2 * uniforms[0] - 1
     phi = (2 * jnp.pi) * uniforms[1]
     rho = jnp.sqrt(jnp.maximum(1 - z * z, 0))
@@ -48,7 +49,16 @@ def contact_term(g: jax.Array, uniforms: jax.Array) -> tuple[jax.Array, jax.Arra
     return term, (g2 - g_norm * (nx * gx + ny * gy + nz * gz)) / 2
 
 
-def impulse(g: jax.Array, uniforms: jax.Array, alpha: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """delta = (1 + alpha)/2 (s.g) s (shape (K, d)) and the kinetic energy lost, (1 - alpha^2)/4 (s.g)^2."""
+def impulse(
+    g: jax.Array, uniforms: jax.Array, alpha: jax.Array, restitution=None, g_c=None
+) -> tuple[jax.Array, jax.Array]:
+    """delta = (1 + alpha)/2 (s.g) s (shape (K, d)) and the kinetic energy lost, (1 - alpha^2)/4 (s.g)^2.
+
+    With a ``restitution`` law (``jaxdsmc.restitution``) alpha is that law's coefficient alpha(s.g) with
+    parameters ``alpha`` and ``g_c``; by default alpha is the constant ``alpha``.
+    """
     term, sg2 = contact_term(g, uniforms)
-    return (0.5 * (1 + alpha)) * term, (0.25 * (1 - alpha * alpha)) * sg2
+    if restitution is not None:
+        alpha = restitution.coefficient(sg2, alpha, g_c)
+    a = alpha[..., None] if jnp.ndim(alpha) else alpha
+    return (0.5 * (1 + a)) * term, (0.25 * (1 - alpha * alpha)) * sg2

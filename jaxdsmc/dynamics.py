@@ -217,7 +217,7 @@ def _materialised(token, fn, *args):
     )
 
 
-def _pair_physics(scene: Scene, u, cand, uniforms, chosen, vmax2, alpha):
+def _pair_physics(scene: Scene, u, cand, uniforms, chosen, vmax2, alpha, g_c):
     """Per-candidate results of one step: the pairs' velocities before and after, the accepted mask, the
     bound of the new speeds and the rows of the per-step sums."""
     dtype = scene.jnp_dtype
@@ -228,13 +228,15 @@ def _pair_physics(scene: Scene, u, cand, uniforms, chosen, vmax2, alpha):
     gmax2 = 4 * vmax2 * (1 + 16 * eps)  # margin for the round-off in g2 and vmax2
     accepted = chosen & (uniforms[0] * uniforms[0] * gmax2 < g2)
     violated = chosen & (g2 > gmax2)
-    delta, loss = impulse(g, uniforms[1:], alpha)
+    delta, loss = impulse(g, uniforms[1:], alpha, scene.restitution, g_c)
     delta = jnp.where(accepted[:, None], delta, 0)
     new = pair + jnp.asarray([-1, 1], dtype)[:, None, None] * delta
     bound = jnp.where(accepted, jnp.maximum(squared_norm(new[0]), squared_norm(new[1])), jnp.where(violated, g2 / 4, 0))
     rows = [chosen.astype(dtype), accepted.astype(dtype), violated.astype(dtype), jnp.where(accepted, loss, 0)]
     if scene.score:
-        ratio = jnp.sqrt(g2 / gmax2)
+        # |g| / g_max; at g = 0 (a certain reject) the derivative of |g| is undefined: take it as 0 there
+        positive = g2 > 0
+        ratio = jnp.where(positive, jnp.sqrt(jnp.where(positive, g2, 1) / gmax2), 0)
         logp = jnp.where(accepted, jnp.log(ratio), jnp.log1p(-jnp.minimum(ratio, 1 - eps)))
         rows.append(jnp.where(chosen, logp, 0))
     # rows (m, K) that observables add to the per-step sum, computed here once with the physics
@@ -253,12 +255,13 @@ def collide(
     """
     dtype = scene.jnp_dtype
     alpha = jnp.asarray(params.alpha, dtype)
+    g_c = jnp.asarray(params.g_c, dtype)
     omega0 = jnp.asarray(params.omega0, F64)
     eps = jnp.finfo(dtype).eps
     cand, arrival, chosen, owner = select(scene, state, draws)
     u = state.velocities
     pair, new, accepted, bound, rows = _materialised(
-        token, partial(_pair_physics, scene), u, cand, draws.uniforms, chosen, state.vmax2, alpha
+        token, partial(_pair_physics, scene), u, cand, draws.uniforms, chosen, state.vmax2, alpha, g_c
     )
     # only the accepted pairs change; the others' labels may repeat, so their writes are dropped
     u = _pairs.put(u, jnp.where(accepted, cand, jnp.uint32(scene.particles)), new, True)

@@ -79,15 +79,18 @@ def cool(
     transient: float | None = None,
     trace_points: int = 201,
     progress: bool = True,
+    g_c: float = 1.0,
 ) -> dict:
     """Free cooling from a Maxwellian at T(0) = 1/2, fitted with Haff's law after the transient.
 
-    The default transient is the time by which each particle has had ``TRANSIENT_COLLISIONS``
+    With a velocity-dependent restitution law (``scene.restitution``, parameters ``alpha`` = alpha_inf and
+    ``g_c``) there is no Haff law: the fit, zeta0 and the Sonine values are then None. The default transient
+    is the time by which each particle has had ``TRANSIENT_COLLISIONS``
     collisions, estimated from the measured T(t) with the Maxwellian collision rate (at most half the run),
     rounded up to the next averaging block.
     """
     scene = scene.replace(streaming=False, observables=(TemperatureTrace(trace_points), StationaryAverages()))
-    run = simulate(scene, Params(alpha=alpha), time=time, seed=seed, progress=progress)
+    run = simulate(scene, Params(alpha=alpha, g_c=g_c), time=time, seed=seed, progress=progress)
     times, temps = analysis.temperature_trace(run)
     if transient is None:
         rate = maxwell_collision_rate(np.nanmean(temps[0], axis=0), scene.dim)
@@ -96,21 +99,25 @@ def cool(
     st = analysis.stationary(run, transient)
     transient = st["start"]
     t_mean, t_err = analysis.mean_sem(temps[0], axis=0)
-    fit = analysis.haff_fit(times, temps[0], transient)
     out = _common(run)
     out.update(
         {
+            "law": scene.restitution.name,
             "transient": transient,
             "times": times.tolist(),
             "temperature": t_mean.tolist(),
             "temperature_err": [_num(e) for e in t_err],
-            "haff_temperature": analysis.haff_law(times, fit["t0"], fit["zeta0"]).tolist(),
-            "haff_t0": _num(fit["t0"]),
-            "zeta0": _num(fit["zeta0"]),
-            "zeta0_err": _num(fit["zeta0_err"]),
             **_hcs_averages(st, alpha, scene.dim),
         }
     )
+    if scene.restitution.steady:
+        fit = analysis.haff_fit(times, temps[0], transient)
+        haff = analysis.haff_law(times, fit["t0"], fit["zeta0"]).tolist()
+        out |= {"haff_temperature": haff, "haff_t0": _num(fit["t0"]), "zeta0": _num(fit["zeta0"])}
+        out |= {"zeta0_err": _num(fit["zeta0_err"])}
+    else:  # no scaling state: no Haff law, no Sonine values
+        out |= {"g_c": g_c, "haff_temperature": None, "haff_t0": None, "zeta0": None, "zeta0_err": None}
+        out |= {"zeta0_sonine": None, "a2_sonine": None}
     return out
 
 

@@ -10,6 +10,7 @@ result does not depend on the chunking or the number of devices, and the same se
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import sys
@@ -60,13 +61,11 @@ class Run:
 
 
 def _walker_params(params: Params) -> tuple[Params, int]:
-    alpha, omega0 = np.broadcast_arrays(
-        np.atleast_1d(np.asarray(params.alpha, np.float64)),
-        np.atleast_1d(np.asarray(params.omega0, np.float64)),
-    )
-    if alpha.ndim != 1:
-        raise ValueError(f"alpha and omega0 must be scalars or 1-D arrays, got shape {alpha.shape}")
-    return Params(alpha=alpha.copy(), omega0=omega0.copy()), alpha.size
+    names = [f.name for f in dataclasses.fields(Params)]
+    arrays = np.broadcast_arrays(*(np.atleast_1d(np.asarray(getattr(params, k), np.float64)) for k in names))
+    if arrays[0].ndim != 1:
+        raise ValueError(f"{', '.join(names)} must be scalars or 1-D arrays, got shape {arrays[0].shape}")
+    return Params(**{k: a.copy() for k, a in zip(names, arrays, strict=True)}), arrays[0].size
 
 
 def _mesh(walkers: int) -> Mesh:

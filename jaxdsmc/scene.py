@@ -15,6 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxdsmc import _validate
+from jaxdsmc.restitution import LAWS, Constant
 
 #: Default candidate slots per step as a fraction of the particles drawn (2K/N). The steps are exact
 #: (conflicting candidates are deferred, see ``jaxdsmc.dynamics``); the fraction trades the share of
@@ -51,6 +52,10 @@ class Scene:
         Observable objects (see ``jaxdsmc.observables``); only these are computed.
     score : bool
         Accumulate the log-probability of the accept/reject decisions (for score-function gradients).
+    restitution : law
+        The restitution law (``jaxdsmc.restitution``): ``Constant()`` (default) or ``Exponential()``,
+        whose traced parameters are fields of ``Params``. A law without a steady representation refuses
+        ``streaming``.
     """
 
     dim: int = 2
@@ -62,6 +67,7 @@ class Scene:
     steps_per_fold: int | None = None
     observables: tuple = field(default=())
     score: bool = False
+    restitution: object = Constant()
 
     def __post_init__(self):
         _validate.choice("dim", self.dim, (2, 3))
@@ -79,6 +85,13 @@ class Scene:
         object.__setattr__(self, "observables", tuple(self.observables))
         object.__setattr__(self, "streaming", bool(self.streaming))
         object.__setattr__(self, "score", bool(self.score))
+        if self.restitution not in LAWS.values():
+            raise ValueError(f"restitution must be one of the laws {', '.join(LAWS)}, got {self.restitution!r}")
+        if self.streaming and not self.restitution.steady:
+            raise ValueError(
+                f"restitution: the {self.restitution.name} law has no steady representation (alpha depends on "
+                "the impact speed, so the cooling state does not scale); use it without streaming"
+            )
 
     @property
     def beta(self) -> float:
@@ -108,16 +121,20 @@ def _checkable(x) -> bool:
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class Params:
-    """Continuous parameters, traced: restitution ``alpha`` in [0, 1], streaming rate ``omega0`` >= 0.
+    """Continuous parameters, traced: restitution ``alpha`` in [0, 1], streaming rate ``omega0`` >= 0, and
+    the speed scale ``g_c`` > 0 of the exponential restitution law (``jaxdsmc.restitution``; alpha is then
+    alpha_inf; unused by the constant law).
 
-    Either may be an array; walkers of one run may have different values (a sweep).
+    Each may be an array; walkers of one run may have different values (a sweep).
     """
 
     alpha: jax.Array | float
     omega0: jax.Array | float = 0.0
+    g_c: jax.Array | float = 1.0
 
     def __post_init__(self):
-        for name, value, lo, hi in (("alpha", self.alpha, 0.0, 1.0), ("omega0", self.omega0, 0.0, None)):
+        checks = (("alpha", self.alpha, 0.0, 1.0, False), ("omega0", self.omega0, 0.0, None, False))
+        for name, value, lo, hi, lo_open in checks + (("g_c", self.g_c, 0.0, None, True),):
             if _checkable(value):
                 for v in np.ravel(np.asarray(value, dtype=object)):
-                    _validate.real(name, v, lo, hi)
+                    _validate.real(name, v, lo, hi, lo_open=lo_open)

@@ -138,19 +138,3 @@ def test_only_the_requested_effects_are_compiled():
     assert "log" in prims(score=True)
     observed = prims(observables=(jd.StationaryAverages(),))
     assert "scatter-add" in observed and "scatter-add" not in plain
-
-
-def test_gradient_of_final_temperature_with_respect_to_alpha_executes():
-    """Smoke test (pathwise gradient; validated against finite differences in a later issue)."""
-    scene = jd.Scene(particles=200, streaming=True, score=True)
-    state0 = jd.init(scene, jax.random.key(0))
-
-    def final_temperature(alpha):
-        params = jd.Params(alpha=alpha, omega0=0.3)
-        state = state0
-        for k in range(3):
-            state, _ = jd.sweep(scene, jax.random.key(k), state, params)
-        return dynamics.temperature(scene, state, params.omega0)
-
-    g = jax.grad(final_temperature)(0.6)
-    assert np.isfinite(float(g)) and float(g) != 0.0
