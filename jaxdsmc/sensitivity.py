@@ -1,0 +1,427 @@
+"""Parameter sensitivities of DSMC averages: the pathwise tangent plus the score of the accept/reject decisions.
+
+The randomness of a run is the uniform candidate pairs, the directions s (neither depends on a parameter
+theta) and the accept/reject decisions, Bernoulli with p = |g| / g_max. With the pairs and directions
+fixed and the decisions frozen, every quantity of the run is a continuous, piecewise smooth function of
+theta (positions in time included), provided the observable is continuous in time: the observables here
+interpolate linearly across each step (in the serial sequence the step's collisions are spread over its
+duration). The decisions then contribute the score, the sum over decisions of d log p / d theta, with
+p = |g|/g_max for an accept and 1 - |g|/g_max for a reject (``Scene(score=True)`` accumulates log p). So
+
+    d E[A] / d theta = E[ dA/dtheta (decisions frozen) + (A - b) * score ]                       (1)
+
+for any baseline b independent of the replica (the leave-one-out mean over the other replicas here; the
+score has mean zero, so b only lowers the variance). Forward mode (``jax.jvp``) carries the tangents of
+several parameters alongside one primal run, with O(1) memory in the horizon (a reverse-mode horizon would
+store every step). Cf. the adjoint DSMC of Yang, Silantyev and Caflisch (J. Comput. Phys. 2021), whose
+rejection step adds the same score term.
+
+- Finite horizon (free cooling from a theta-independent Maxwellian): ``Trace`` records the interpolated
+  T(t) on a grid with the score up to each grid time, and the integrals of T and a2 in time blocks.
+- Stationary averages (physics.md, "Gradients through DSMC"): d<A>/dtheta is the limit over a window tau
+  of (1) for A at the end of the window, with the tangent and the score started at zero at its beginning.
+  The truncation bias decays with the relaxation of the gas (rate omega0 for T in the steady
+  representation); the variance grows with tau. ``Windows`` runs back-to-back windows (each from a fold;
+  one time origin per window, many per run): the tangents restart at zero at each window start and A is
+  the average over the last ``slice`` of the window.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import sys
+import time as _time
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import lax
+from jax.sharding import NamedSharding
+from jax.sharding import PartitionSpec as P
+
+from jaxdsmc import _validate, dynamics, runner
+from jaxdsmc.scene import Params, Scene
+
+F64 = jnp.float64
+#: Carry keys whose tangents survive the restart of a window (the per-window records).
+RECORD = "record_"
+
+
+def _sum4(v: jax.Array) -> jax.Array:
+    u2 = dynamics.squared_norm(v)
+    return dynamics.particle_sum(u2 * u2)
+
+
+def fourth_cumulant(scene: Scene, sum4: jax.Array, energy: jax.Array) -> jax.Array:
+    """a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 = (d/(d+2)) N sum|u|^4 / (sum|u|^2)^2 - 1 (scale-free)."""
+    d = scene.dim
+    return (d / (d + 2)) * scene.particles * sum4 / energy**2 - 1
+
+
+def _integral(t0, t1, y0, y1, a, b):
+    """Integral over [a, b] of the line through (t0, y0), (t1, y1), restricted to the step [t0, t1]."""
+    lo, hi = jnp.clip(a, t0, t1), jnp.clip(b, t0, t1)
+    dt = jnp.where(t1 > t0, t1 - t0, 1.0)
+    at = lambda t: y0 + (t - t0) / dt * (y1 - y0)  # noqa: E731
+    return (hi - lo) * (at(lo) + at(hi)) / 2
+
+
+@dataclass(frozen=True)
+class _Interpolated:
+    """Shared part: T and a2 at both ends of each step, a2 from sum |u|^4 kept current in O(K) per step."""
+
+    def step_rows_count(self, scene) -> int:
+        return 1
+
+    def step_rows(self, scene, before, after):
+        b, a = dynamics.squared_norm(before), dynamics.squared_norm(after)
+        return [a[0] * a[0] + a[1] * a[1] - b[0] * b[0] - b[1] * b[1]]
+
+    def _ends(self, scene, carry, before, after, params, pairs):
+        omega0 = jnp.asarray(params.omega0, F64)
+        sum4 = carry["sum4"] + pairs.sums[scene.observables.index(self)][0]
+        y0 = jnp.stack(
+            [dynamics.temperature(scene, before, omega0), fourth_cumulant(scene, carry["sum4"], before.energy)]
+        )
+        y1 = jnp.stack([dynamics.temperature(scene, after, omega0), fourth_cumulant(scene, sum4, after.energy)])
+        return y0, y1, sum4
+
+    def on_fold(self, scene, carry, state, params):
+        return {**carry, "sum4": _sum4(state.velocities), RECORD + "log_prob": state.log_prob}
+
+
+@dataclass(frozen=True)
+class Trace(_Interpolated):
+    """Finite horizon: T(t) on the grid t_g = g end / (points - 1), linearly interpolated across the steps,
+    with the log-probability of the decisions up to each t_g; the integrals of T and a2 over ``blocks``
+    equal blocks of [start, end]; the log-probability at the last fold."""
+
+    points: int = 201
+    blocks: int = 100
+    per_step: int = 4
+
+    def init(self, scene, state, settings):
+        nan = jnp.full((self.points,), jnp.nan, F64)
+        return {
+            "sum4": _sum4(state.velocities),
+            "spacing": settings["end"] / (self.points - 1),
+            "next": jnp.zeros((), jnp.int32),
+            "start": settings["start"],
+            "end": settings["end"],
+            RECORD + "temperature": nan,
+            RECORD + "trace_log_prob": nan,
+            RECORD + "blocks": jnp.zeros((2, self.blocks), F64),
+            RECORD + "log_prob": state.log_prob,
+        }
+
+    def on_step(self, scene, carry, before, after, info, params, pairs):
+        y0, y1, sum4 = self._ends(scene, carry, before, after, params, pairs)
+        t0, t1 = before.time, after.time
+        idx = carry["next"] + jnp.arange(self.per_step, dtype=jnp.int32)
+        tg = idx * carry["spacing"]
+        hit = (tg < t1) & (idx < self.points)
+        value = y0[0] + (jnp.clip(tg, t0, t1) - t0) / jnp.where(t1 > t0, t1 - t0, 1.0) * (y1[0] - y0[0])
+
+        def rec(key, x):
+            old = carry[key].at[idx].get(mode="fill", fill_value=jnp.nan)
+            return carry[key].at[idx].set(jnp.where(hit, x, old), mode="drop")
+
+        length = (carry["end"] - carry["start"]) / self.blocks
+        first = jnp.floor((t0 - carry["start"]) / length).astype(jnp.int32)
+        blocks = carry[RECORD + "blocks"]
+        for b in (first, first + 1):  # a step is shorter than a block
+            a = carry["start"] + b * length
+            part = _integral(t0, t1, y0, y1, a, a + length)
+            blocks = blocks.at[:, b].add(jnp.where((b >= 0) & (b < self.blocks), part, 0.0), mode="drop")
+        return {
+            **carry,
+            "sum4": sum4,
+            "next": carry["next"] + jnp.sum(hit, dtype=jnp.int32),
+            RECORD + "temperature": rec(RECORD + "temperature", value),
+            RECORD + "trace_log_prob": rec(RECORD + "trace_log_prob", jnp.broadcast_to(after.log_prob, idx.shape)),
+            RECORD + "blocks": blocks,
+        }
+
+
+@dataclass(frozen=True)
+class Windows(_Interpolated):
+    """Stationary averages: back-to-back windows of real duration ``window`` / omega0, each starting at a
+    fold from ``settings["start"]`` on; per window the averages of T and a2 over its last ``slice`` / omega0
+    and the log-probability at the first fold after its end. ``capacity`` windows are kept.
+
+    1/omega0 is the relaxation time of T in the steady representation (physics.md), which sets the
+    truncation bias of a window: see ``benchmarks/sensitivity_window.py`` for the measurement behind the
+    defaults.
+    """
+
+    window: float = 6.0
+    slice: float = 1.0
+    capacity: int = 64
+
+    def init(self, scene, state, settings):
+        return {
+            "sum4": _sum4(state.velocities),
+            "first": settings["start"],
+            "t0": jnp.zeros((), F64),
+            "running": jnp.zeros((), bool),
+            "restart": jnp.zeros((), bool),
+            "acc": jnp.zeros((2,), F64),
+            "count": jnp.zeros((), jnp.int32),
+            RECORD + "values": jnp.zeros((2, self.capacity), F64),
+            RECORD + "window_log_prob": jnp.zeros((self.capacity,), F64),
+            RECORD + "log_prob": state.log_prob,
+        }
+
+    def _lengths(self, params):
+        omega0 = jnp.asarray(params.omega0, F64)
+        return self.window / omega0, self.slice / omega0
+
+    def on_step(self, scene, carry, before, after, info, params, pairs):
+        y0, y1, sum4 = self._ends(scene, carry, before, after, params, pairs)
+        window, slice_ = self._lengths(params)
+        end = carry["t0"] + window
+        part = _integral(before.time, after.time, y0, y1, end - slice_, end)
+        return {**carry, "sum4": sum4, "acc": carry["acc"] + jnp.where(carry["running"], part, 0.0)}
+
+    def on_fold(self, scene, carry, state, params):
+        carry = super().on_fold(scene, carry, state, params)
+        window, slice_ = self._lengths(params)
+        ended = carry["running"] & (state.time >= carry["t0"] + window)
+        i = jnp.where(ended, carry["count"], self.capacity)  # out of range: dropped
+        values = carry[RECORD + "values"].at[:, i].set(carry["acc"] / slice_, mode="drop")
+        scores = carry[RECORD + "window_log_prob"].at[i].set(state.log_prob, mode="drop")
+        restart = ended | (~carry["running"] & (state.time >= carry["first"]))
+        return {
+            **carry,
+            "t0": jnp.where(restart, state.time, carry["t0"]),
+            "running": carry["running"] | restart,
+            "restart": restart,
+            "acc": jnp.where(restart, 0.0, carry["acc"]),
+            "count": carry["count"] + ended,
+            RECORD + "values": values,
+            RECORD + "window_log_prob": scores,
+        }
+
+
+@dataclass
+class SensitivityRun:
+    """A finished run with the tangents of its sensitivity observable, one per parameter of ``wrt``:
+    ``tangents[key]`` has the shape (points, R, len(wrt), ...) of the record ``key``."""
+
+    run: runner.Run
+    wrt: tuple[str, ...]
+    records: dict
+    tangents: dict
+
+
+def _partition(state):
+    """Flat leaves of ``state``, the indices of its float leaves and which of them are records."""
+    with_path, treedef = jax.tree_util.tree_flatten_with_path(state)
+    leaves = [leaf for _, leaf in with_path]
+    floats = [i for i, leaf in enumerate(leaves) if jnp.issubdtype(leaf.dtype, jnp.inexact)]
+    records = [any(str(getattr(k, "key", "")).startswith(RECORD) for k in with_path[i][0]) for i in floats]
+    return leaves, treedef, floats, records
+
+
+@functools.lru_cache(maxsize=16)
+def _chunk_fn(scene: Scene, mesh, wrt: tuple[str, ...]):
+    """Compiled: ``n`` sweeps of every walker with the tangents of ``wrt`` (forward mode, one primal run
+    shared by the directions). At a window restart the tangents restart at zero, except the records'."""
+    index = next(i for i, o in enumerate(scene.observables) if isinstance(o, _Interpolated))
+    names = [f.name for f in dataclasses.fields(Params)]
+
+    def one(state, tangents, params, key_data, sweep0, n):
+        key = jax.random.wrap_key_data(key_data)
+        basis = np.eye(len(wrt))
+        dparams = Params(**{k: jnp.asarray(basis[wrt.index(k)] if k in wrt else np.zeros(len(wrt))) for k in names})
+
+        def body(i, carry):
+            st, tan = carry
+            leaves, treedef, floats, records = _partition(st)
+            k = jax.random.fold_in(key, sweep0 + i)
+
+            def f(fl, p):
+                full = list(leaves)
+                for j, x in zip(floats, fl, strict=True):
+                    full[j] = x
+                out = jax.tree_util.tree_leaves(dynamics.sweep(scene, k, treedef.unflatten(full), p)[0])
+                return [out[j] for j in floats], out
+
+            fl = [leaves[j] for j in floats]
+            jvp = lambda t, dp: jax.jvp(f, (fl, params), (t, dp), has_aux=True)  # noqa: E731
+            _, tan_out, out = jax.vmap(jvp, out_axes=(None, 0, None))(tan, dparams)
+            new = treedef.unflatten(out)
+            restart = new.observables[index].get("restart", jnp.zeros((), bool))
+            tan_out = [t if r else jnp.where(restart, 0.0, t) for t, r in zip(tan_out, records, strict=True)]
+            return new, tan_out
+
+        return lax.fori_loop(jnp.uint32(0), n, body, (state, tangents))
+
+    batched = jax.vmap(one, in_axes=(0, 0, 0, 0, None, None))
+    spec = P(runner.AXIS)
+    sharded = jax.shard_map(
+        batched, mesh=mesh, in_specs=(spec, spec, spec, spec, P(), P()), out_specs=(spec, spec), check_vma=False
+    )
+    return jax.jit(sharded, donate_argnums=(0, 1))
+
+
+def simulate(
+    scene: Scene,
+    params: Params,
+    *,
+    wrt: tuple[str, ...],
+    time: float,
+    seed: int = 0,
+    window: tuple | None = None,
+    observable=None,
+    progress: bool = True,
+) -> SensitivityRun:
+    """Run every walker as ``runner.simulate`` does (same seed, same primal run) and carry the tangents
+    with respect to the ``Params`` fields ``wrt``.
+
+    ``observable``: a ``Trace`` (default) or ``Windows``; ``window``: its (start, end) in real time, as in
+    ``runner.simulate``. The scene's own observables are replaced by it, and the decisions are scored.
+    """
+    names = [f.name for f in dataclasses.fields(Params)]
+    wrt = tuple(wrt)
+    for name in wrt:
+        _validate.choice("wrt", name, tuple(names))
+    t_end = _validate.real("time", time, 0.0, lo_open=True)
+    seed = _validate.integer("seed", seed, 0, 2**63 - 1)
+    observable = Trace() if observable is None else observable
+    pparams, points = runner._walker_params(params)
+    window = (0.0, t_end) if window is None else window
+    window = tuple(np.broadcast_to(np.asarray(w, np.float64), (points,)).copy() for w in window)
+    if isinstance(observable, Windows):  # room for every window the run can complete
+        if np.any(pparams.omega0 <= 0):
+            raise ValueError("omega0 must be > 0 for stationary windows (they last window / omega0)")
+        most = np.max((t_end - window[0]) * pparams.omega0 / observable.window)
+        observable = dataclasses.replace(observable, capacity=int(most) + 1)
+    scene = scene.replace(score=True, observables=(observable,))
+    walkers = points * scene.replicas
+    rep = lambda x: np.repeat(x, scene.replicas)  # noqa: E731
+    wparams = jax.tree.map(rep, pparams)
+    mesh = runner._mesh(walkers)
+    sharding = NamedSharding(mesh, P(runner.AXIS))
+    key_data = jax.random.key_data(jax.random.split(jax.random.key(seed), walkers))
+    start = _time.perf_counter()
+    settings = {"start": rep(window[0]), "end": rep(window[1]), "speed": rep(np.ones(points))}
+    states = runner._init_fn(scene, None)(key_data, 0.5, settings)
+    leaves, _, floats, _ = _partition(states)
+    tangents = [jnp.zeros((walkers, len(wrt), *leaves[j].shape[1:]), leaves[j].dtype) for j in floats]
+    states, tangents, wp, kd = jax.device_put((states, tangents, wparams, key_data), sharding)
+    chunk = _chunk_fn(scene, mesh, wrt)
+    states, tangents = chunk(states, tangents, wp, kd, jnp.uint32(0), jnp.uint32(1))
+    reached, done = float(jnp.min(states.time)), 1
+    compile_time = _time.perf_counter() - start
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=t_end, delay=3.0, disable=not progress, file=sys.stderr, leave=False)
+    interrupted = False
+    try:
+        while reached < t_end:
+            # to the end at the pace so far, in chunks of about 2 s (progress and interrupt stay responsive)
+            wall = (_time.perf_counter() - start - compile_time) / max(done - 1, 1)
+            n = math.ceil((t_end - reached) / (reached / done) * 1.02)
+            n = max(1, min(n, math.ceil(2.0 / max(wall, 1e-6)) if done > 1 else 4))
+            states, tangents = chunk(states, tangents, wp, kd, jnp.uint32(done), jnp.uint32(n))
+            done += n
+            new = min(float(jnp.min(states.time)), t_end)
+            bar.update(new - reached)
+            reached = new
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+    states, tangents = jax.device_get((states, tangents))
+    run = runner.Run(
+        scene=scene,
+        params=pparams,
+        seed=seed,
+        time=min(float(np.min(states.time)), t_end),
+        window=window,
+        states=states,
+        sweeps=done,
+        wall_time=_time.perf_counter() - start,
+        compile_time=compile_time,
+        interrupted=interrupted,
+    )
+    with_path = jax.tree_util.tree_flatten_with_path(states)[0]
+    records, tans = {}, {}
+    for j, t in zip(floats, tangents, strict=True):
+        path = with_path[j][0]
+        key = str(getattr(path[-1], "key", ""))
+        if path[0].name == "observables" and key.startswith(RECORD):
+            records[key[len(RECORD) :]] = run.per_point(with_path[j][1])
+            tans[key[len(RECORD) :]] = run.per_point(t)
+    return SensitivityRun(run=run, wrt=wrt, records=records, tangents=tans)
+
+
+def _leave_one_out(x: np.ndarray) -> np.ndarray:
+    """Mean over the other replicas (axis 0): a baseline independent of each replica's own score."""
+    return (np.sum(x, axis=0, keepdims=True) - x) / (x.shape[0] - 1)
+
+
+def score_terms(value: np.ndarray, tangent: np.ndarray, score: np.ndarray) -> np.ndarray:
+    """Per-replica terms of Eq. (1): ``tangent + (value - b) * score`` with the leave-one-out baseline b.
+
+    ``value``: (R, ...); ``tangent``, ``score``: (R, len(wrt), ...). Needs R >= 2.
+    """
+    if value.shape[0] < 2:
+        raise ValueError("replicas must be at least 2 for a sensitivity (the baseline and the error bars)")
+    return tangent + (value - _leave_one_out(value))[:, None] * score
+
+
+def trace_derivative(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """dE[T(t_g)]/dtheta on the grid of a ``Trace``: times (G,), value and standard error (len(wrt), G)."""
+    obs = srun.run.scene.observables[0]
+    rec, tan = srun.records, srun.tangents
+    terms = score_terms(rec["temperature"][point], tan["temperature"][point], tan["trace_log_prob"][point])
+    from jaxdsmc.analysis import mean_sem
+
+    value, err = mean_sem(terms)
+    times = np.arange(obs.points) * float(srun.run.window[1][point]) / (obs.points - 1)
+    return times, value, err
+
+
+def jackknife(fn, *per_replica: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """fn of the replica means (axis 0 of each argument) and its jackknife standard error."""
+    full = np.asarray(fn(*(x.mean(axis=0) for x in per_replica)))
+    r = per_replica[0].shape[0]
+    loo = np.stack([np.asarray(fn(*((x.sum(axis=0) - x[i]) / (r - 1) for x in per_replica))) for i in range(r)])
+    return full, np.sqrt((r - 1) / r * np.sum((loo - loo.mean(axis=0)) ** 2, axis=0))
+
+
+def window_terms(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per replica, from the windows of a ``Windows`` run: the window averages of (T, a2) (R, 2), the mean
+    over the windows of the terms of Eq. (1) (R, len(wrt), 2), and the windows completed (R,)."""
+    count = srun.run.per_point(srun.run.states.observables[0]["count"])[point]
+    if np.any(count < 1):
+        raise ValueError("a replica completed no window: run longer than the transient plus one window")
+    value, tangent = srun.records["values"][point], srun.tangents["values"][point]  # (R, 2, W), (R, P, 2, W)
+    score = srun.tangents["window_log_prob"][point]  # (R, P, W)
+    valid = np.arange(value.shape[-1])[None, :] < count[:, None]  # (R, W)
+    sums = np.sum(np.where(valid[:, None], value, 0.0), axis=-1)  # (R, 2)
+    others = (sums.sum(axis=0) - sums) / (count.sum() - count)[:, None]  # leave-one-replica-out baseline
+    terms = tangent + (value - others[..., None])[:, None] * score[:, :, None, :]
+    terms = np.where(valid[:, None, None], terms, 0.0).sum(axis=-1) / count[:, None, None]
+    return sums / count[:, None], terms, count
+
+
+def stationary_derivatives(srun: SensitivityRun, point: int = 0) -> dict:
+    """d<A>/dtheta of the stationary T_st, zeta0 = 2 omega0 / v0_st (Eq. 10 of the seed paper) and a2,
+    each a dict {parameter: (value, error)}; errors by the jackknife over replicas."""
+    values, terms, _ = window_terms(srun, point)
+    omega0 = float(srun.run.params.omega0[point])
+    out = {"temperature": {}, "zeta0": {}, "a2": {}}
+    for j, name in enumerate(srun.wrt):
+        out["temperature"][name] = jackknife(lambda d: d, terms[:, j, 0])
+        out["a2"][name] = jackknife(lambda d: d, terms[:, j, 1])
+        # zeta0 = 2 omega0 / sqrt(2 T): d ln zeta0 = d omega0 / omega0 - dT / (2 T)
+        own = 1.0 / omega0 if name == "omega0" else 0.0
+        zeta = lambda t, d, own=own: 2 * omega0 / np.sqrt(2 * t) * (own - d / (2 * t))  # noqa: E731
+        out["zeta0"][name] = jackknife(zeta, values[:, 0], terms[:, j, 0])
+    return out
