@@ -46,13 +46,23 @@ def _common(p: argparse.ArgumentParser, *, time: str, particles: str = "10000", 
     p.add_argument("--g-c", default=None, help="speed scale g_c > 0 of the exponential law (--alpha is alpha_inf)")
 
 
+def _sensitivity_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="also measure the derivatives with respect to the parameters (a second, forward-mode run)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="jaxdsmc", description="DSMC of granular gases (inelastic hard disks and spheres).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("cool", help="free cooling from a Maxwellian at T(0) = 1/2 (Haff's law)")
     _common(p, time="50")
+    _sensitivity_flag(p)
     p = sub.add_parser("steady", help="steady state of the accelerating-streaming representation (Eq. 14)")
     _common(p, time="200")
+    _sensitivity_flag(p)
     p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2")
     p = sub.add_parser("viscosity", help="Green-Kubo shear viscosity eta* (Eqs. 24-29)")
     _common(p, **VISCOSITY)
@@ -189,6 +199,38 @@ def report_steady(r: dict) -> str:
     return "\n".join(lines)
 
 
+def _sensitivity(command: str, scene, result: dict, settings: dict, progress: bool) -> dict:
+    """The "sensitivity" entry of ``cool``/``steady`` (``jaxdsmc.sensitivity``), same scene, time and seed."""
+    from jaxdsmc import sensitivity
+
+    common = {
+        "time": settings["time"],
+        "seed": settings["seed"],
+        "transient": result["transient"],
+        "progress": progress,
+    }
+    if command == "steady":
+        return sensitivity.steady(scene, settings["alpha"], result["omega0"], **common)
+    return sensitivity.cool(scene, settings["alpha"], g_c=settings.get("g_c", 1.0), **common)
+
+
+def report_sensitivity(s: dict) -> str:
+    """The derivatives as lines "d<observable>/d<parameter>  value +- err"."""
+    how = f"; {s['windows']} windows of {s['window_omega0']:g}/omega0" if "windows" in s else ""
+    lines = ["", f"sensitivity ({s['estimator']}{how}):"]
+    for obs, per in s.items():
+        if not isinstance(per, dict) or obs == "temperature_trace":
+            continue
+        for name, e in per.items():
+            lines.append(f"  d{obs}/d{name}".ljust(24) + _fmt(e["value"], e["err"]))
+    for name, e in s.get("temperature_trace", {}).items():
+        t, v, err = e["times"], e["value"], e["err"]
+        picks = sorted({len(t) // 10, len(t) // 2, len(t) - 1})
+        lines.append(f"  dT(t)/d{name}: " + "   ".join(f"t={t[i]:g}: {_fmt(v[i], err[i])}" for i in picks))
+    lines.append(f"  wall time {s['wall_time_s']:.1f} s")
+    return "\n".join(lines)
+
+
 def _viscosity_lines(r: dict) -> list[str]:
     return [
         f"T_st {_fmt(r['temperature'], r['temperature_err'])}   v0_st {_fmt(r['v0'], r['v0_err'])}   "
@@ -316,7 +358,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     run, report = COMMANDS[args.command]
     result = run(scene, progress=not args.quiet, **settings)
+    if getattr(args, "sensitivity", False):
+        result["sensitivity"] = _sensitivity(args.command, scene, result, settings, not args.quiet)
     print(report(result))
+    if "sensitivity" in result:
+        print(report_sensitivity(result["sensitivity"]))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(result, fh, indent=1)

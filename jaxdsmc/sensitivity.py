@@ -149,8 +149,9 @@ class Trace(_Interpolated):
 @dataclass(frozen=True)
 class Windows(_Interpolated):
     """Stationary averages: back-to-back windows of real duration ``window`` / omega0, each starting at a
-    fold from ``settings["start"]`` on; per window the averages of T and a2 over its last ``slice`` / omega0
-    and the log-probability at the first fold after its end. ``capacity`` windows are kept.
+    fold from ``settings["start"]`` on and ending before ``settings["end"]``; per window the averages of T
+    and a2 over its last ``slice`` / omega0 and the log-probability at the first fold after its end. At most
+    ``capacity`` windows.
 
     1/omega0 is the relaxation time of T in the steady representation (physics.md), which sets the
     truncation bias of a window: see ``benchmarks/sensitivity_window.py`` for the measurement behind the
@@ -165,6 +166,7 @@ class Windows(_Interpolated):
         return {
             "sum4": _sum4(state.velocities),
             "first": settings["start"],
+            "last": settings["end"],
             "t0": jnp.zeros((), F64),
             "running": jnp.zeros((), bool),
             "restart": jnp.zeros((), bool),
@@ -176,7 +178,8 @@ class Windows(_Interpolated):
         }
 
     def _lengths(self, params):
-        omega0 = jnp.asarray(params.omega0, F64)
+        # the window is a fixed length of time: the derivative is not taken through it
+        omega0 = lax.stop_gradient(jnp.asarray(params.omega0, F64))
         return self.window / omega0, self.slice / omega0
 
     def on_step(self, scene, carry, before, after, info, params, pairs):
@@ -193,14 +196,18 @@ class Windows(_Interpolated):
         i = jnp.where(ended, carry["count"], self.capacity)  # out of range: dropped
         values = carry[RECORD + "values"].at[:, i].set(carry["acc"] / slice_, mode="drop")
         scores = carry[RECORD + "window_log_prob"].at[i].set(state.log_prob, mode="drop")
-        restart = ended | (~carry["running"] & (state.time >= carry["first"]))
+        count = carry["count"] + ended
+        running = carry["running"] & ~ended
+        # a new window where one fits before the end of the averaging window and in the records
+        room = (state.time >= carry["first"]) & (state.time + window <= carry["last"]) & (count < self.capacity)
+        restart = ~running & room
         return {
             **carry,
             "t0": jnp.where(restart, state.time, carry["t0"]),
-            "running": carry["running"] | restart,
+            "running": running | restart,
             "restart": restart,
             "acc": jnp.where(restart, 0.0, carry["acc"]),
-            "count": carry["count"] + ended,
+            "count": count,
             RECORD + "values": values,
             RECORD + "window_log_prob": scores,
         }
@@ -298,7 +305,7 @@ def simulate(
     if isinstance(observable, Windows):  # room for every window the run can complete
         if np.any(pparams.omega0 <= 0):
             raise ValueError("omega0 must be > 0 for stationary windows (they last window / omega0)")
-        most = np.max((t_end - window[0]) * pparams.omega0 / observable.window)
+        most = np.max((np.minimum(window[1], t_end) - window[0]) * pparams.omega0 / observable.window)
         observable = dataclasses.replace(observable, capacity=int(most) + 1)
     scene = scene.replace(score=True, observables=(observable,))
     walkers = points * scene.replicas
@@ -322,14 +329,15 @@ def simulate(
     bar = tqdm(total=t_end, delay=3.0, disable=not progress, file=sys.stderr, leave=False)
     interrupted = False
     try:
+        pace, wall, n = reached, compile_time, 1  # of the last chunk: time and wall seconds per sweep
         while reached < t_end:
-            # to the end at the pace so far, in chunks of about 2 s (progress and interrupt stay responsive)
-            wall = (_time.perf_counter() - start - compile_time) / max(done - 1, 1)
-            n = math.ceil((t_end - reached) / (reached / done) * 1.02)
-            n = max(1, min(n, math.ceil(2.0 / max(wall, 1e-6)) if done > 1 else 4))
+            # to the end at the last chunk's pace, in chunks of about 2 s (progress and interrupt stay responsive)
+            n = max(1, min(math.ceil((t_end - reached) / max(pace, 1e-12) * 1.02), math.ceil(2.0 * n / wall)))
+            tick = _time.perf_counter()
             states, tangents = chunk(states, tangents, wp, kd, jnp.uint32(done), jnp.uint32(n))
             done += n
             new = min(float(jnp.min(states.time)), t_end)
+            pace, wall = (new - reached) / n, max(_time.perf_counter() - tick, 1e-6)
             bar.update(new - reached)
             reached = new
     except KeyboardInterrupt:
@@ -424,4 +432,105 @@ def stationary_derivatives(srun: SensitivityRun, point: int = 0) -> dict:
         own = 1.0 / omega0 if name == "omega0" else 0.0
         zeta = lambda t, d, own=own: 2 * omega0 / np.sqrt(2 * t) * (own - d / (2 * t))  # noqa: E731
         out["zeta0"][name] = jackknife(zeta, values[:, 0], terms[:, j, 0])
+    return out
+
+
+def _entry(value_err) -> dict:
+    value, err = (float(np.asarray(x)) for x in value_err)
+    return {"value": None if math.isnan(value) else value, "err": None if math.isnan(err) else err}
+
+
+def steady(
+    scene: Scene,
+    alpha: float,
+    omega0: float,
+    *,
+    time: float,
+    transient: float,
+    seed: int = 0,
+    window: float = Windows.window,
+    progress: bool = True,
+) -> dict:
+    """The sensitivities of the steady T_st, zeta0 (Eq. 10) and a2 with respect to alpha and omega0, as
+    {"<observable>": {"<parameter>": {"value", "err"}}}, with the windows used; JSON-ready."""
+    obs = Windows(window=window)
+    srun = simulate(
+        scene.replace(streaming=True),
+        Params(alpha=alpha, omega0=omega0),
+        wrt=("alpha", "omega0"),
+        time=time,
+        seed=seed,
+        window=(transient, time),
+        observable=obs,
+        progress=progress,
+    )
+    d = stationary_derivatives(srun)
+    count = srun.run.per_point(srun.run.states.observables[0]["count"])[0]
+    return {
+        **{k: {p: _entry(v[p]) for p in v} for k, v in d.items()},
+        "estimator": "pathwise tangent + score of the decisions, forward mode, windows restarted at zero",
+        "window_omega0": obs.window,
+        "slice_omega0": obs.slice,
+        "windows": int(count.sum()),
+        "wall_time_s": srun.run.wall_time,
+    }
+
+
+def _haff_slope_weights(times: np.ndarray) -> np.ndarray:
+    """w with slope = w . y of the least-squares line through (times, y)."""
+    x = times - times.mean()
+    return x / np.sum(x * x)
+
+
+def cool(
+    scene: Scene,
+    alpha: float,
+    *,
+    time: float,
+    transient: float,
+    seed: int = 0,
+    g_c: float = 1.0,
+    trace_points: int = 201,
+    progress: bool = True,
+) -> dict:
+    """The sensitivities of free cooling from a Maxwellian (finite horizon): the temperature trace, the
+    Haff-fit zeta0 (constant law: zeta0 = sqrt(2) x slope of T^(-1/2) over t >= ``transient``, the fit of
+    ``jaxdsmc.analysis.haff_fit`` applied to the mean trace) and the time-averaged a2 over
+    [transient, time], with respect to the law's parameters; JSON-ready."""
+    wrt = scene.restitution.parameters
+    obs = Trace(points=trace_points)
+    srun = simulate(
+        scene.replace(streaming=False),
+        Params(alpha=alpha, g_c=g_c),
+        wrt=wrt,
+        time=time,
+        seed=seed,
+        observable=obs,
+        progress=progress,
+    )
+    rec, tan = srun.records, srun.tangents
+    times, value, err = trace_derivative(srun)
+    out = {"temperature_trace": {}, "a2": {}}
+    temps = rec["temperature"][0]
+    terms = score_terms(temps, tan["temperature"][0], tan["trace_log_prob"][0])  # (R, P, G)
+    length = time / obs.blocks
+    first = int(np.searchsorted(np.arange(obs.blocks) * length, transient - 1e-12 * time))
+    a2 = rec["blocks"][0][:, 1, first:].sum(-1) / ((obs.blocks - first) * length)
+    da2 = tan["blocks"][0][:, :, 1, first:].sum(-1) / ((obs.blocks - first) * length)
+    a2_terms = score_terms(a2, da2, tan["log_prob"][0])
+    sel = times >= transient
+    weights = _haff_slope_weights(times[sel])
+    if scene.restitution.steady:
+        out["zeta0"] = {}
+    for j, name in enumerate(wrt):
+        out["temperature_trace"][name] = {
+            "times": times.tolist(),
+            "value": value[j].tolist(),
+            "err": [None if math.isnan(e) else float(e) for e in err[j]],
+        }
+        out["a2"][name] = _entry(jackknife(lambda d: d, a2_terms[:, j]))
+        if scene.restitution.steady:
+            fit = lambda t, d: math.sqrt(2) * np.sum(weights * -0.5 * t[sel] ** -1.5 * d[sel])  # noqa: E731
+            out["zeta0"][name] = _entry(jackknife(fit, temps, terms[:, j]))
+    out |= {"estimator": "pathwise tangent + score of the decisions, forward mode", "wall_time_s": srun.run.wall_time}
     return out

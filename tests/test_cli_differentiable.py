@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from jaxdsmc import cli
@@ -36,3 +37,36 @@ def test_bad_law_input(tmp_path, capsys, args, name):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and name in err and "Traceback" not in err
     assert not path.exists()
+
+
+def test_steady_sensitivity_json(tmp_path, capsys):
+    """steady --sensitivity: the derivatives of T_st, zeta0, a2 w.r.t. alpha and omega0 in the JSON and the
+    report; the exact identity omega0 dT_st/domega0 = 2 T_st holds within 4 standard errors."""
+    path = tmp_path / "s.json"
+    args = ["steady", "--alpha", "0.6", "--particles", "64", "--replicas", "8", "--time", "150", "--sensitivity"]
+    assert cli.main([*args, "--quiet", "--json", str(path)]) == 0
+    assert "dtemperature/domega0" in capsys.readouterr().out
+    data = json.loads(path.read_text())
+    s = data["sensitivity"]
+    assert {k: set(s[k]) for k in ("temperature", "zeta0", "a2")} == {
+        k: {"alpha", "omega0"} for k in ("temperature", "zeta0", "a2")
+    }
+    d = s["temperature"]["omega0"]
+    ratio, err = data["omega0"] * d["value"] / data["temperature"], data["omega0"] * d["err"] / data["temperature"]
+    assert abs(ratio - 2) < 4 * err and err < 0.1, (ratio, err)
+
+
+def test_cool_sensitivity_json(tmp_path, capsys):
+    """cool --sensitivity: dT(t)/dalpha on the trace grid (0 at t = 0, where T(0) is fixed; positive after,
+    a more elastic gas cools less), and dzeta0/dalpha, da2/dalpha."""
+    path = tmp_path / "c.json"
+    args = ["cool", "--alpha", "0.6", "--particles", "100", "--replicas", "32", "--time", "1", "--sensitivity"]
+    assert cli.main([*args, "--quiet", "--json", str(path)]) == 0
+    assert "dT(t)/dalpha" in capsys.readouterr().out
+    data = json.loads(path.read_text())
+    s = data["sensitivity"]
+    assert set(s["zeta0"]) == set(s["a2"]) == {"alpha"}
+    trace = s["temperature_trace"]["alpha"]
+    assert np.allclose(trace["times"], data["times"], rtol=1e-12) and trace["value"][0] == 0.0
+    i = len(trace["times"]) // 2
+    assert trace["value"][i] > 4 * trace["err"][i]

@@ -44,7 +44,7 @@ def _identity(alpha, windows, replicas, seed):
         jd.Scene(particles=100, replicas=replicas, streaming=True),
         jd.Params(alpha=alpha, omega0=omega0),
         wrt=("omega0",),
-        time=float(np.max(start + windows * 8 / omega0)),
+        time=float(np.max(start + windows * 8 / omega0)) + 1,
         window=(start, np.inf),
         observable=sensitivity.Windows(window=8.0, slice=1.0),
         progress=False,
