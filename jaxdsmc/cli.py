@@ -15,7 +15,7 @@ import sys
 
 import numpy as np
 
-from jaxdsmc import _io, _validate, experiments
+from jaxdsmc import _io, _validate, experiments, restitution
 from jaxdsmc.scene import DTYPES, Scene
 
 #: Exit codes: bad input (argparse's convention), an internal failure, an interrupt outside the run loop.
@@ -48,6 +48,8 @@ def _common(p: argparse.ArgumentParser, *, time: str, particles: str = "10000", 
     p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     checkpoint_flags(p)
+    p.add_argument("--law", default="constant", help="restitution law: constant (default) or exponential")
+    p.add_argument("--g-c", default=None, help="speed scale g_c > 0 of the exponential law (--alpha is alpha_inf)")
 
 
 def checkpoint_flags(p: argparse.ArgumentParser) -> None:
@@ -59,13 +61,23 @@ def checkpoint_flags(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _sensitivity_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="also measure the derivatives with respect to the parameters (a second, forward-mode run)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="jaxdsmc", description="DSMC of granular gases (inelastic hard disks and spheres).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("cool", help="free cooling from a Maxwellian at T(0) = 1/2 (Haff's law)")
     _common(p, time="50")
+    _sensitivity_flag(p)
     p = sub.add_parser("steady", help="steady state of the accelerating-streaming representation (Eq. 14)")
     _common(p, time="200")
+    _sensitivity_flag(p)
     p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2")
     p = sub.add_parser("viscosity", help="Green-Kubo shear viscosity eta* (Eqs. 24-29)")
     _common(p, **VISCOSITY)
@@ -93,7 +105,14 @@ def _scene(args) -> Scene:
     dim = _validate.integer("dim", args.dim, 2, 3)
     n = _validate.integer("particles", args.particles, 2)
     pairs = None if args.pairs is None else _validate.integer("pairs", args.pairs, 1, n // 2)
+    name = getattr(args, "law", "constant")
+    law = restitution.law(name)
+    if args.command != "cool" and not law.steady:
+        raise ValueError(
+            f"law: {name!r} has no steady representation (alpha depends on the impact speed); use cool"
+        )
     return Scene(
+        restitution=law,
         dim=dim,
         particles=n,
         replicas=_validate.integer("replicas", args.replicas, 1),
@@ -118,6 +137,12 @@ def _settings(args) -> dict:
     every = _validate.real("checkpoint_every", args.checkpoint_every, 0.0, lo_open=True)
     if args.checkpoint is not None:
         out |= {"checkpoint": args.checkpoint, "checkpoint_every": every}
+    if getattr(args, "law", "constant") == "exponential":
+        if args.g_c is None:
+            raise ValueError("g_c: the exponential law needs --g-c, a number in (0, inf)")
+        out["g_c"] = _validate.real("g_c", args.g_c, 0.0, lo_open=True)
+    elif getattr(args, "g_c", None) is not None:
+        raise ValueError("g_c: only the exponential law (--law exponential) has a speed scale")
     return out
 
 
@@ -150,18 +175,32 @@ def _footer(r: dict) -> list[str]:
 
 
 def report_cool(r: dict) -> str:
-    lines = [f"jaxdsmc cool: {_header(r)}", "", "       t     T(t)                    Haff fit"]
-    times, temp, err, haff = r["times"], r["temperature"], r["temperature_err"], r["haff_temperature"]
+    haff = r["haff_temperature"]
+    law = "" if r["law"] == "constant" else f"  law=exponential (alpha_inf={r['alpha']:g}, g_c={r['g_c']:g})"
+    lines = [
+        f"jaxdsmc cool: {_header(r)}{law}",
+        "",
+        "       t     T(t)                  " + ("  Haff fit" if haff else ""),
+    ]
+    times, temp, err = r["times"], r["temperature"], r["temperature_err"]
     for i in range(0, len(times), max(1, len(times) // 10)):
         lines.append(
-            f"  {times[i]:7.2f}  {_fmt(temp[i], err[i], 6):22s}  {_fmt(haff and haff[i], digits=6, with_err=False)}"
+            (f"  {times[i]:7.2f}  {_fmt(temp[i], err[i], 6):22s}  " + (f"{haff[i]:.6f}" if haff else "")).rstrip()
         )
+    lines.append("")
+    if haff is not None:
+        lines.append(
+            f"zeta0 (Haff fit, t >= {r['transient']:.2f})     {_fmt(r['zeta0'], r['zeta0_err'])}   "
+            f"(first Sonine {r['zeta0_sonine']:.5f})"
+        )
+    else:
+        lines.append(
+            f"no Haff law: the restitution depends on the impact speed (averages below over t >= {r['transient']:.2f})"
+        )
+    sonine = lambda key: f"   (first Sonine {r[key]:.5f})" if r[key] is not None else ""  # noqa: E731
     lines += [
-        "",
-        f"zeta0 (Haff fit, t >= {r['transient']:.2f})     {_fmt(r['zeta0'], r['zeta0_err'])}   "
-        f"(first Sonine {r['zeta0_sonine']:.5f})",
         f"zeta0 (energy loss rate)          {_fmt(r['zeta0_energy'], r['zeta0_energy_err'])}",
-        f"a2 of the scaled distribution     {_fmt(r['a2'], r['a2_err'])}   (first Sonine {r['a2_sonine']:.5f})",
+        f"a2 of the scaled distribution     {_fmt(r['a2'], r['a2_err'])}{sonine('a2_sonine')}",
         *_footer(r),
     ]
     return "\n".join(lines)
@@ -181,6 +220,38 @@ def report_steady(r: dict) -> str:
         f"collision rate per particle       {_fmt(r['collision_rate'], r['collision_rate_err'], 4)}",
         *_footer(r),
     ]
+    return "\n".join(lines)
+
+
+def _sensitivity(command: str, scene, result: dict, settings: dict, progress: bool) -> dict:
+    """The "sensitivity" entry of ``cool``/``steady`` (``jaxdsmc.sensitivity``), same scene, time and seed."""
+    from jaxdsmc import sensitivity
+
+    common = {
+        "time": settings["time"],
+        "seed": settings["seed"],
+        "transient": result["transient"],
+        "progress": progress,
+    }
+    if command == "steady":
+        return sensitivity.steady(scene, settings["alpha"], result["omega0"], **common)
+    return sensitivity.cool(scene, settings["alpha"], g_c=settings.get("g_c", 1.0), **common)
+
+
+def report_sensitivity(s: dict) -> str:
+    """The derivatives as lines "d<observable>/d<parameter>  value +- err"."""
+    how = f"; {s['windows']} windows of {s['window_omega0']:g}/omega0" if "windows" in s else ""
+    lines = ["", f"sensitivity ({s['estimator']}{how}):"]
+    for obs, per in s.items():
+        if not isinstance(per, dict) or obs == "temperature_trace":
+            continue
+        for name, e in per.items():
+            lines.append(f"  d{obs}/d{name}".ljust(24) + _fmt(e["value"], e["err"]))
+    for name, e in s.get("temperature_trace", {}).items():
+        t, v, err = e["times"], e["value"], e["err"]
+        picks = sorted({len(t) // 10, len(t) // 2, len(t) - 1})
+        lines.append(f"  dT(t)/d{name}: " + "   ".join(f"t={t[i]:g}: {_fmt(v[i], err[i])}" for i in picks))
+    lines.append(f"  wall time {s['wall_time_s']:.1f} s")
     return "\n".join(lines)
 
 
@@ -349,8 +420,12 @@ def _command(args) -> int:
         _out_folder("json", args.json)
     run, report = COMMANDS[args.command]
     result = run(scene, progress=not args.quiet, **settings)
+    if getattr(args, "sensitivity", False):
+        result["sensitivity"] = _sensitivity(args.command, scene, result, settings, not args.quiet)
     data = _strict(result)
     print(report(result))
+    if "sensitivity" in result:
+        print(report_sensitivity(result["sensitivity"]))
     _warn([result])
     if args.json:
         _io.write_json(args.json, data)
