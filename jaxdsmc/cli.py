@@ -16,6 +16,7 @@ import sys
 import numpy as np
 
 from jaxdsmc import _io, _validate, experiments
+from jaxdsmc.runner import SimulationError
 from jaxdsmc.scene import DTYPES, Scene
 
 #: Exit codes: bad input (argparse's convention), an internal failure, an interrupt outside the run loop.
@@ -363,7 +364,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return _command(args)
-    except ValueError as exc:
+    except (ValueError, SimulationError) as exc:  # SimulationError: a run too extreme for its dtype
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
         return BAD_INPUT
     except OSError as exc:

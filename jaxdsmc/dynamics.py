@@ -330,8 +330,13 @@ def fold(scene: Scene, state: State, params: Params) -> State:
     u = ((u - com.astype(u.dtype)) * s.astype(u.dtype)) if scene.streaming else u - com.astype(u.dtype)
     u2 = squared_norm(u)
     energy = particle_sum(u2)
-    # one sqrt of the ratio (a division by a sqrt becomes an rsqrt, rounded by vector width)
-    com_speed = s * jnp.sqrt(squared_norm(com) / (2 * energy / (n * d)))
+    # one sqrt of the ratio (a division by a sqrt becomes an rsqrt, rounded by vector width); a gas at rest
+    # (T = 0) with a moving centre of mass has an infinite ratio, never 0/0
+    com2 = squared_norm(com)
+    v0_2 = 2 * energy / (n * d)
+    com_speed = jnp.where(
+        v0_2 > 0, s * jnp.sqrt(com2 / jnp.where(v0_2 > 0, v0_2, 1.0)), jnp.where(com2 > 0, jnp.inf, 0.0)
+    )
     state = dataclasses.replace(
         state,
         velocities=u,

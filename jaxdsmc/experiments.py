@@ -129,8 +129,19 @@ def cool(
     rounded up to the next averaging block. ``run_options`` go to ``simulate`` (``checkpoint``,
     ``checkpoint_every``). A quantity the run cannot give is None, with the reason in "warnings".
     """
+    params = Params(alpha=alpha)
+    time = _validate.real("time", time, 0.0, lo_open=True)
+    # Haff's law with the first Sonine zeta0 (Eq. 7): the squared speeds must stay normal numbers
+    floor = 1e-30 if scene.dtype == "float32" else 1e-290
+    zeta = float(theory.zeta0(alpha, scene.dim))
+    if 0.5 / (1 + zeta * time / 2) ** 2 < floor:
+        longest = 2 * (math.sqrt(0.5 / floor) - 1) / zeta
+        raise ValueError(
+            f"time must be at most {longest:.3g} for free cooling at alpha = {alpha:g} in {scene.dtype}: by Haff's law "
+            f"T would fall below {floor:g} (underflow); got {time:g} (use float64 for longer runs)"
+        )
     scene = scene.replace(streaming=False, observables=(TemperatureTrace(trace_points), StationaryAverages()))
-    run = simulate(scene, Params(alpha=alpha), time=time, seed=seed, progress=progress, **run_options)
+    run = simulate(scene, params, time=time, seed=seed, progress=progress, **run_options)
     warnings = _run_warnings(run)
     times, temps = analysis.temperature_trace(run)
     if transient is None:

@@ -22,6 +22,7 @@ CLI_CASES = [
     (["cool", "--alpha", "inf"], "alpha"),
     (["cool", "--alpha", "0.5", "--time", "nan"], "time"),
     (["cool", "--alpha", "0.5", "--time", "inf"], "time"),
+    (["cool", "--alpha", "0.5", "--time", "1e20"], "time"),  # float32 would underflow (Haff's law)
     (["cool", "--alpha", "0.5", "--seed", "-1"], "seed"),
     (["cool", "--alpha", "0.5", "--seed", "1.5"], "seed"),
     (["cool", "--alpha", "0.5", "--replicas", "2.5"], "replicas"),
