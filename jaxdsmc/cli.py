@@ -118,6 +118,7 @@ def _settings(args) -> dict:
         out["omega0"] = _validate.real("omega0", args.omega0, 0.0)
     every = _validate.real("checkpoint_every", args.checkpoint_every, 0.0, lo_open=True)
     if args.checkpoint is not None:
+        _out_folder("checkpoint", args.checkpoint)
         out |= {"checkpoint": args.checkpoint, "checkpoint_every": every}
     return out
 

@@ -131,6 +131,8 @@ def cool(
     """
     params = Params(alpha=alpha)
     time = _validate.real("time", time, 0.0, lo_open=True)
+    if transient is not None:
+        transient = _validate.real("transient", transient, 0.0, time, hi_open=True)
     # Haff's law with the first Sonine zeta0 (Eq. 7): the squared speeds must stay normal numbers
     floor = 1e-30 if scene.dtype == "float32" else 1e-290
     zeta = float(theory.zeta0(alpha, scene.dim))

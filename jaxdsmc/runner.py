@@ -81,14 +81,17 @@ def _mesh(walkers: int) -> Mesh:
 
 
 @functools.lru_cache(maxsize=32)
-def _chunk_fn(scene: Scene, mesh: Mesh):
-    """Compiled: ``n`` sweeps of every walker whose time is below ``target`` (the others keep their state);
-    ``target`` and ``n`` are traced, so one compilation serves every chunk and every parameter value.
-    Cached per (scene, mesh).
+def _chunk_fn(scene: Scene, mesh: Mesh, tail: bool):
+    """Compiled: up to ``n`` sweeps of the walkers whose time is below ``target``; ``target`` and ``n`` are
+    traced, so one compilation serves every chunk and every parameter value. Cached per (scene, mesh).
 
     A walker's sweep draws its randomness from (its key, its own sweep count), and a walker stops at its
     first sweep past ``target``: the state at the end of a run (or at a monitor time) is a function of
-    (seed, walker) only, whatever the chunking, the devices or where a checkpoint cut the run.
+    (seed, walker) only, whatever the chunking, the devices or where a checkpoint cut the run. The plain
+    chunk (``tail=False``) sweeps every walker of a device and ends early once one of them has passed
+    ``target``; the tail chunk sweeps and keeps the old state of the walkers past it (a select over the
+    whole state, which costs as much as a sweep for the large carries of the correlations: only for the
+    last sweeps before a target).
     """
 
     def one(state, params, key_data):
@@ -97,17 +100,26 @@ def _chunk_fn(scene: Scene, mesh: Mesh):
         )
         return dynamics.sweep(scene, key, state, params)[0]
 
-    def chunk(states, params, key_data, target, n):
+    def plain(states, params, key_data, target, n):
+        def go(carry):
+            i, st = carry
+            return (i < n) & jnp.all(st.time < target)
+
+        return lax.while_loop(go, lambda c: (c[0] + 1, jax.vmap(one)(c[1], params, key_data)), (jnp.uint32(0), states))[
+            1
+        ]
+
+    def with_stops(states, params, key_data, target, n):
         def body(i, st):
             new = jax.vmap(one)(st, params, key_data)
             done = st.time >= target
-            keep = lambda a, b: jnp.where(done.reshape(done.shape + (1,) * (a.ndim - 1)), b, a)  # noqa: E731
-            return lax.cond(jnp.any(done), lambda: jax.tree.map(keep, new, st), lambda: new)
+            return jax.tree.map(lambda a, b: jnp.where(done.reshape(done.shape + (1,) * (a.ndim - 1)), b, a), new, st)
 
         return lax.fori_loop(jnp.uint32(0), n, body, states)
 
     spec = P(AXIS)
-    sharded = jax.shard_map(chunk, mesh=mesh, in_specs=(spec, spec, spec, P(), P()), out_specs=spec, check_vma=False)
+    fn = with_stops if tail else plain
+    sharded = jax.shard_map(fn, mesh=mesh, in_specs=(spec, spec, spec, P(), P()), out_specs=spec, check_vma=False)
     return jax.jit(sharded, donate_argnums=0)
 
 
@@ -247,18 +259,19 @@ def simulate(
             "monitor_every": every if monitor is not None else None,
         }
     )
-    done, resumed_at = 0, None
+    resumed_at = None
     if checkpoint is not None:
         loaded = _checkpoint.load(checkpoint, run_settings, jax.device_get(states))
         if loaded is not None:
             states, saved = loaded
-            done, target, resumed_at = int(saved["sweeps"]), float(saved["target"]), float(saved["time"])
+            target, resumed_at = float(saved["target"]), float(saved["time"])
     states, wp, kd = jax.device_put((states, wparams, key_data), sharding)
-    chunk = _chunk_fn(scene, mesh)
-    first = 0 if done else 1  # a fresh run compiles with one sweep (a first pace); a resumed one with none
-    states = chunk(states, wp, kd, jnp.float64(target), jnp.uint32(first))
-    done += first
-    reached = min(float(jnp.min(states.time)), t_end)
+    plain, tail = _chunk_fn(scene, mesh, False), _chunk_fn(scene, mesh, True)
+    first = 0 if resumed_at is not None else 1  # a fresh run compiles with one sweep (a first pace)
+    states = plain(states, wp, kd, jnp.float64(target), jnp.uint32(first))
+    times, steps = (np.asarray(x) for x in jax.device_get((states.time, states.steps)))
+    done = int(steps.max()) // scene.steps_per_fold  # sweeps of the furthest walker
+    reached = min(float(times.min()), t_end)
     compile_time = _time.perf_counter() - start
 
     from tqdm.auto import tqdm
@@ -293,7 +306,8 @@ def simulate(
         progress_now = {"sweeps": done, "target": target, "time": float(np.min(host_states.time))}
         _checkpoint.save(checkpoint, run_settings, host_states, progress_now)
 
-    timer, timed, saved_at = start, 0, _time.perf_counter()  # the first sweep ran with the compilation
+    # the first sweep ran with the compilation: a safe first pace (a resumed run: the compilation alone)
+    timer, timed, saved_at = start, 0 if resumed_at is None else done, _time.perf_counter()
     try:
         while True:
             if reached >= target:
@@ -304,7 +318,7 @@ def simulate(
             # sweeps to the target at the slowest walker's pace so far, at most about a chunk's share of
             # the run and about two seconds of wall time (progress, monitor and interrupt stay responsive);
             # the chunking does not change the result (see _chunk_fn)
-            per_sweep = max(reached, 1e-300) / max(done, 1)
+            per_sweep = max(reached, 1e-300) / max(int(steps.min()) // scene.steps_per_fold, 1)
             wall_per_sweep = (_time.perf_counter() - timer) / max(done - timed, 1)
             n = max(
                 1,
@@ -315,9 +329,10 @@ def simulate(
                 ),
             )
             timer, timed = _time.perf_counter(), done
+            chunk = tail if np.any(times >= target) else plain  # see _chunk_fn
             states = chunk(states, wp, kd, jnp.float64(target), jnp.uint32(n))
-            done += n
-            times = np.asarray(jax.device_get(states.time))
+            times, steps = (np.asarray(x) for x in jax.device_get((states.time, states.steps)))
+            done = int(steps.max()) // scene.steps_per_fold
             if not np.all(np.isfinite(times)):
                 bad = np.flatnonzero(~np.isfinite(times))
                 raise SimulationError(

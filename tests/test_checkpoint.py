@@ -37,8 +37,8 @@ def _interrupt_after(monkeypatch, calls: int):
     original = runner._chunk_fn
     count = []
 
-    def patched(scene, mesh):
-        fn = original(scene, mesh)
+    def patched(*key):
+        fn = original(*key)
 
         def chunk(*args):
             count.append(1)

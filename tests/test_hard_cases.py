@@ -41,11 +41,13 @@ def test_elastic_free_gas_keeps_its_energy():
 
 def test_two_particles_collide_at_the_exact_pair_rate():
     """N = 2, elastic: v_1 = -v_2 and |g| = 2 stay constant (T = 1/2), so the pair collides at the rate
-    beta |g| / (N - 1) = 4 (physics.md); the count is Poisson: tolerance 4 sigma of sqrt(rate / (t R))."""
+    beta |g| / (N - 1) = 4 (physics.md). Here |g| equals the majorant g_max = 2 max|v|, so every candidate
+    is accepted and the majorant clock (2 / (N beta g_max) per candidate) makes the count exact: the rate is
+    4 up to the round-off margin of the acceptance and the run's last partial step."""
     scene = jd.Scene(particles=2, replicas=8, observables=(jd.StationaryAverages(),))
     run = jd.simulate(scene, jd.Params(alpha=1.0), time=50.0, seed=43, progress=False)
     rate = float(np.sum(run.states.collisions)) / (8 * float(np.mean(run.states.time)))
-    assert abs(rate - 4.0) < 4 * math.sqrt(4.0 / (50.0 * 8)), rate
+    assert abs(rate - 4.0) < 1e-4, rate
 
 
 @pytest.mark.parametrize("n", [3, 10])
@@ -137,3 +139,17 @@ def test_viscosity_in_three_dimensions_float64():
     )[0]
     assert _z(r["j1_0"], r["j1_0_err"], r["v0"] ** 2 / 2) < 4, (r["j1_0"], r["j1_0_err"])
     assert r["eta_star"] is not None and 0 < r["eta_star_err"] < 0.1 * r["eta_star"]
+
+
+@pytest.mark.slow
+def test_peak_memory_does_not_grow_with_the_run_length():
+    """Peak RSS of a viscosity run (a fresh process, measured as in benchmarks/memory.py) at 10x the run
+    length stays within 10% (the correlations live in fixed ring buffers)."""
+    import sys
+
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "benchmarks"))
+    from memory import peak_rss_mib
+
+    short, _ = peak_rss_mib("viscosity", 2000, 4, "40")
+    long, result = peak_rss_mib("viscosity", 2000, 4, "400")
+    assert result["time"] >= 400 and long < 1.1 * short, (short, long)

@@ -46,6 +46,7 @@ CLI_CASES = [
     (["reproduce", "--out", "OUT", "--seed", "x"], "seed"),
     (["reproduce", "--out", "OUT", "--checkpoint-every", "-1"], "checkpoint_every"),
     (["reproduce", "--out", "/nonexistent-folder/a/b"], "out"),
+    (["reproduce", "--out", "OUT", "--checkpoint", "/nonexistent-folder/r.ck"], "checkpoint"),
 ]
 
 
@@ -95,6 +96,7 @@ API_CASES = [
     (lambda: jd.simulate(SMALL, 0.5, time=1.0, progress=False), "params"),
     (lambda: jd.simulate({"particles": 20}, jd.Params(alpha=0.5), time=1.0, progress=False), "scene"),
     (lambda: experiments.cool(SMALL, 0.5, time=1.0, trace_points=0, progress=False), "points"),
+    (lambda: experiments.cool(SMALL, 0.5, time=1.0, transient=math.nan, progress=False), "transient"),
     (lambda: experiments.steady(SMALL, 0.5, time=1.0, transient=2.0, progress=False), "transient"),
     (lambda: experiments.steady(SMALL, 1.0, omega0=0.1, time=1.0, progress=False), "omega0"),
     (lambda: experiments.viscosity(SMALL, [0.5, 1.5], time=1.0, progress=False), "alpha"),

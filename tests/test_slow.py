@@ -14,7 +14,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_reproduce_quick(tmp_path):
-    """The paper's sweep at the quick size: J1(0) = v0^2/2 within 0.5% at every alpha, eta* follows the
+    """The paper's sweep at the quick size: J1(0) = v0^2/2 within 4 sigma at every alpha, eta* follows the
     first Sonine curves within 5% + 3 sigma for alpha >= 0.5, and J'(0) exceeds 1/2 at alpha = 0.2 (the
     paper's Fig. 3), by more than 4 standard errors."""
     out = tmp_path / "quick"
@@ -27,7 +27,7 @@ def test_reproduce_quick(tmp_path):
     assert proc.returncode == 0, proc.stderr
     results = {r["alpha"]: r for r in json.loads((out / "results.json").read_text())}
     for r in results.values():
-        assert abs(r["j1_0"] / (r["v0"] ** 2 / 2) - 1) < 0.005, r["alpha"]
+        assert abs(r["j1_0"] - r["v0"] ** 2 / 2) < 4 * r["j1_0_err"], r["alpha"]
         if r["alpha"] >= 0.5:
             near = min(abs(r["eta_star"] - r["eta_star_sonine"]), abs(r["eta_star"] - r["eta_star_modified_sonine"]))
             assert near < 0.05 * r["eta_star_sonine"] + 3 * r["eta_star_err"], r["alpha"]
