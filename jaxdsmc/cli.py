@@ -16,6 +16,7 @@ import sys
 import numpy as np
 
 from jaxdsmc import _io, _validate, experiments, restitution
+from jaxdsmc.runner import SimulationError
 from jaxdsmc.scene import DTYPES, Scene
 
 #: Exit codes: bad input (argparse's convention), an internal failure, an interrupt outside the run loop.
@@ -136,6 +137,7 @@ def _settings(args) -> dict:
         out["omega0"] = _validate.real("omega0", args.omega0, 0.0)
     every = _validate.real("checkpoint_every", args.checkpoint_every, 0.0, lo_open=True)
     if args.checkpoint is not None:
+        _out_folder("checkpoint", args.checkpoint)
         out |= {"checkpoint": args.checkpoint, "checkpoint_every": every}
     if getattr(args, "law", "constant") == "exponential":
         if args.g_c is None:
@@ -438,7 +440,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return _command(args)
-    except ValueError as exc:
+    except (ValueError, SimulationError) as exc:  # SimulationError: a run too extreme for its dtype
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
         return BAD_INPUT
     except OSError as exc:
