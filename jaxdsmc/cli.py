@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from jaxdsmc import _validate, experiments
+from jaxdsmc import _validate, distributed, experiments
 from jaxdsmc.scene import DTYPES, Scene
 
 
@@ -42,6 +42,67 @@ def _common(p: argparse.ArgumentParser, *, time: str, particles: str = "10000", 
     p.add_argument("--transient", default=None, help="time discarded before averaging (default: automatic)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_distributed(p)
+
+
+def add_distributed(p: argparse.ArgumentParser) -> None:
+    """The flags of a multi-process run (``jaxdsmc.distributed``), for every long-running command."""
+    g = p.add_argument_group("many processes (README: Running on many processes)")
+    g.add_argument("--coordinator", default=None, metavar="HOST:PORT", help="address of process 0's coordinator")
+    g.add_argument("--num-processes", default=None, help="number of processes, >= 1")
+    g.add_argument("--process-id", default=None, help="this process's number, in [0, num-processes - 1]")
+    g.add_argument("--distributed", action="store_true", help="detect the cluster (Slurm, Open MPI) for the rest")
+
+
+def cluster(args) -> dict | None:
+    """The validated arguments of ``distributed.initialize``, or None for a single-process run: all three
+    of --coordinator, --num-processes, --process-id, or --distributed with any of them (detected: the rest)."""
+    given = {"coordinator": args.coordinator, "num_processes": args.num_processes, "process_id": args.process_id}
+    if not args.distributed and all(v is None for v in given.values()):
+        return None
+    if not args.distributed and any(v is None for v in given.values()):
+        raise ValueError("--coordinator, --num-processes and --process-id go together (or use --distributed)")
+    out = {"coordinator": None, "num_processes": None, "process_id": None}
+    if args.coordinator is not None:
+        host, _, port = args.coordinator.rpartition(":")
+        if not host:
+            raise ValueError(f"coordinator must be HOST:PORT, got {args.coordinator!r}")
+        out["coordinator"] = f"{host}:{_validate.integer('coordinator port', port, 1, 65535)}"
+    if args.num_processes is not None:
+        out["num_processes"] = _validate.integer("num_processes", args.num_processes, 1)
+    if args.process_id is not None:
+        hi = None if out["num_processes"] is None else out["num_processes"] - 1
+        out["process_id"] = _validate.integer("process_id", args.process_id, 0, hi)
+    return out
+
+
+def _join(args, argv: list[str], walkers: int) -> int | None:
+    """Start or join the multi-process run that the flags ask for. In the process that the user started,
+    run the command in a supervised child and return its exit code; in that child (or without the flags)
+    join the run and return None, so that the caller runs the command."""
+    where = cluster(args)
+    if where is None:
+        return None
+    if not distributed.as_worker():
+        label = "this process" if where["process_id"] is None else f"process {where['process_id']}"
+        return distributed.supervise(argv, label)
+    distributed.initialize(**where)
+    if walkers % (p := distributed.processes()):
+        distributed.fail(f"replicas x points = {walkers} must be a multiple of the {p} processes", 2)
+    return None
+
+
+def _guarded(fn, *args, **kwargs):
+    """fn(...); in a multi-process run a failure (a peer gone, an interrupt) ends this process in one line."""
+    if distributed.processes() == 1:
+        return fn(*args, **kwargs)
+    try:
+        return fn(*args, **kwargs)
+    except KeyboardInterrupt:
+        distributed.fail("interrupted (a multi-process run keeps no partial result)", 130)
+    except Exception as exc:  # noqa: BLE001 (any failure must end every process, in one line)
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        distributed.fail(f"{type(exc).__name__}: {first[:300]} (another process may have failed)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -70,6 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         p.add_argument(flag, default=None, help=f"{help_} (default: the paper's run, see the README)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_distributed(p)
     return parser
 
 
@@ -236,7 +298,7 @@ CSV_KEYS = (
 )
 
 
-def reproduce(args) -> int:
+def reproduce(args, argv: list[str]) -> int:
     base = QUICK if args.quick else DEFAULT
     for key, value in base.items():
         if getattr(args, key) is None:
@@ -244,13 +306,23 @@ def reproduce(args) -> int:
     try:
         scene = _scene(args)
         settings = _settings(args)
-        os.makedirs(args.out, exist_ok=True)
-    except (ValueError, OSError) as exc:
+        cluster(args)
+    except ValueError as exc:
+        print(f"jaxdsmc: error: {exc}", file=sys.stderr)
+        return 2
+    if (code := _join(args, argv, scene.replicas * len(ALPHAS))) is not None:
+        return code
+    try:
+        if distributed.is_main():
+            os.makedirs(args.out, exist_ok=True)
+    except OSError as exc:
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
         return 2
     from jaxdsmc import figures
 
-    results = experiments.viscosity(scene, np.array(ALPHAS), progress=not args.quiet, **settings)
+    results = _guarded(experiments.viscosity, scene, np.array(ALPHAS), progress=not args.quiet, **settings)
+    if not distributed.is_main():
+        return 0
     out = args.out
     figures.fig1_dlnchi(next(r for r in results if abs(r["alpha"] - 0.6) < 1e-9), os.path.join(out, "fig1_dlnchi.png"))
     figures.fig2_eta(results, os.path.join(out, "fig2_eta.png"))
@@ -273,19 +345,25 @@ def reproduce(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     if args.command == "reproduce":
-        return reproduce(args)
+        return reproduce(args, argv)
     try:
         scene = _scene(args)
         settings = _settings(args)
+        cluster(args)
         if args.json and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
             raise ValueError(f"json: the folder of {args.json!r} does not exist")
     except ValueError as exc:
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
         return 2
+    if (code := _join(args, argv, scene.replicas)) is not None:
+        return code
     run, report = COMMANDS[args.command]
-    result = run(scene, progress=not args.quiet, **settings)
+    result = _guarded(run, scene, progress=not args.quiet, **settings)
+    if not distributed.is_main():
+        return 0
     print(report(result))
     if args.json:
         with open(args.json, "w") as fh:

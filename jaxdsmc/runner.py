@@ -6,6 +6,7 @@ calls one compiled chunk after another until every walker has passed the request
 appears for runs longer than a few seconds. An interrupt (Ctrl-C) ends the run after the last finished
 chunk, which is kept. The randomness of a walker is a function of (seed, walker, sweep) only, so the
 result does not depend on the chunking or the number of devices, and the same seed reproduces it bitwise.
+Over several processes (``jaxdsmc.distributed``) the walkers are sharded over the devices of all of them.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from jax import lax
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from jaxdsmc import _validate, dynamics
+from jaxdsmc import _validate, distributed, dynamics
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.state import State
 
@@ -70,9 +71,7 @@ def _walker_params(params: Params) -> tuple[Params, int]:
 
 
 def _mesh(walkers: int) -> Mesh:
-    devices = jax.devices()
-    n = max(k for k in range(1, len(devices) + 1) if walkers % k == 0)
-    return Mesh(np.array(devices[:n]), (AXIS,))
+    return Mesh(np.array(distributed.mesh_devices(walkers)), (AXIS,))
 
 
 @functools.lru_cache(maxsize=32)
@@ -161,7 +160,7 @@ def simulate(
     rep = lambda x: np.repeat(x, scene.replicas)  # noqa: E731
     settings = {"start": rep(window[0]), "end": rep(window[1]), "speed": rep(speed)}
     states = _init_fn(scene, directional)(key_data, temperature, settings)
-    states, wp, kd = jax.device_put((states, wparams, key_data), sharding)
+    states, wp, kd = distributed.put((states, wparams, key_data), sharding)
     chunk = _chunk_fn(scene, mesh)
     states = chunk(states, wp, kd, jnp.uint32(0), jnp.uint32(1))  # compiles; one sweep
     reached = float(jnp.min(states.time))
@@ -172,7 +171,7 @@ def simulate(
     bar = tqdm(
         total=t_end,
         delay=3.0,
-        disable=not progress,
+        disable=not (progress and distributed.is_main()),
         file=sys.stderr,
         leave=False,
         bar_format="{l_bar}{bar}| t = {n:.1f} / {total:g} [{elapsed}<{remaining}]",
@@ -198,8 +197,9 @@ def simulate(
     timed, checked_at = 0, t_end / 20
     try:
         while reached < t_end:
-            if monitor is not None and (_time.perf_counter() - checked > monitor_every or reached >= checked_at):
-                if monitor(result(jax.device_get(states))):
+            due = _time.perf_counter() - checked > monitor_every or reached >= checked_at
+            if monitor is not None and distributed.agree(due):
+                if distributed.agree(bool(monitor(result(distributed.gather(states))))):
                     break
                 checked, checked_at = _time.perf_counter(), reached + t_end / 20
             # sweeps to the end at the slowest walker's pace so far, at most about a chunk's share of the
@@ -214,6 +214,7 @@ def simulate(
                     math.ceil(2.0 / max(wall_per_sweep, 1e-9)),
                 ),
             )
+            n = distributed.agree(n)  # process 0's wall time decides: every process runs the same chunks
             timer, timed = _time.perf_counter(), done
             states = chunk(states, wp, kd, jnp.uint32(done), jnp.uint32(n))
             done += n
@@ -221,8 +222,9 @@ def simulate(
             bar.update(new - reached)
             reached = new
     except KeyboardInterrupt:
+        if distributed.processes() > 1:  # the others may be a chunk ahead or behind: no common state to keep
+            raise
         interrupted = True
     finally:
         bar.close()
-    host = jax.device_get(states)
-    return result(host)
+    return result(distributed.gather(states))

@@ -1,0 +1,167 @@
+"""Runs over many processes and hosts, on JAX's own distributed runtime (``jax.distributed``).
+
+Every process runs the same program; the walkers are sharded over the devices of all processes, which
+exchange only what the host loop needs: per chunk of sweeps, the slowest walker's time and process 0's
+chunk length (so that every process calls the same compiled chunks), and at the end (or when a monitor
+looks) the walkers' states, gathered to every process. A walker's randomness is a function of (seed,
+walker, sweep) alone, so the numbers are those of one process with the same walker count. Process 0
+alone prints and writes files.
+
+On CPUs the cross-process collectives are Gloo's (``jax_cpu_collectives_implementation``, JAX's default).
+A failure in one process ends all of them: a collective with a dead peer raises, and the coordination
+service's heartbeats (``HEARTBEAT_S``) catch a process that stops answering; the runtime then aborts the
+others itself. ``supervise`` runs the command in a child process (``as_worker``) so that such an abort, like any other
+failure, ends in one line on stderr and a non-zero exit code rather than the runtime's log.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import jax
+import numpy as np
+from jax.experimental import multihost_utils
+
+#: Seconds without a heartbeat after which the coordination service declares a process dead.
+HEARTBEAT_S = 10
+#: Seconds that processes wait for each other at start-up (a batch scheduler may start them apart).
+STARTUP_S = 300
+#: In the child that ``supervise`` starts: the file descriptors of its Python stdout and stderr.
+#: ``JAXDSMC_RUNTIME_LOG=1`` shows the runtime's own log.
+WORKER_ENV, LOG_ENV = "JAXDSMC_WORKER", "JAXDSMC_RUNTIME_LOG"
+_label = "this process"
+
+
+def initialize(coordinator: str | None = None, num_processes: int | None = None, process_id: int | None = None) -> None:
+    """Join a multi-process run: ``jax.distributed.initialize`` with jaxdsmc's failure timeouts.
+
+    With all three arguments None, JAX detects the cluster (Slurm, Open MPI, ...). Must be called before
+    JAX computes anything.
+    """
+    jax.distributed.initialize(
+        coordinator,
+        num_processes,
+        process_id,
+        initialization_timeout=STARTUP_S,
+        heartbeat_timeout_seconds=HEARTBEAT_S,
+    )
+    global _label
+    _label = f"process {jax.process_index()} of {jax.process_count()}"
+
+
+def processes() -> int:
+    return jax.process_count()
+
+
+def is_main() -> bool:
+    """True in process 0 (and in a single-process run): the one that reports and writes."""
+    return jax.process_index() == 0
+
+
+def mesh_devices(walkers: int) -> list:
+    """The devices that the walkers are sharded over: the same number m from every process, m as large as
+    the local devices allow with walkers divisible by m * processes, ordered by process so that each
+    process holds one contiguous block of walkers."""
+    p = jax.process_count()
+    if walkers % p:
+        raise ValueError(f"walkers (points x replicas = {walkers}) must be a multiple of the {p} processes")
+    m = max(k for k in range(1, jax.local_device_count() + 1) if walkers % (k * p) == 0)
+    by_process = sorted(jax.devices(), key=lambda d: (d.process_index, d.id))
+    return [d for i in range(p) for d in [e for e in by_process if e.process_index == i][:m]]
+
+
+def put(tree, sharding):
+    """Global arrays sharded by ``sharding`` from the full arrays of the walker axis, which every process
+    holds: each process contributes the rows of its own devices."""
+    if jax.process_count() == 1:
+        return jax.device_put(tree, sharding)
+
+    def one(x):
+        x = np.asarray(x)
+        rows = [i[0].indices(len(x)) for i in sharding.addressable_devices_indices_map(x.shape).values()]
+        local = x[min(r[0] for r in rows) : max(r[1] for r in rows)]  # contiguous: see mesh_devices
+        return jax.make_array_from_process_local_data(sharding, local, x.shape)
+
+    return jax.tree.map(one, tree)
+
+
+def gather(tree):
+    """NumPy copies of (global) arrays on every process."""
+    if jax.process_count() == 1:
+        return jax.device_get(tree)
+    return multihost_utils.process_allgather(tree, tiled=True)
+
+
+def agree(value):
+    """Process 0's ``value`` (a number or a bool) on every process: decisions that depend on wall time."""
+    if jax.process_count() == 1:
+        return value
+    return type(value)(multihost_utils.broadcast_one_to_all(np.asarray(value)))
+
+
+def as_worker() -> bool:
+    """In the child of ``supervise``: point Python's stdout and stderr at the supervisor's (the runtime
+    keeps file descriptors 1 and 2). Returns whether this process is such a child."""
+    fds = os.environ.get(WORKER_ENV)
+    if fds is None:
+        return False
+    out, err = (int(f) for f in fds.split(","))
+    sys.stdout = open(out, "w", buffering=1, closefd=False)  # noqa: SIM115 (the process's stdout)
+    sys.stderr = open(err, "w", buffering=1, closefd=False)  # noqa: SIM115
+    parent = os.getppid()
+
+    def orphaned():  # the supervisor was killed: do not run on without it
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        fail("its supervising process is gone")
+
+    threading.Thread(target=orphaned, daemon=True).start()
+    return True
+
+
+def fail(message: str, code: int = 1) -> None:
+    """End this process at once with one line on stderr, skipping the runtime's shutdown barrier (which
+    would wait for, and then report on, the processes that are gone)."""
+    print(f"jaxdsmc: error: {_label}: {message}", file=sys.stderr)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+def supervise(argv: list[str], label: str) -> int:
+    """Run ``python -m jaxdsmc.cli argv`` as a child and return its exit code; if the child dies from a
+    signal (the runtime aborts a process whose peers or coordinator are gone), say so in one line.
+
+    The child's Python output goes to our stdout and stderr; its file descriptors 1 and 2, where the
+    runtime writes its log, are discarded (``JAXDSMC_RUNTIME_LOG=1``: shown).
+    """
+    show = os.environ.get(LOG_ENV) == "1"
+    ours = (os.dup(sys.stdout.fileno()), os.dup(sys.stderr.fileno()))  # the child's Python stdout, stderr
+    quiet = None if show else subprocess.DEVNULL
+    child = subprocess.Popen(
+        [sys.executable, "-m", "jaxdsmc.cli", *argv],
+        env=dict(os.environ, **{WORKER_ENV: ",".join(map(str, ours))}),
+        stdout=quiet,
+        stderr=quiet,
+        pass_fds=ours,
+    )
+    for fd in ours:
+        os.close(fd)
+    forward = lambda sig, _frame: child.send_signal(sig)  # noqa: E731
+    signal.signal(signal.SIGTERM, forward)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a terminal's Ctrl-C reaches the child directly
+    code = child.wait()
+    if code < 0:
+        name = signal.Signals(-code).name
+        print(
+            f"jaxdsmc: error: {label} ended by {name}: another process failed or the coordinator was lost "
+            f"(set {LOG_ENV}=1 to see the JAX runtime's log)",
+            file=sys.stderr,
+        )
+        return 1
+    return code

@@ -1,0 +1,156 @@
+"""Multi-process runs on localhost (jax.distributed, Gloo collectives, one CPU device per process): the same
+numbers as one process with two devices, process 0 alone writes, and a killed process ends the run."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from jaxdsmc import cli, distributed
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TIMING = {"wall_time_s", "compile_time_s", "collisions_per_s", "convergence"}
+LIMIT = 240  # seconds: no subprocess of these tests may run longer
+
+
+def _port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _start(args, *, devices: int, port: int | None = None, pid: int | None = None, stderr=subprocess.PIPE):
+    env = dict(os.environ, JAXDSMC_HOST_DEVICES=str(devices), PYTHONPATH=ROOT)
+    env.pop("XLA_FLAGS", None)  # this process's, set by jaxdsmc for its own device count
+    argv = [sys.executable, "-m", "jaxdsmc.cli", *args]
+    if port is not None:
+        env["JAX_COORDINATOR_BIND_ADDRESS"] = f"127.0.0.1:{port}"  # not JAX's default, every interface
+        argv += ["--coordinator", f"127.0.0.1:{port}", "--num-processes", "2", "--process-id", str(pid)]
+    return subprocess.Popen(
+        argv, env=env, stdout=subprocess.PIPE, stderr=stderr, text=True, cwd=ROOT, start_new_session=True
+    )
+
+
+def _finish(proc, timeout=LIMIT):
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        pytest.fail(f"a process ran past {timeout} s")
+    return proc.returncode, out, err
+
+
+def _numbers(path) -> dict:
+    data = json.load(open(path))
+    return {k: v for k, v in (data.items() if isinstance(data, dict) else enumerate(data)) if k not in TIMING}
+
+
+def _compare(tmp_path, command_args):
+    """One process with two devices and two processes with one each, at the same time; JSON numbers."""
+    port = _port()
+    one = _start([*command_args, "--json", str(tmp_path / "one.json")], devices=2)
+    pair = [
+        _start([*command_args, "--json", str(tmp_path / f"p{i}.json")], devices=1, port=port, pid=i) for i in (0, 1)
+    ]
+    results = [_finish(p) for p in (one, *pair)]
+    for code, _, err in results:
+        assert code == 0, err
+    assert results[0][1].splitlines()[:-1] == results[1][1].splitlines()[:-1]  # the report, but for wall times
+    assert (results[2][1], results[2][2]) == ("", "")  # process 1 prints nothing ...
+    assert not (tmp_path / "p1.json").exists()  # ... and writes nothing
+    return _numbers(tmp_path / "one.json"), _numbers(tmp_path / "p0.json")
+
+
+SMALL = ["--alpha", "0.8", "--particles", "400", "--replicas", "4", "--quiet"]
+
+
+def test_two_processes_same_numbers_steady(tmp_path):
+    one, two = _compare(tmp_path, ["steady", *SMALL, "--time", "40"])
+    assert one == two
+
+
+@pytest.mark.slow
+def test_two_processes_same_numbers_viscosity(tmp_path):
+    one, two = _compare(tmp_path, ["viscosity", *SMALL, "--time", "80"])
+    assert one == two
+
+
+def _one_error_line(err: str) -> str:
+    lines = [x for x in err.replace("\r", "\n").splitlines() if x.strip() and " t = " not in x]
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+def _collect(proc) -> list[bytes]:
+    """Read ``proc``'s stderr as it comes (a progress bar ends its lines with a carriage return)."""
+    chunks = []
+
+    def read():
+        while chunk := os.read(proc.stderr.fileno(), 4096):
+            chunks.append(chunk)
+
+    threading.Thread(target=read, daemon=True).start()
+    return chunks
+
+
+@pytest.mark.parametrize("killed", [0, 1])
+def test_killed_process_ends_the_run(killed):
+    """SIGKILL one process (with its supervisor) mid-run, process 0 (the coordinator) or 1: the other
+    ends within a few heartbeat timeouts, with exit code 1 and one line on stderr."""
+    port = _port()
+    args = ["steady", "--alpha", "0.8", "--particles", "2000", "--replicas", "2", "--time", "100000"]
+    procs = [_start(args, devices=1, port=port, pid=i) for i in (0, 1)]
+    err = [_collect(p) for p in procs]
+    try:
+        deadline = time.monotonic() + LIMIT
+        while b" t = " not in b"".join(err[0]):  # process 0's progress bar: the run is under way
+            assert time.monotonic() < deadline and procs[0].poll() is None, b"".join(err[0])
+            time.sleep(0.2)
+        os.killpg(procs[killed].pid, signal.SIGKILL)
+        killed_at = time.monotonic()
+        survivor = procs[1 - killed]
+        code = survivor.wait(timeout=3 * distributed.HEARTBEAT_S)
+        took = time.monotonic() - killed_at
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+            p.wait(timeout=30)
+    time.sleep(0.2)  # the reader threads' last bytes
+    line = _one_error_line(b"".join(err[1 - killed]).decode())
+    assert code == 1 and line.startswith("jaxdsmc: error:"), line
+    assert survivor.stdout.read() == ""
+    print(f"killed process {killed}: the other ended after {took:.1f} s: {line}")
+
+
+def test_bad_flags_one_line_exit_2(capsys):
+    for extra, name in (
+        (["--coordinator", "127.0.0.1"], "coordinator"),
+        (["--coordinator", "127.0.0.1:70000", "--num-processes", "2", "--process-id", "0"], "coordinator port"),
+        (["--coordinator", "127.0.0.1:5000", "--num-processes", "0", "--process-id", "0"], "num_processes"),
+        (["--coordinator", "127.0.0.1:5000", "--num-processes", "2", "--process-id", "2"], "process_id"),
+        (["--num-processes", "2"], "--process-id"),
+    ):
+        assert cli.main(["steady", "--alpha", "0.8", *extra]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith("jaxdsmc: error:") and name in err, err
+
+
+def test_walkers_must_divide_over_processes():
+    port = _port()
+    procs = [_start(["cool", "--alpha", "0.8", "--replicas", "3"], devices=1, port=port, pid=i) for i in (0, 1)]
+    for code, out, err in (_finish(p, 120) for p in procs):
+        assert code == 2 and out == ""
+        assert "must be a multiple of the 2 processes" in _one_error_line(err)
+
+
+def test_single_process_helpers_are_plain_jax():
+    assert distributed.processes() == 1 and distributed.is_main()
+    assert distributed.agree(7) == 7
