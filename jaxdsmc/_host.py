@@ -2,7 +2,9 @@
 
 - One XLA host device per CPU core, so that replicas can be sharded over the cores: XLA:CPU runs the
   small kernels of a DSMC step on one core per device. This only works if JAX has not been imported yet;
-  set JAXDSMC_HOST_DEVICES (a number) to choose the count, or XLA_FLAGS yourself to take over.
+  set JAXDSMC_HOST_DEVICES (a number) to choose the count, or XLA_FLAGS yourself to take over. The flag
+  only shapes the CPU backend (a GPU run shards over the GPUs); it is not set at all when JAX_PLATFORMS
+  leaves the CPU out.
 - float64 enabled: accumulators, times and energies are float64 whatever the velocity dtype.
 """
 
@@ -11,11 +13,40 @@ from __future__ import annotations
 import os
 import sys
 
+#: Values of JAXDSMC_KERNELS (see ``cpu_kernels``).
+KERNELS = ("auto", "cpu", "accelerator")
+
 
 def configure() -> None:
-    if "jax" not in sys.modules and "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+    platforms = os.environ.get("JAX_PLATFORMS", "cpu") or "cpu"
+    if (
+        "jax" not in sys.modules
+        and "cpu" in platforms.split(",")
+        and "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", "")
+    ):
         n = os.environ.get("JAXDSMC_HOST_DEVICES") or str(len(os.sched_getaffinity(0)))
         os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count={n}"
     import jax
 
     jax.config.update("jax_enable_x64", True)
+
+
+def kernels() -> str:
+    """The validated value of JAXDSMC_KERNELS (default ``auto``)."""
+    choice = os.environ.get("JAXDSMC_KERNELS", "auto")
+    if choice not in KERNELS:
+        raise ValueError(f"JAXDSMC_KERNELS must be one of {', '.join(KERNELS)}, got {choice!r}")
+    return choice
+
+
+def cpu_kernels() -> bool:
+    """Whether the engine takes its XLA:CPU routes (``jaxdsmc.dynamics``): the per-pair physics behind an
+    always-taken conditional and particle sums in float32 blocks. Both pay on a CPU; on a GPU a
+    conditional is a kernel boundary with a device-to-host read of its predicate, and float64 sums are
+    cheap. ``auto`` (the default): the default backend decides; JAXDSMC_KERNELS=cpu or accelerator forces
+    the choice (read when a function is traced, so set it before the first run).
+    """
+    choice = kernels()
+    import jax
+
+    return jax.default_backend() == "cpu" if choice == "auto" else choice == "cpu"

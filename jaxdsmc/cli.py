@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from jaxdsmc import _validate, distributed, experiments
+from jaxdsmc import _host, _validate, distributed, experiments
 from jaxdsmc.scene import DTYPES, Scene
 
 
@@ -56,7 +56,9 @@ def add_distributed(p: argparse.ArgumentParser) -> None:
 
 def cluster(args) -> dict | None:
     """The validated arguments of ``distributed.initialize``, or None for a single-process run: all three
-    of --coordinator, --num-processes, --process-id, or --distributed with any of them (detected: the rest)."""
+    of --coordinator, --num-processes, --process-id, or --distributed with any of them (detected: the rest).
+    Also checks the environment's JAXDSMC_KERNELS."""
+    _host.kernels()
     given = {"coordinator": args.coordinator, "num_processes": args.num_processes, "process_id": args.process_id}
     if not args.distributed and all(v is None for v in given.values()):
         return None

@@ -37,7 +37,7 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
-from jaxdsmc import _pairs, _validate
+from jaxdsmc import _host, _pairs, _validate
 from jaxdsmc.collision import impulse
 from jaxdsmc.rng import random_pair, threefry2x32, uniform_open
 from jaxdsmc.scene import Params, Scene
@@ -186,9 +186,11 @@ def select(scene: Scene, state: State, draws: Draws) -> tuple[jax.Array, jax.Arr
 
 
 def particle_sum(x: jax.Array) -> jax.Array:
-    """Sum over the leading (particle) axis in float64, at float32 cost: blocks of about a hundred are
-    summed in the input precision, the block sums in float64 (a float64 pass over all particles costs
-    XLA:CPU several times more)."""
+    """Sum over the leading (particle) axis in float64. On XLA:CPU at float32 cost: blocks of about a
+    hundred are summed in the input precision, the block sums in float64 (a float64 pass over all
+    particles costs XLA:CPU several times more); elsewhere a float64 sum (``_host.cpu_kernels``)."""
+    if not _host.cpu_kernels():
+        return jnp.sum(x.astype(F64), axis=0)
     n = x.shape[0]
     block = next((b for b in range(128, 31, -1) if n % b == 0), None)
     if block is None:
@@ -206,8 +208,9 @@ def squared_norm(x: jax.Array) -> jax.Array:
 
 def _materialised(token, fn, *args):
     """fn(*args) behind a conditional that is always taken: XLA:CPU does not fuse across it, so the
-    outputs are computed once instead of once per consumer. ``token``: an unbatched uint32 below 2^32 - 1."""
-    if token is None:
+    outputs are computed once instead of once per consumer. ``token``: an unbatched uint32 below 2^32 - 1.
+    Only on XLA:CPU (``_host.cpu_kernels``): a GPU fuses better without it and would sync on the predicate."""
+    if token is None or not _host.cpu_kernels():
         return fn(*args)
     return lax.cond(
         token != jnp.uint32(0xFFFFFFFF),

@@ -24,7 +24,7 @@ from jax import lax
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from jaxdsmc import _validate, distributed, dynamics
+from jaxdsmc import _host, _validate, distributed, dynamics
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.state import State
 
@@ -75,9 +75,10 @@ def _mesh(walkers: int) -> Mesh:
 
 
 @functools.lru_cache(maxsize=32)
-def _chunk_fn(scene: Scene, mesh: Mesh):
+def _chunk_fn(scene: Scene, mesh: Mesh, cpu_kernels: bool):
     """Compiled: ``n`` sweeps of every walker, from sweep number ``sweep0``; both traced, so one
-    compilation serves every chunk length and every parameter value. Cached per (scene, mesh)."""
+    compilation serves every chunk length and every parameter value. Cached per (scene, mesh, the
+    kernels' route ``_host.cpu_kernels()``, which tracing reads)."""
 
     def one(state, params, key_data, sweep0, n):
         key = jax.random.wrap_key_data(key_data)
@@ -161,7 +162,7 @@ def simulate(
     settings = {"start": rep(window[0]), "end": rep(window[1]), "speed": rep(speed)}
     states = _init_fn(scene, directional)(key_data, temperature, settings)
     states, wp, kd = distributed.put((states, wparams, key_data), sharding)
-    chunk = _chunk_fn(scene, mesh)
+    chunk = _chunk_fn(scene, mesh, _host.cpu_kernels())
     states = chunk(states, wp, kd, jnp.uint32(0), jnp.uint32(1))  # compiles; one sweep
     reached = float(jnp.min(states.time))
     compile_time = _time.perf_counter() - start
