@@ -98,10 +98,10 @@ def gather(tree):
 
 
 def agree(value):
-    """Process 0's ``value`` (a number or a bool) on every process: decisions that depend on wall time."""
+    """Process 0's ``value`` (an int or a bool) on every process: decisions that depend on wall time."""
     if jax.process_count() == 1:
         return value
-    return type(value)(multihost_utils.broadcast_one_to_all(np.asarray(value)))
+    return type(value)(multihost_utils.broadcast_one_to_all(np.asarray(value, np.int64)))  # a sum: not bool
 
 
 def as_worker() -> bool:

@@ -82,6 +82,18 @@ def test_two_processes_same_numbers_viscosity(tmp_path):
     assert one == two
 
 
+@pytest.mark.slow
+def test_two_processes_stop_at_target_error(tmp_path):
+    """The monitor (process 0's clock decides when it looks) ends both processes early, together."""
+    port = _port()
+    args = ["viscosity", *SMALL, "--time", "2000", "--target-error", "0.5"]
+    pair = [_start([*args, "--json", str(tmp_path / f"p{i}.json")], devices=1, port=port, pid=i) for i in (0, 1)]
+    for code, _, err in (_finish(p) for p in pair):
+        assert code == 0, err
+    result = json.load(open(tmp_path / "p0.json"))
+    assert result["time"] < 2000 and result["eta_star_err"] <= 0.5 * result["eta_star"]
+
+
 def _one_error_line(err: str) -> str:
     lines = [x for x in err.replace("\r", "\n").splitlines() if x.strip() and " t = " not in x]
     assert len(lines) == 1, err
