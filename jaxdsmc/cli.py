@@ -85,13 +85,25 @@ def _join(args, argv: list[str], walkers: int) -> int | None:
     where = cluster(args)
     if where is None:
         return None
+    uneven = "replicas x points = {} must be a multiple of the {} processes"
+    if where["num_processes"] is not None and walkers % where["num_processes"]:  # known: before anyone waits
+        print(f"jaxdsmc: error: {uneven.format(walkers, where['num_processes'])}", file=sys.stderr)
+        return 2
     if not distributed.as_worker():
         label = "this process" if where["process_id"] is None else f"process {where['process_id']}"
         return distributed.supervise(argv, label)
     distributed.initialize(**where)
-    if walkers % (p := distributed.processes()):
-        distributed.fail(f"replicas x points = {walkers} must be a multiple of the {p} processes", 2)
+    if walkers % distributed.processes():  # detected; every process fails alike, or by the runtime's abort
+        return _input_error(uneven.format(walkers, distributed.processes()))
     return None
+
+
+def _input_error(message: str) -> int:
+    """Bad input found after joining a run: one line and exit code 2 (at once, in a multi-process run)."""
+    if distributed.processes() > 1:
+        distributed.fail(message, 2)
+    print(f"jaxdsmc: error: {message}", file=sys.stderr)
+    return 2
 
 
 def _guarded(fn, *args, **kwargs):
@@ -318,8 +330,7 @@ def reproduce(args, argv: list[str]) -> int:
         if distributed.is_main():
             os.makedirs(args.out, exist_ok=True)
     except OSError as exc:
-        print(f"jaxdsmc: error: {exc}", file=sys.stderr)
-        return 2
+        return _input_error(str(exc))
     from jaxdsmc import figures
 
     results = _guarded(experiments.viscosity, scene, np.array(ALPHAS), progress=not args.quiet, **settings)
@@ -355,13 +366,14 @@ def main(argv: list[str] | None = None) -> int:
         scene = _scene(args)
         settings = _settings(args)
         cluster(args)
-        if args.json and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
-            raise ValueError(f"json: the folder of {args.json!r} does not exist")
     except ValueError as exc:
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
         return 2
     if (code := _join(args, argv, scene.replicas)) is not None:
         return code
+    # where the file goes is process 0's business (the others then stop at their first collective)
+    if distributed.is_main() and args.json and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
+        return _input_error(f"json: the folder of {args.json!r} does not exist")
     run, report = COMMANDS[args.command]
     result = _guarded(run, scene, progress=not args.quiet, **settings)
     if not distributed.is_main():

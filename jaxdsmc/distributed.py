@@ -159,8 +159,8 @@ def supervise(argv: list[str], label: str) -> int:
     if code < 0:
         name = signal.Signals(-code).name
         print(
-            f"jaxdsmc: error: {label} ended by {name}: another process failed or the coordinator was lost "
-            f"(set {LOG_ENV}=1 to see the JAX runtime's log)",
+            f"jaxdsmc: error: {label} ended by {name}: another process failed (or did not start within "
+            f"{STARTUP_S} s) or the coordinator was lost (set {LOG_ENV}=1 to see the JAX runtime's log)",
             file=sys.stderr,
         )
         return 1

@@ -5,8 +5,10 @@ CPU, ``jaxdsmc`` asks XLA for one host device per core when it is imported befor
 calls one compiled chunk after another until every walker has passed the requested time; a progress bar
 appears for runs longer than a few seconds. An interrupt (Ctrl-C) ends the run after the last finished
 chunk, which is kept. The randomness of a walker is a function of (seed, walker, sweep) only, so the
-result does not depend on the chunking or the number of devices, and the same seed reproduces it bitwise.
-Over several processes (``jaxdsmc.distributed``) the walkers are sharded over the devices of all of them.
+result does not depend on the chunking or the number of devices, and the same seed reproduces it bitwise
+(to the last bit: with the same number of walkers per device, which XLA vectorises over, and the same
+number of sweeps, which the wall-time cap of a chunk can change past ``time``). Over several processes
+(``jaxdsmc.distributed``) the walkers are sharded over the devices of all of them.
 """
 
 from __future__ import annotations
