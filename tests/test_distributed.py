@@ -112,34 +112,39 @@ def _collect(proc) -> list[bytes]:
     return chunks
 
 
-@pytest.mark.parametrize("killed", [0, 1])
-def test_killed_process_ends_the_run(killed):
-    """SIGKILL one process (with its supervisor) mid-run, process 0 (the coordinator) or 1: the other
-    ends within a few heartbeat timeouts, with exit code 1 and one line on stderr."""
-    port = _port()
+def test_killed_process_ends_the_run():
+    """Two runs at once; SIGKILL (with its supervisor) process 0, the coordinator, of the first and
+    process 1 of the second, mid-run: the other process of each ends within a few heartbeat timeouts,
+    with exit code 1, one line on stderr and nothing on stdout."""
     args = ["steady", "--alpha", "0.8", "--particles", "2000", "--replicas", "2", "--time", "100000"]
-    procs = [_start(args, devices=1, port=port, pid=i) for i in (0, 1)]
-    err = [_collect(p) for p in procs]
+    pairs = []
+    for _ in (0, 1):
+        port = _port()
+        pairs.append([_start(args, devices=1, port=port, pid=i) for i in (0, 1)])
+    err = [[_collect(p) for p in pair] for pair in pairs]
+    survivors = [pairs[0][1], pairs[1][0]]
     try:
         deadline = time.monotonic() + LIMIT
-        while b" t = " not in b"".join(err[0]):  # process 0's progress bar: the run is under way
-            assert time.monotonic() < deadline and procs[0].poll() is None, b"".join(err[0])
-            time.sleep(0.2)
-        os.killpg(procs[killed].pid, signal.SIGKILL)
+        for pair, e in zip(pairs, err, strict=True):
+            while b" t = " not in b"".join(e[0]):  # process 0's progress bar: the run is under way
+                assert time.monotonic() < deadline and pair[0].poll() is None, b"".join(e[0])
+                time.sleep(0.2)
+        for killed, pair in enumerate(pairs):
+            os.killpg(pair[killed].pid, signal.SIGKILL)
         killed_at = time.monotonic()
-        survivor = procs[1 - killed]
-        code = survivor.wait(timeout=3 * distributed.HEARTBEAT_S)
+        codes = [p.wait(timeout=3 * distributed.HEARTBEAT_S) for p in survivors]
         took = time.monotonic() - killed_at
     finally:
-        for p in procs:
+        for p in (*pairs[0], *pairs[1]):
             if p.poll() is None:
                 os.killpg(p.pid, signal.SIGKILL)
             p.wait(timeout=30)
     time.sleep(0.2)  # the reader threads' last bytes
-    line = _one_error_line(b"".join(err[1 - killed]).decode())
-    assert code == 1 and line.startswith("jaxdsmc: error:"), line
-    assert survivor.stdout.read() == ""
-    print(f"killed process {killed}: the other ended after {took:.1f} s: {line}")
+    for killed, code, survivor in zip((0, 1), codes, survivors, strict=True):
+        line = _one_error_line(b"".join(err[killed][1 - killed]).decode())
+        assert code == 1 and line.startswith("jaxdsmc: error:"), line
+        assert survivor.stdout.read() == ""
+        print(f"killed process {killed}: the other had ended {took:.1f} s later at most: {line}")
 
 
 def test_bad_flags_one_line_exit_2(capsys):
