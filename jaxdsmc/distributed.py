@@ -127,7 +127,7 @@ def as_worker() -> bool:
 def fail(message: str, code: int = 1) -> None:
     """End this process at once with one line on stderr, skipping the runtime's shutdown barrier (which
     would wait for, and then report on, the processes that are gone)."""
-    print(f"jaxdsmc: error: {_label}: {message}", file=sys.stderr)
+    print(f"\rjaxdsmc: error: {_label}: {message}", file=sys.stderr)  # \r: over a progress bar
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
@@ -159,7 +159,7 @@ def supervise(argv: list[str], label: str) -> int:
     if code < 0:
         name = signal.Signals(-code).name
         print(
-            f"jaxdsmc: error: {label} ended by {name}: another process failed (or did not start within "
+            f"\rjaxdsmc: error: {label} ended by {name}: another process failed (or did not start within "
             f"{STARTUP_S} s) or the coordinator was lost (set {LOG_ENV}=1 to see the JAX runtime's log)",
             file=sys.stderr,
         )

@@ -112,39 +112,55 @@ def _collect(proc) -> list[bytes]:
     return chunks
 
 
-def test_killed_process_ends_the_run():
-    """Two runs at once; SIGKILL (with its supervisor) process 0, the coordinator, of the first and
-    process 1 of the second, mid-run: the other process of each ends within a few heartbeat timeouts,
-    with exit code 1, one line on stderr and nothing on stdout."""
-    args = ["steady", "--alpha", "0.8", "--particles", "2000", "--replicas", "2", "--time", "100000"]
-    pairs = []
-    for _ in (0, 1):
-        port = _port()
-        pairs.append([_start(args, devices=1, port=port, pid=i) for i in (0, 1)])
+LONG = ["steady", "--alpha", "0.8", "--particles", "2000", "--replicas", "2", "--time", "100000"]
+
+
+def _stop_mid_run(sig, victims) -> tuple[list, list[str], float]:
+    """Start one pair of processes per victim (0 or 1), wait until each run is under way, send ``sig`` to
+    the victim's process group (it and its supervisor), then wait for the other process of each pair.
+    Returns the survivors' exit codes, their stderr and the seconds from the signal to the last exit."""
+    pairs = [[_start(LONG, devices=1, port=port, pid=i) for i in (0, 1)] for port in (_port() for _ in victims)]
     err = [[_collect(p) for p in pair] for pair in pairs]
-    survivors = [pairs[0][1], pairs[1][0]]
+    survivors = [pair[1 - v] for pair, v in zip(pairs, victims, strict=True)]
     try:
         deadline = time.monotonic() + LIMIT
         for pair, e in zip(pairs, err, strict=True):
             while b" t = " not in b"".join(e[0]):  # process 0's progress bar: the run is under way
                 assert time.monotonic() < deadline and pair[0].poll() is None, b"".join(e[0])
                 time.sleep(0.2)
-        for killed, pair in enumerate(pairs):
-            os.killpg(pair[killed].pid, signal.SIGKILL)
-        killed_at = time.monotonic()
+        for pair, v in zip(pairs, victims, strict=True):
+            os.killpg(pair[v].pid, sig)
+        sent = time.monotonic()
         codes = [p.wait(timeout=3 * distributed.HEARTBEAT_S) for p in survivors]
-        took = time.monotonic() - killed_at
+        took = time.monotonic() - sent
     finally:
-        for p in (*pairs[0], *pairs[1]):
+        for p in (p for pair in pairs for p in pair):
             if p.poll() is None:
                 os.killpg(p.pid, signal.SIGKILL)
             p.wait(timeout=30)
     time.sleep(0.2)  # the reader threads' last bytes
-    for killed, code, survivor in zip((0, 1), codes, survivors, strict=True):
-        line = _one_error_line(b"".join(err[killed][1 - killed]).decode())
+    assert all(p.stdout.read() == "" for p in survivors)
+    return codes, [b"".join(e[1 - v]).decode() for e, v in zip(err, victims, strict=True)], took
+
+
+def test_killed_process_ends_the_run():
+    """SIGKILL process 0 (the coordinator) of one run and process 1 of another, at once: the other
+    process of each ends within a few heartbeat timeouts, with exit code 1, one line on stderr and nothing
+    on stdout."""
+    codes, errs, took = _stop_mid_run(signal.SIGKILL, (0, 1))
+    for code, err in zip(codes, errs, strict=True):
+        line = _one_error_line(err)
         assert code == 1 and line.startswith("jaxdsmc: error:"), line
-        assert survivor.stdout.read() == ""
-        print(f"killed process {killed}: the other had ended {took:.1f} s later at most: {line}")
+        print(f"the other had ended {took:.1f} s later at most: {line}")
+
+
+@pytest.mark.slow
+def test_stopped_process_is_declared_dead():
+    """SIGSTOP process 1 (alive, silent): the coordinator misses its heartbeats and ends process 0."""
+    (code,), (err,), took = _stop_mid_run(signal.SIGSTOP, (1,))
+    line = _one_error_line(err)
+    assert code == 1 and line.startswith("jaxdsmc: error:"), line
+    print(f"process 0 ended {took:.1f} s after process 1 stopped: {line}")
 
 
 def test_bad_flags_one_line_exit_2(capsys):
