@@ -1,20 +1,26 @@
 """The ``jaxdsmc`` command line.
 
-Bad input ends the program with one line on stderr and exit code 2, before anything is run or written.
+Bad input ends the program with one line on stderr and exit code 2, before anything is run or written;
+an internal failure ends it with one line and exit code 3 (``INTERNAL``). Output files are strict JSON,
+CSV and PNG written atomically (``jaxdsmc._io``); a quantity that cannot be measured is null in the JSON,
+with the reason in its "warnings" and on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
 
 import numpy as np
 
-from jaxdsmc import _host, _validate, distributed, experiments
+from jaxdsmc import _host, _io, _validate, distributed, experiments
+from jaxdsmc.runner import SimulationError
 from jaxdsmc.scene import DTYPES, Scene
+
+#: Exit codes: bad input (argparse's convention), an internal failure, an interrupt outside the run loop.
+BAD_INPUT, INTERNAL, INTERRUPTED = 2, 3, 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -42,11 +48,22 @@ def _common(p: argparse.ArgumentParser, *, time: str, particles: str = "10000", 
     p.add_argument("--transient", default=None, help="time discarded before averaging (default: automatic)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    checkpoint_flags(p)
     add_distributed(p)
 
 
+def checkpoint_flags(p: argparse.ArgumentParser) -> None:
+    """--checkpoint and --checkpoint-every; ``_settings`` hands them to the experiment, which hands them to
+    ``jaxdsmc.simulate``."""
+    p.add_argument("--checkpoint", default=None, metavar="PATH", help="save the run to PATH; resume from it if present")
+    p.add_argument(
+        "--checkpoint-every", default="60", metavar="SECONDS", help="wall time between checkpoints, > 0; default 60"
+    )
+
+
 def add_distributed(p: argparse.ArgumentParser) -> None:
-    """The flags of a multi-process run (``jaxdsmc.distributed``), for every long-running command."""
+    """The flags of a multi-process run (``jaxdsmc.distributed``), for every long-running command; the
+    command then calls ``_join`` once it has validated its own flags."""
     g = p.add_argument_group("many processes (README: Running on many processes)")
     g.add_argument("--coordinator", default=None, metavar="HOST:PORT", help="address of process 0's coordinator")
     g.add_argument("--num-processes", default=None, help="number of processes, >= 1")
@@ -87,36 +104,14 @@ def _join(args, argv: list[str], walkers: int) -> int | None:
         return None
     uneven = "replicas x points = {} must be a multiple of the {} processes"
     if where["num_processes"] is not None and walkers % where["num_processes"]:  # known: before anyone waits
-        print(f"jaxdsmc: error: {uneven.format(walkers, where['num_processes'])}", file=sys.stderr)
-        return 2
+        raise ValueError(uneven.format(walkers, where["num_processes"]))
     if not distributed.as_worker():
         label = "this process" if where["process_id"] is None else f"process {where['process_id']}"
         return distributed.supervise(argv, label)
     distributed.initialize(**where)
-    if walkers % distributed.processes():  # detected; every process fails alike, or by the runtime's abort
-        return _input_error(uneven.format(walkers, distributed.processes()))
+    if walkers % distributed.processes():  # detected: every process fails alike, or by the runtime's abort
+        raise ValueError(uneven.format(walkers, distributed.processes()))
     return None
-
-
-def _input_error(message: str) -> int:
-    """Bad input found after joining a run: one line and exit code 2 (at once, in a multi-process run)."""
-    if distributed.processes() > 1:
-        distributed.fail(message, 2)
-    print(f"jaxdsmc: error: {message}", file=sys.stderr)
-    return 2
-
-
-def _guarded(fn, *args, **kwargs):
-    """fn(...); in a multi-process run a failure (a peer gone, an interrupt) ends this process in one line."""
-    if distributed.processes() == 1:
-        return fn(*args, **kwargs)
-    try:
-        return fn(*args, **kwargs)
-    except KeyboardInterrupt:
-        distributed.fail("interrupted (a multi-process run keeps no partial result)", 130)
-    except Exception as exc:  # noqa: BLE001 (any failure must end every process, in one line)
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-        distributed.fail(f"{type(exc).__name__}: {first[:300]} (another process may have failed)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -145,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         p.add_argument(flag, default=None, help=f"{help_} (default: the paper's run, see the README)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    checkpoint_flags(p)
     add_distributed(p)
     return parser
 
@@ -175,14 +171,20 @@ def _settings(args) -> dict:
         out["transient"] = _validate.real("transient", args.transient, 0.0, out["time"], hi_open=True)
     if getattr(args, "omega0", None) is not None:
         out["omega0"] = _validate.real("omega0", args.omega0, 0.0)
+    every = _validate.real("checkpoint_every", args.checkpoint_every, 0.0, lo_open=True)
+    if args.checkpoint is not None:
+        out |= {"checkpoint": args.checkpoint, "checkpoint_every": every}
     return out
 
 
-def _fmt(value, err=None, digits=5) -> str:
-    if value is None:
-        return "nan"
-    if err is None or (isinstance(err, float) and math.isnan(err)):
+def _fmt(value, err=None, digits=5, with_err=True) -> str:
+    """``value +- err``; "n/a" for a quantity that could not be measured (None), "+- n/a" for its error."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "n/a"
+    if not with_err:
         return f"{value:.{digits}f}"
+    if err is None or (isinstance(err, float) and not math.isfinite(err)):
+        return f"{value:.{digits}f} +- n/a"
     return f"{value:.{digits}f} +- {err:.{digits}f}"
 
 
@@ -198,7 +200,8 @@ def _footer(r: dict) -> list[str]:
         f"collisions per particle  {r['collisions_per_particle']:.1f}   acceptance {r['acceptance']:.3f}   "
         f"g_max violations {r['gmax_violations']}   max |V_cm|/v0 {r['max_com_speed']:.2e}",
         f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s), "
-        f"{r['collisions_per_s'] / 1e6:.2f} M collisions/s" + ("   INTERRUPTED" if r["interrupted"] else ""),
+        f"{_fmt(r['collisions_per_s'] and r['collisions_per_s'] / 1e6, digits=2, with_err=False)} M collisions/s"
+        + ("   INTERRUPTED" if r["interrupted"] else ""),
     ]
 
 
@@ -206,7 +209,9 @@ def report_cool(r: dict) -> str:
     lines = [f"jaxdsmc cool: {_header(r)}", "", "       t     T(t)                    Haff fit"]
     times, temp, err, haff = r["times"], r["temperature"], r["temperature_err"], r["haff_temperature"]
     for i in range(0, len(times), max(1, len(times) // 10)):
-        lines.append(f"  {times[i]:7.2f}  {_fmt(temp[i], err[i], 6):22s}  {haff[i]:.6f}")
+        lines.append(
+            f"  {times[i]:7.2f}  {_fmt(temp[i], err[i], 6):22s}  {_fmt(haff and haff[i], digits=6, with_err=False)}"
+        )
     lines += [
         "",
         f"zeta0 (Haff fit, t >= {r['transient']:.2f})     {_fmt(r['zeta0'], r['zeta0_err'])}   "
@@ -240,9 +245,10 @@ def _viscosity_lines(r: dict) -> list[str]:
         f"T_st {_fmt(r['temperature'], r['temperature_err'])}   v0_st {_fmt(r['v0'], r['v0_err'])}   "
         f"zeta0 {_fmt(r['zeta0'], r['zeta0_err'])}   a2 {_fmt(r['a2'], r['a2_err'])}",
         f"J'(0)  = {_fmt(r['j_prime_0'], r['j_prime_0_err'])}    J1(0) = {_fmt(r['j1_0'], r['j1_0_err'])} "
-        f"(exact v0_st^2/2 = {r['v0'] ** 2 / 2:.5f})    J2(0) = {_fmt(r['j2_0'], r['j2_0_err'])}",
+        f"(exact v0_st^2/2 = {_fmt(r['v0'] and r['v0'] ** 2 / 2, with_err=False)})    "
+        f"J2(0) = {_fmt(r['j2_0'], r['j2_0_err'])}",
         f"lambda = {_fmt(r['lambda_eta'], r['lambda_eta_err'], 4)}  (first Sonine {r['lambda_eta_sonine']:.4f}; "
-        f"fit 0 <= t <= {r['fit_window']:.3f})",
+        f"fit 0 <= t <= {_fmt(r['fit_window'], digits=3, with_err=False)})",
         f"eta* (Eq. 27, exponential fit) = {_fmt(r['eta_star'], r['eta_star_err'], 4)}",
         f"eta* (Eq. 24, direct integral) = {_fmt(r['eta_star_direct'], r['eta_star_direct_err'], 4)}",
         f"eta* first Sonine: standard {r['eta_star_sonine']:.4f}, modified {r['eta_star_modified_sonine']:.4f}",
@@ -260,19 +266,31 @@ def report_viscosity(r: dict) -> str:
 
 
 def table(results: list[dict]) -> str:
-    """One line per alpha: the reproduction table."""
+    """One line per alpha: the reproduction table ("n/a" where a quantity could not be measured)."""
     head = (
         f"{'alpha':>5} {'eta*':>8} {'+-':>6} {'direct':>8} {'+-':>6} {'Sonine':>7} {'modif.':>7} "
         f"{'lambda':>7} {'+-':>6} {'J`(0)':>7} {'+-':>6} {'J1(0)':>7} {'+-':>6} {'J2(0)':>7} {'+-':>6}"
     )
+    cols = [
+        ("eta_star", 8, 4),
+        ("eta_star_err", 6, 4),
+        ("eta_star_direct", 8, 4),
+        ("eta_star_direct_err", 6, 4),
+        ("eta_star_sonine", 7, 4),
+        ("eta_star_modified_sonine", 7, 4),
+        ("lambda_eta", 7, 4),
+        ("lambda_eta_err", 6, 4),
+        ("j_prime_0", 7, 4),
+        ("j_prime_0_err", 6, 4),
+        ("j1_0", 7, 4),
+        ("j1_0_err", 6, 4),
+        ("j2_0", 7, 4),
+        ("j2_0_err", 6, 4),
+    ]
     rows = [head]
     for r in results:
-        rows.append(
-            f"{r['alpha']:5.2f} {r['eta_star']:8.4f} {r['eta_star_err']:6.4f} {r['eta_star_direct']:8.4f} "
-            f"{r['eta_star_direct_err']:6.4f} {r['eta_star_sonine']:7.4f} {r['eta_star_modified_sonine']:7.4f} "
-            f"{r['lambda_eta']:7.4f} {r['lambda_eta_err']:6.4f} {r['j_prime_0']:7.4f} {r['j_prime_0_err']:6.4f} "
-            f"{r['j1_0']:7.4f} {r['j1_0_err']:6.4f} {r['j2_0']:7.4f} {r['j2_0_err']:6.4f}"
-        )
+        cells = [f"{_fmt(r[k], digits=d, with_err=False):>{w}}" for k, w, d in cols]
+        rows.append(f"{r['alpha']:5.2f} " + " ".join(cells))
     return "\n".join(rows)
 
 
@@ -312,41 +330,67 @@ CSV_KEYS = (
 )
 
 
+def _warn(results: list[dict]) -> None:
+    """Every warning of the results, once, on stderr."""
+    seen = []
+    for r in results:
+        seen += [w for w in r.get("warnings", []) if w not in seen]
+    for w in seen:
+        print(f"jaxdsmc: warning: {w}", file=sys.stderr)
+
+
+def _strict(result: dict):
+    """``result`` as strict JSON data; values that are not finite become null, and say so in "warnings"."""
+    nulled: list[str] = []
+    data = _io.to_strict(result, nulled=nulled)
+    if nulled:
+        shown = ", ".join(nulled[:5]) + (f" and {len(nulled) - 5} more" if len(nulled) > 5 else "")
+        note = f"{len(nulled)} values that could not be measured are null: {shown}"
+        data["warnings"] = [*data.get("warnings", []), note]
+        result["warnings"] = data["warnings"]
+    return data
+
+
+def _out_folder(name: str, path: str) -> None:
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise ValueError(f"{name}: the folder of {path!r} does not exist")
+    if os.path.isdir(path):
+        raise ValueError(f"{name}: {path!r} is a folder, not a file")
+
+
 def reproduce(args, argv: list[str]) -> int:
     base = QUICK if args.quick else DEFAULT
     for key, value in base.items():
         if getattr(args, key) is None:
             setattr(args, key, value)
-    try:
-        scene = _scene(args)
-        settings = _settings(args)
-        cluster(args)
-    except ValueError as exc:
-        print(f"jaxdsmc: error: {exc}", file=sys.stderr)
-        return 2
+    scene = _scene(args)
+    settings = _settings(args)
+    cluster(args)
     if (code := _join(args, argv, scene.replicas * len(ALPHAS))) is not None:
         return code
-    try:
-        if distributed.is_main():
-            os.makedirs(args.out, exist_ok=True)
-    except OSError as exc:
-        return _input_error(str(exc))
+    if distributed.is_main():  # files are process 0's business; the others stop at their first collective
+        if os.path.exists(args.out) and not os.path.isdir(args.out):
+            raise ValueError(f"out: {args.out!r} exists and is not a folder")
+        if not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
+            raise ValueError(f"out: the folder above {args.out!r} does not exist")
+        os.makedirs(args.out, exist_ok=True)
     from jaxdsmc import figures
 
-    results = _guarded(experiments.viscosity, scene, np.array(ALPHAS), progress=not args.quiet, **settings)
+    results = experiments.viscosity(scene, np.array(ALPHAS), progress=not args.quiet, **settings)
     if not distributed.is_main():
         return 0
+    data = [_strict(r) for r in results]
     out = args.out
     figures.fig1_dlnchi(next(r for r in results if abs(r["alpha"] - 0.6) < 1e-9), os.path.join(out, "fig1_dlnchi.png"))
     figures.fig2_eta(results, os.path.join(out, "fig2_eta.png"))
     figures.fig3_j0(results, os.path.join(out, "fig3_j0.png"))
     figures.correlation(results[::2], os.path.join(out, "j_prime.png"))
-    with open(os.path.join(out, "results.json"), "w") as fh:
-        json.dump(results, fh, indent=1)
-    with open(os.path.join(out, "results.csv"), "w") as fh:
-        fh.write(",".join(CSV_KEYS) + "\n")
-        for r in results:
-            fh.write(",".join(f"{r[k]:.6g}" if r[k] is not None else "nan" for k in CSV_KEYS) + "\n")
+    _io.write_json(os.path.join(out, "results.json"), data)
+    csv = [",".join(CSV_KEYS)]
+    for r in data:
+        csv.append(",".join("" if r[k] is None else f"{r[k]:.6g}" for k in CSV_KEYS))
+    _io.write_atomic(os.path.join(out, "results.csv"), "\n".join(csv) + "\n")
     r = results[0]
     print(
         f"jaxdsmc reproduce: d={r['dim']}  N={r['particles']}  replicas={r['replicas']} per alpha  "
@@ -354,35 +398,62 @@ def reproduce(args, argv: list[str]) -> int:
     )
     print(table(results))
     print(f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s); figures and tables in {out}")
+    _warn(results)
+    return 0
+
+
+def _command(args, argv: list[str]) -> int:
+    if args.command == "reproduce":
+        return reproduce(args, argv)
+    scene = _scene(args)
+    settings = _settings(args)
+    cluster(args)
+    if (code := _join(args, argv, scene.replicas)) is not None:
+        return code
+    if args.json and distributed.is_main():
+        _out_folder("json", args.json)
+    run, report = COMMANDS[args.command]
+    result = run(scene, progress=not args.quiet, **settings)
+    if not distributed.is_main():
+        return 0
+    data = _strict(result)
+    print(report(result))
+    _warn([result])
+    if args.json:
+        _io.write_json(args.json, data)
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line; every failure is one line on stderr: exit 2 for bad input (ValueError, an
+    unusable output path), 3 for an internal failure, 130 for an interrupt outside the run loop. In a
+    multi-process run the process ends at once (``distributed.fail``), and any other failure is most likely
+    a lost peer: exit 1."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
-    if args.command == "reproduce":
-        return reproduce(args, argv)
     try:
-        scene = _scene(args)
-        settings = _settings(args)
-        cluster(args)
-    except ValueError as exc:
-        print(f"jaxdsmc: error: {exc}", file=sys.stderr)
-        return 2
-    if (code := _join(args, argv, scene.replicas)) is not None:
-        return code
-    # where the file goes is process 0's business (the others then stop at their first collective)
-    if distributed.is_main() and args.json and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
-        return _input_error(f"json: the folder of {args.json!r} does not exist")
-    run, report = COMMANDS[args.command]
-    result = _guarded(run, scene, progress=not args.quiet, **settings)
-    if not distributed.is_main():
-        return 0
-    print(report(result))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(result, fh, indent=1)
-    return 0
+        return _command(args, argv)
+    except (ValueError, SimulationError) as exc:  # SimulationError: a run too extreme for its dtype
+        return _end(f"jaxdsmc: error: {exc}", BAD_INPUT)
+    except OSError as exc:
+        return _end(f"jaxdsmc: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), BAD_INPUT)
+    except KeyboardInterrupt:
+        if distributed.joined():
+            distributed.fail("interrupted (a multi-process run keeps no partial result)", INTERRUPTED)
+        return _end("jaxdsmc: interrupted", INTERRUPTED)
+    except Exception as exc:  # a bug: one line instead of a traceback, with a distinct exit code
+        if distributed.joined():
+            first = (str(exc).strip().splitlines() or [""])[0]
+            distributed.fail(f"{type(exc).__name__}: {first[:300]} (another process may have failed)", 1)
+        return _end(f"jaxdsmc: internal error ({type(exc).__name__}): {exc}", INTERNAL)
+
+
+def _end(line: str, code: int) -> int:
+    """``line`` on stderr, exit ``code``; in a multi-process run at once (``distributed.fail``)."""
+    if distributed.joined():
+        distributed.fail(line.removeprefix("jaxdsmc: error: "), code)
+    print(line, file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":

@@ -27,6 +27,8 @@ import jax
 import numpy as np
 from jax.experimental import multihost_utils
 
+from jaxdsmc import checkpoint
+
 #: Seconds without a heartbeat after which the coordination service declares a process dead.
 HEARTBEAT_S = 10
 #: Seconds that processes wait for each other at start-up (a batch scheduler may start them apart).
@@ -34,7 +36,7 @@ STARTUP_S = 300
 #: In the child that ``supervise`` starts: the file descriptors of its Python stdout and stderr.
 #: ``JAXDSMC_RUNTIME_LOG=1`` shows the runtime's own log.
 WORKER_ENV, LOG_ENV = "JAXDSMC_WORKER", "JAXDSMC_RUNTIME_LOG"
-_label = "this process"
+_label, _joined = "this process", False
 
 
 def initialize(coordinator: str | None = None, num_processes: int | None = None, process_id: int | None = None) -> None:
@@ -50,8 +52,13 @@ def initialize(coordinator: str | None = None, num_processes: int | None = None,
         initialization_timeout=STARTUP_S,
         heartbeat_timeout_seconds=HEARTBEAT_S,
     )
-    global _label
-    _label = f"process {jax.process_index()} of {jax.process_count()}"
+    global _label, _joined
+    _label, _joined = f"process {jax.process_index()} of {jax.process_count()}", True
+
+
+def joined() -> bool:
+    """Whether this process is part of a multi-process run (``initialize`` was called)."""
+    return _joined
 
 
 def processes() -> int:
@@ -75,6 +82,12 @@ def mesh_devices(walkers: int) -> list:
     return [d for i in range(p) for d in [e for e in by_process if e.process_index == i][:m]]
 
 
+def local_rows(sharding, walkers: int) -> slice:
+    """The walkers (rows of the walker axis) that this process's devices hold: one contiguous block."""
+    rows = [i[0].indices(walkers) for i in sharding.addressable_devices_indices_map((walkers,)).values()]
+    return slice(min(r[0] for r in rows), max(r[1] for r in rows))
+
+
 def put(tree, sharding):
     """Global arrays sharded by ``sharding`` from the full arrays of the walker axis, which every process
     holds: each process contributes the rows of its own devices."""
@@ -83,11 +96,23 @@ def put(tree, sharding):
 
     def one(x):
         x = np.asarray(x)
-        rows = [i[0].indices(len(x)) for i in sharding.addressable_devices_indices_map(x.shape).values()]
-        local = x[min(r[0] for r in rows) : max(r[1] for r in rows)]  # contiguous: see mesh_devices
-        return jax.make_array_from_process_local_data(sharding, local, x.shape)
+        return jax.make_array_from_process_local_data(sharding, x[local_rows(sharding, len(x))], x.shape)
 
     return jax.tree.map(one, tree)
+
+
+def _first_row(shard) -> int:
+    return shard.index[0].start or 0
+
+
+def shards(tree):
+    """NumPy copies of this process's rows of (global) arrays sharded along their first axis."""
+    return jax.tree.map(
+        lambda x: np.concatenate(
+            [np.asarray(s.data) for s in sorted(x.addressable_shards, key=lambda s: s.index[0].start)]
+        ),
+        tree,
+    )
 
 
 def gather(tree):
@@ -98,10 +123,66 @@ def gather(tree):
 
 
 def agree(value):
-    """Process 0's ``value`` (an int or a bool) on every process: decisions that depend on wall time."""
+    """Process 0's ``value`` (a bool, an int or a float) on every process: decisions that depend on wall
+    time, and what process 0 read from a checkpoint."""
     if jax.process_count() == 1:
         return value
-    return type(value)(multihost_utils.broadcast_one_to_all(np.asarray(value, np.int64)))  # a sum: not bool
+    dtype = np.float64 if isinstance(value, float) else np.int64  # a sum with the others' zeros: not bool
+    return type(value)(multihost_utils.broadcast_one_to_all(np.asarray(value, dtype)))
+
+
+def save_checkpoint(path, settings: dict, states, progress: dict, generation: int) -> None:
+    """Save a run (``jaxdsmc.checkpoint``). Over several processes each saves its shard of the walkers to
+    ``PATH.I-of-P.G`` (two generations G = 0, 1, alternating, so that the previous one survives a crash
+    in the middle of a save), and once all have, process 0 saves the metadata to PATH: the settings
+    (with the layout), the progress and the generation."""
+    if jax.process_count() == 1:
+        checkpoint.save(path, settings, jax.device_get(states), progress)
+        return
+    g = generation % 2
+    checkpoint.save(_shard(path, g), _shard_settings(settings), shards(states), progress)
+    agree(0)  # every shard is written
+    if is_main():
+        checkpoint.save(path, _layout(settings), {}, progress | {"generation": g})
+
+
+def load_checkpoint(path, settings: dict, states, sharding):
+    """The (full, host) ``states`` with this process's rows from the checkpoint at ``path`` and the
+    progress, or None if there is none; see ``save_checkpoint``. Raises ``checkpoint.CheckpointError``."""
+    if jax.process_count() == 1:
+        return checkpoint.load(path, settings, states)
+    meta = checkpoint.load(path, _layout(settings), {}) if is_main() else None
+    g = agree(-1 if meta is None else int(meta[1]["generation"]))
+    if g < 0:
+        return None
+    sweeps = agree(0 if meta is None else int(meta[1]["sweeps"]))
+    rows = local_rows(sharding, len(states.time))
+    like = jax.tree.map(lambda x: np.asarray(x)[rows], states)
+    loaded = checkpoint.load(_shard(path, g), _shard_settings(settings), like)
+    if loaded is None or int(loaded[1]["sweeps"]) != sweeps:
+        raise checkpoint.CheckpointError(
+            f"checkpoint {os.fspath(path)!r}: the shard {_shard(path, g)!r} of this process is missing or "
+            f"from another sweep than process 0's metadata: remove the checkpoint files to start afresh"
+        )
+
+    def merge(full, mine):
+        full = np.array(full)
+        full[rows] = mine
+        return full
+
+    return jax.tree.map(merge, states, loaded[0]), loaded[1]
+
+
+def _layout(settings: dict) -> dict:
+    return settings | {"processes": jax.process_count(), "devices": len(jax.devices())}
+
+
+def _shard_settings(settings: dict) -> dict:
+    return _layout(settings) | {"process": jax.process_index()}
+
+
+def _shard(path, generation: int) -> str:
+    return f"{os.fspath(path)}.{jax.process_index()}-of-{jax.process_count()}.{generation}"
 
 
 def as_worker() -> bool:

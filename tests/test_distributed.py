@@ -187,3 +187,38 @@ def test_walkers_must_divide_over_processes():
 def test_single_process_helpers_are_plain_jax():
     assert distributed.processes() == 1 and distributed.is_main()
     assert distributed.agree(7) == 7
+
+
+@pytest.mark.slow
+def test_two_processes_checkpoint_and_resume(tmp_path, capsys):
+    """Each process saves its shard and process 0 the metadata; after SIGKILL of both mid-run, the same
+    command resumes and ends with the numbers of one uninterrupted process with two devices; another
+    layout is refused."""
+    ck = tmp_path / "run.ck"
+    args = ["steady", *SMALL, "--time", "600"]
+    ref = _start([*args, "--json", str(tmp_path / "ref.json")], devices=2)
+    port = _port()
+    saving = [*args, "--checkpoint", str(ck), "--checkpoint-every", "0.2", "--json", str(tmp_path / "out.json")]
+    pair = [_start(saving, devices=1, port=port, pid=i) for i in (0, 1)]
+    deadline = time.monotonic() + LIMIT
+    while not ck.exists():  # the metadata: every shard has been written
+        assert time.monotonic() < deadline and pair[0].poll() is None, _finish(pair[0], 1)
+        time.sleep(0.05)
+    time.sleep(0.3)
+    for p in pair:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait(timeout=30)
+    assert not (tmp_path / "out.json").exists()
+    assert {f.name for f in tmp_path.glob("run.ck.*-of-2.*")} >= {"run.ck.0-of-2.0", "run.ck.1-of-2.0"}
+    port = _port()
+    pair = [_start(saving, devices=1, port=port, pid=i) for i in (0, 1)]
+    for code, _, err in (_finish(p) for p in (*pair, ref)):
+        assert code == 0, err
+    resumed, reference = (json.load(open(tmp_path / name)) for name in ("out.json", "ref.json"))
+    assert resumed["resumed_at"] is not None and reference["resumed_at"] is None
+    differ = TIMING | {"resumed_at", "warnings"}
+    assert {k: v for k, v in resumed.items() if k not in differ} == {
+        k: v for k, v in reference.items() if k not in differ
+    }
+    assert cli.main(saving) == 2  # one process (this one): another layout
+    assert "other settings" in _one_error_line(capsys.readouterr().err)

@@ -36,8 +36,8 @@ def test_particle_sum_routes(monkeypatch):
     monkeypatch.setenv("JAXDSMC_KERNELS", "accelerator")
     np.testing.assert_allclose(dynamics.particle_sum(x), exact, rtol=1e-12)
     monkeypatch.setenv("JAXDSMC_KERNELS", "cpu")
-    # float32 blocks of 125: each block sum within 125 eps32 of its |x| total
-    bound = 125 * np.finfo(np.float32).eps * np.sum(np.abs(np.asarray(x, np.float64)), axis=0)
+    # float32 blocks of 128: each block sum within 128 eps32 of its |x| total
+    bound = 128 * np.finfo(np.float32).eps * np.sum(np.abs(np.asarray(x, np.float64)), axis=0)
     assert np.all(np.abs(np.asarray(dynamics.particle_sum(x)) - exact) <= bound)
 
 
