@@ -15,7 +15,7 @@ import sys
 
 import numpy as np
 
-from jaxdsmc import _io, _validate, experiments, restitution
+from jaxdsmc import _host, _io, _validate, distributed, experiments, restitution
 from jaxdsmc.runner import SimulationError
 from jaxdsmc.scene import DTYPES, Scene
 
@@ -51,6 +51,7 @@ def _common(p: argparse.ArgumentParser, *, time: str, particles: str = "10000", 
     checkpoint_flags(p)
     p.add_argument("--law", default="constant", help="restitution law: constant (default) or exponential")
     p.add_argument("--g-c", default=None, help="speed scale g_c > 0 of the exponential law (--alpha is alpha_inf)")
+    add_distributed(p)
 
 
 def checkpoint_flags(p: argparse.ArgumentParser) -> None:
@@ -68,6 +69,59 @@ def _sensitivity_flag(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="also measure the derivatives with respect to the parameters (a second, forward-mode run)",
     )
+
+
+def add_distributed(p: argparse.ArgumentParser) -> None:
+    """The flags of a multi-process run (``jaxdsmc.distributed``), for every long-running command; the
+    command then calls ``_join`` once it has validated its own flags."""
+    g = p.add_argument_group("many processes (README: Running on many processes)")
+    g.add_argument("--coordinator", default=None, metavar="HOST:PORT", help="address of process 0's coordinator")
+    g.add_argument("--num-processes", default=None, help="number of processes, >= 1")
+    g.add_argument("--process-id", default=None, help="this process's number, in [0, num-processes - 1]")
+    g.add_argument("--distributed", action="store_true", help="detect the cluster (Slurm, Open MPI) for the rest")
+
+
+def cluster(args) -> dict | None:
+    """The validated arguments of ``distributed.initialize``, or None for a single-process run: all three
+    of --coordinator, --num-processes, --process-id, or --distributed with any of them (detected: the rest).
+    Also checks the environment's JAXDSMC_KERNELS."""
+    _host.kernels()
+    given = {"coordinator": args.coordinator, "num_processes": args.num_processes, "process_id": args.process_id}
+    if not args.distributed and all(v is None for v in given.values()):
+        return None
+    if not args.distributed and any(v is None for v in given.values()):
+        raise ValueError("--coordinator, --num-processes and --process-id go together (or use --distributed)")
+    out = {"coordinator": None, "num_processes": None, "process_id": None}
+    if args.coordinator is not None:
+        host, _, port = args.coordinator.rpartition(":")
+        if not host:
+            raise ValueError(f"coordinator must be HOST:PORT, got {args.coordinator!r}")
+        out["coordinator"] = f"{host}:{_validate.integer('coordinator port', port, 1, 65535)}"
+    if args.num_processes is not None:
+        out["num_processes"] = _validate.integer("num_processes", args.num_processes, 1)
+    if args.process_id is not None:
+        hi = None if out["num_processes"] is None else out["num_processes"] - 1
+        out["process_id"] = _validate.integer("process_id", args.process_id, 0, hi)
+    return out
+
+
+def _join(args, argv: list[str], walkers: int) -> int | None:
+    """Start or join the multi-process run that the flags ask for. In the process that the user started,
+    run the command in a supervised child and return its exit code; in that child (or without the flags)
+    join the run and return None, so that the caller runs the command."""
+    where = cluster(args)
+    if where is None:
+        return None
+    uneven = "replicas x points = {} must be a multiple of the {} processes"
+    if where["num_processes"] is not None and walkers % where["num_processes"]:  # known: before anyone waits
+        raise ValueError(uneven.format(walkers, where["num_processes"]))
+    if not distributed.as_worker():
+        label = "this process" if where["process_id"] is None else f"process {where['process_id']}"
+        return distributed.supervise(argv, label)
+    distributed.initialize(**where)
+    if walkers % distributed.processes():  # detected: every process fails alike, or by the runtime's abort
+        raise ValueError(uneven.format(walkers, distributed.processes()))
+    return None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -99,6 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument(flag, default=None, help=f"{help_} (default: the paper's run, see the README)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     checkpoint_flags(p)
+    add_distributed(p)
     return parser
 
 
@@ -109,9 +164,7 @@ def _scene(args) -> Scene:
     name = getattr(args, "law", "constant")
     law = restitution.law(name)
     if args.command != "cool" and not law.steady:
-        raise ValueError(
-            f"law: {name!r} has no steady representation (alpha depends on the impact speed); use cool"
-        )
+        raise ValueError(f"law: {name!r} has no steady representation (alpha depends on the impact speed); use cool")
     return Scene(
         restitution=law,
         dim=dim,
@@ -376,21 +429,27 @@ def _out_folder(name: str, path: str) -> None:
         raise ValueError(f"{name}: {path!r} is a folder, not a file")
 
 
-def reproduce(args) -> int:
+def reproduce(args, argv: list[str]) -> int:
     base = QUICK if args.quick else DEFAULT
     for key, value in base.items():
         if getattr(args, key) is None:
             setattr(args, key, value)
     scene = _scene(args)
     settings = _settings(args)
-    if os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise ValueError(f"out: {args.out!r} exists and is not a folder")
-    if not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
-        raise ValueError(f"out: the folder above {args.out!r} does not exist")
-    os.makedirs(args.out, exist_ok=True)
+    cluster(args)
+    if (code := _join(args, argv, scene.replicas * len(ALPHAS))) is not None:
+        return code
+    if distributed.is_main():  # files are process 0's business; the others stop at their first collective
+        if os.path.exists(args.out) and not os.path.isdir(args.out):
+            raise ValueError(f"out: {args.out!r} exists and is not a folder")
+        if not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
+            raise ValueError(f"out: the folder above {args.out!r} does not exist")
+        os.makedirs(args.out, exist_ok=True)
     from jaxdsmc import figures
 
     results = experiments.viscosity(scene, np.array(ALPHAS), progress=not args.quiet, **settings)
+    if not distributed.is_main():
+        return 0
     data = [_strict(r) for r in results]
     out = args.out
     figures.fig1_dlnchi(next(r for r in results if abs(r["alpha"] - 0.6) < 1e-9), os.path.join(out, "fig1_dlnchi.png"))
@@ -413,17 +472,24 @@ def reproduce(args) -> int:
     return 0
 
 
-def _command(args) -> int:
+def _command(args, argv: list[str]) -> int:
     if args.command == "reproduce":
-        return reproduce(args)
+        return reproduce(args, argv)
     scene = _scene(args)
     settings = _settings(args)
-    if args.json:
+    cluster(args)
+    if (code := _join(args, argv, scene.replicas)) is not None:
+        return code
+    if args.json and distributed.is_main():
         _out_folder("json", args.json)
+    if getattr(args, "sensitivity", False) and distributed.processes() > 1:
+        raise ValueError("sensitivity: not available in a multi-process run (use one process)")
     run, report = COMMANDS[args.command]
     result = run(scene, progress=not args.quiet, **settings)
     if getattr(args, "sensitivity", False):
         result["sensitivity"] = _sensitivity(args.command, scene, result, settings, not args.quiet)
+    if not distributed.is_main():
+        return 0
     data = _strict(result)
     print(report(result))
     if "sensitivity" in result:
@@ -436,22 +502,34 @@ def _command(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """The command line; every failure is one line on stderr: exit 2 for bad input (ValueError, an
-    unusable output path), 3 for an internal failure, 130 for an interrupt outside the run loop."""
+    unusable output path), 3 for an internal failure, 130 for an interrupt outside the run loop. In a
+    multi-process run the process ends at once (``distributed.fail``), and any other failure is most likely
+    a lost peer: exit 1."""
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     try:
-        return _command(args)
+        return _command(args, argv)
     except (ValueError, SimulationError) as exc:  # SimulationError: a run too extreme for its dtype
-        print(f"jaxdsmc: error: {exc}", file=sys.stderr)
-        return BAD_INPUT
+        return _end(f"jaxdsmc: error: {exc}", BAD_INPUT)
     except OSError as exc:
-        print(f"jaxdsmc: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
-        return BAD_INPUT
+        return _end(f"jaxdsmc: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), BAD_INPUT)
     except KeyboardInterrupt:
-        print("jaxdsmc: interrupted", file=sys.stderr)
-        return INTERRUPTED
+        if distributed.joined():
+            distributed.fail("interrupted (a multi-process run keeps no partial result)", INTERRUPTED)
+        return _end("jaxdsmc: interrupted", INTERRUPTED)
     except Exception as exc:  # a bug: one line instead of a traceback, with a distinct exit code
-        print(f"jaxdsmc: internal error ({type(exc).__name__}): {exc}", file=sys.stderr)
-        return INTERNAL
+        if distributed.joined():
+            first = (str(exc).strip().splitlines() or [""])[0]
+            distributed.fail(f"{type(exc).__name__}: {first[:300]} (another process may have failed)", 1)
+        return _end(f"jaxdsmc: internal error ({type(exc).__name__}): {exc}", INTERNAL)
+
+
+def _end(line: str, code: int) -> int:
+    """``line`` on stderr, exit ``code``; in a multi-process run at once (``distributed.fail``)."""
+    if distributed.joined():
+        distributed.fail(line.removeprefix("jaxdsmc: error: "), code)
+    print(line, file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ appears for runs longer than a few seconds. An interrupt (Ctrl-C) ends the run a
 chunk, which is kept. The randomness of a walker is a function of (seed, walker, its sweep count) only and
 each walker stops at its first sweep past the end, so the result does not depend on the chunking, the
 number of devices or checkpoint cuts (``jaxdsmc.checkpoint``), and the same seed reproduces it bitwise.
+Over several processes (``jaxdsmc.distributed``) the walkers are sharded over the devices of all of them.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from jax import lax
 from jax.sharding import Mesh, NamedSharding
 from jax.sharding import PartitionSpec as P
 
-from jaxdsmc import _validate, dynamics
+from jaxdsmc import _host, _validate, distributed, dynamics
 from jaxdsmc import checkpoint as _checkpoint
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.state import State
@@ -74,15 +75,14 @@ def _walker_params(params: Params) -> tuple[Params, int]:
 
 
 def _mesh(walkers: int) -> Mesh:
-    devices = jax.devices()
-    n = max(k for k in range(1, len(devices) + 1) if walkers % k == 0)
-    return Mesh(np.array(devices[:n]), (AXIS,))
+    return Mesh(np.array(distributed.mesh_devices(walkers)), (AXIS,))
 
 
 @functools.lru_cache(maxsize=32)
-def _chunk_fn(scene: Scene, mesh: Mesh, tail: bool):
+def _chunk_fn(scene: Scene, mesh: Mesh, tail: bool, cpu_kernels: bool):
     """Compiled: up to ``n`` sweeps of the walkers whose time is below ``target``; ``target`` and ``n`` are
-    traced, so one compilation serves every chunk and every parameter value. Cached per (scene, mesh).
+    traced, so one compilation serves every chunk and every parameter value. Cached per (scene, mesh,
+    ``tail``, the kernels' route ``_host.cpu_kernels()``, which tracing reads).
 
     A walker's sweep draws its randomness from (its key, its own sweep count), and a walker stops at its
     first sweep past ``target``: the state at the end of a run (or at a monitor time) is a function of
@@ -260,15 +260,16 @@ def simulate(
     )
     resumed_at = None
     if checkpoint is not None:
-        loaded = _checkpoint.load(checkpoint, run_settings, jax.device_get(states))
+        loaded = distributed.load_checkpoint(checkpoint, run_settings, jax.device_get(states), sharding)
         if loaded is not None:
             states, saved = loaded
             target, resumed_at = float(saved["target"]), float(saved["time"])
-    states, wp, kd = jax.device_put((states, wparams, key_data), sharding)
-    plain, tail = _chunk_fn(scene, mesh, False), _chunk_fn(scene, mesh, True)
+    states, wp, kd = distributed.put((states, wparams, key_data), sharding)
+    kernels = _host.cpu_kernels()
+    plain, tail = _chunk_fn(scene, mesh, False, kernels), _chunk_fn(scene, mesh, True, kernels)
     first = 0 if resumed_at is not None else 1  # a fresh run compiles with one sweep (a first pace)
     states = plain(states, wp, kd, jnp.float64(target), jnp.uint32(first))
-    times, steps = (np.asarray(x) for x in jax.device_get((states.time, states.steps)))
+    times, steps = (np.asarray(x) for x in distributed.gather((states.time, states.steps)))
     done = int(steps.max()) // scene.steps_per_fold  # sweeps of the furthest walker
     reached = min(float(times.min()), t_end)
     compile_time = _time.perf_counter() - start
@@ -278,7 +279,7 @@ def simulate(
     bar = tqdm(
         total=t_end,
         delay=3.0,
-        disable=not progress,
+        disable=not (progress and distributed.is_main()),
         file=sys.stderr,
         leave=False,
         bar_format="{l_bar}{bar}| t = {n:.1f} / {total:g} [{elapsed}<{remaining}]",
@@ -301,16 +302,22 @@ def simulate(
             resumed_at=resumed_at,
         )
 
-    def save(host_states) -> None:
-        progress_now = {"sweeps": done, "target": target, "time": float(np.min(host_states.time))}
-        _checkpoint.save(checkpoint, run_settings, host_states, progress_now)
+    saves = 0
+
+    def save(states_now) -> None:
+        nonlocal saves
+        progress_now = {"sweeps": done, "target": target, "time": float(np.min(distributed.gather(states_now.time)))}
+        distributed.save_checkpoint(checkpoint, run_settings, states_now, progress_now, saves)
+        saves += 1
 
     # the first sweep ran with the compilation: a safe first pace (a resumed run: the compilation alone)
     timer, timed, saved_at = start, 0 if resumed_at is None else done, _time.perf_counter()
     try:
         while True:
             if reached >= target:
-                if target >= t_end or (monitor is not None and monitor(result(jax.device_get(states)))):
+                if target >= t_end or (
+                    monitor is not None and distributed.agree(bool(monitor(result(distributed.gather(states)))))
+                ):
                     break
                 target = min(target + every, t_end)
                 continue
@@ -327,10 +334,11 @@ def simulate(
                     math.ceil(2.0 / max(wall_per_sweep, 1e-9)),
                 ),
             )
+            n = distributed.agree(n)  # process 0's wall time decides: every process runs the same chunks
             timer, timed = _time.perf_counter(), done
             chunk = tail if np.any(times >= target) else plain  # see _chunk_fn
             states = chunk(states, wp, kd, jnp.float64(target), jnp.uint32(n))
-            times, steps = (np.asarray(x) for x in jax.device_get((states.time, states.steps)))
+            times, steps = (np.asarray(x) for x in distributed.gather((states.time, states.steps)))
             done = int(steps.max()) // scene.steps_per_fold
             if not np.all(np.isfinite(times)):
                 bad = np.flatnonzero(~np.isfinite(times))
@@ -342,14 +350,15 @@ def simulate(
             new = min(float(times.min()), t_end)
             bar.update(new - reached)
             reached = new
-            if checkpoint is not None and _time.perf_counter() - saved_at >= checkpoint_every:
-                save(jax.device_get(states))
+            if checkpoint is not None and distributed.agree(_time.perf_counter() - saved_at >= checkpoint_every):
+                save(states)
                 saved_at = _time.perf_counter()
     except KeyboardInterrupt:
+        if distributed.processes() > 1:  # the others may be a chunk ahead or behind: no common state to keep
+            raise
         interrupted = True
     finally:
         bar.close()
-    host = jax.device_get(states)
     if checkpoint is not None:
-        save(host)
-    return result(host)
+        save(states)
+    return result(distributed.gather(states))

@@ -115,9 +115,9 @@ class Scene:
 
 def _checkable(x) -> bool:
     # Tracers, vmap axis specs and pytree sentinels pass through unflattening unchecked; concrete jax
-    # arrays are values like NumPy's.
+    # arrays are values like NumPy's, except those spread over several processes (not readable here).
     if isinstance(x, jax.Array):
-        return not isinstance(x, jax.core.Tracer)
+        return not isinstance(x, jax.core.Tracer) and x.is_fully_addressable
     return isinstance(x, (int, float, str, bytes, list, tuple, np.ndarray, np.generic))
 
 
