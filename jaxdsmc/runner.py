@@ -81,46 +81,65 @@ def _mesh(walkers: int) -> Mesh:
 
 
 @functools.lru_cache(maxsize=32)
-def _chunk_fn(scene: Scene, mesh: Mesh, tail: bool):
-    """Compiled: up to ``n`` sweeps of the walkers whose time is below ``target``; ``target`` and ``n`` are
-    traced, so one compilation serves every chunk and every parameter value. Cached per (scene, mesh).
+def _chunk_fn(scene: Scene, mesh: Mesh):
+    """Compiled: up to ``n`` sweeps of every walker, ending early once a walker not marked ``stopped`` has
+    passed ``target``; ``target`` and ``n`` are traced, so one compilation serves every chunk and every
+    parameter value. Cached per (scene, mesh).
 
-    A walker's sweep draws its randomness from (its key, its own sweep count), and a walker stops at its
-    first sweep past ``target``: the state at the end of a run (or at a monitor time) is a function of
-    (seed, walker) only, whatever the chunking, the devices or where a checkpoint cut the run. The plain
-    chunk (``tail=False``) sweeps every walker of a device and ends early once one of them has passed
-    ``target``; the tail chunk sweeps and keeps the old state of the walkers past it (a select over the
-    whole state, which costs as much as a sweep for the large carries of the correlations: only for the
-    last sweeps before a target).
+    A walker's sweep draws its randomness from (its key, its own sweep count). The host keeps the state of
+    each walker at its first sweep past ``target`` (``_Stops``) and discards what a stopped walker does
+    afterwards, so the state at the end of a run (or at a monitor time) is a function of (seed, walker)
+    only, whatever the chunking, the devices or where a checkpoint cut the run.
     """
 
     def one(state, params, key_data):
-        key = jax.random.fold_in(
-            jax.random.wrap_key_data(key_data), (state.steps // scene.steps_per_fold).astype(jnp.uint32)
-        )
-        return dynamics.sweep(scene, key, state, params)[0]
+        count = (state.steps // scene.steps_per_fold).astype(jnp.uint32)
+        return dynamics.sweep(scene, jax.random.fold_in(jax.random.wrap_key_data(key_data), count), state, params)[0]
 
-    def plain(states, params, key_data, target, n):
+    def chunk(states, params, key_data, stopped, target, n):
         def go(carry):
             i, st = carry
-            return (i < n) & jnp.all(st.time < target)
+            return (i < n) & jnp.all(stopped | (st.time < target))
 
-        return lax.while_loop(go, lambda c: (c[0] + 1, jax.vmap(one)(c[1], params, key_data)), (jnp.uint32(0), states))[
-            1
-        ]
+        def body(carry):
+            return carry[0] + 1, jax.vmap(one)(carry[1], params, key_data)
 
-    def with_stops(states, params, key_data, target, n):
-        def body(i, st):
-            new = jax.vmap(one)(st, params, key_data)
-            done = st.time >= target
-            return jax.tree.map(lambda a, b: jnp.where(done.reshape(done.shape + (1,) * (a.ndim - 1)), b, a), new, st)
-
-        return lax.fori_loop(jnp.uint32(0), n, body, states)
+        return lax.while_loop(go, body, (jnp.uint32(0), states))[1]
 
     spec = P(AXIS)
-    fn = with_stops if tail else plain
-    sharded = jax.shard_map(fn, mesh=mesh, in_specs=(spec, spec, spec, P(), P()), out_specs=spec, check_vma=False)
+    sharded = jax.shard_map(
+        chunk, mesh=mesh, in_specs=(spec, spec, spec, spec, P(), P()), out_specs=spec, check_vma=False
+    )
     return jax.jit(sharded, donate_argnums=0)
+
+
+class _Stops:
+    """Host copies of the walkers that have passed the current target, taken at their first sweep past it."""
+
+    def __init__(self, walkers: int):
+        self.stopped = np.zeros(walkers, bool)
+        self.states = None
+
+    def update(self, states, times: np.ndarray, target: float) -> None:
+        new = (times >= target) & ~self.stopped
+        if np.any(new):
+            host = jax.device_get(states)
+            if self.states is None:
+                self.states = jax.tree.map(np.array, host)
+            else:
+                for kept, now in zip(jax.tree.leaves(self.states), jax.tree.leaves(host), strict=True):
+                    kept[new] = now[new]
+            self.stopped |= new
+
+    def merged(self, states):
+        """The run's states: the kept copy for stopped walkers, the live state for the others (host)."""
+        host = jax.device_get(states)
+        if self.states is None:
+            return host
+        keep = self.stopped
+        return jax.tree.map(
+            lambda k, h: np.where(keep.reshape(keep.shape + (1,) * (h.ndim - 1)), k, h), self.states, host
+        )
 
 
 @functools.lru_cache(maxsize=32)
@@ -266,12 +285,33 @@ def simulate(
             states, saved = loaded
             target, resumed_at = float(saved["target"]), float(saved["time"])
     states, wp, kd = jax.device_put((states, wparams, key_data), sharding)
-    plain, tail = _chunk_fn(scene, mesh, False), _chunk_fn(scene, mesh, True)
+    chunk = _chunk_fn(scene, mesh)
+    stops = _Stops(walkers)
+
+    def advance(states, n):
+        """Dispatch up to ``n`` sweeps (see _chunk_fn); the states are donated and replaced."""
+        return chunk(states, wp, kd, jax.device_put(stops.stopped, sharding), jnp.float64(target), jnp.uint32(n))
+
+    def observe(states):
+        """The slowest running walker's time (capped at the end) and the sweep counts; stops updated."""
+        times, steps = (np.asarray(x) for x in jax.device_get((states.time, states.steps)))
+        if not np.all(np.isfinite(times)):
+            bad = np.flatnonzero(~np.isfinite(times))
+            raise SimulationError(
+                f"the time of walker(s) {bad[:4].tolist()} became {times[bad[0]]} by sweep "
+                f"{int(steps[bad[0]]) // scene.steps_per_fold}: their velocities under- or overflowed "
+                f"{scene.dtype} (a temperature too small or too large); use float64 or a shorter run"
+            )
+        stops.update(states, times, target)
+        live = times[~stops.stopped]
+        return min(float(live.min()) if live.size else target, t_end), steps
+
+    if resumed_at is not None:  # walkers past the target when the checkpoint was made are stopped there
+        stops.update(states, np.asarray(jax.device_get(states.time)), target)
     first = 0 if resumed_at is not None else 1  # a fresh run compiles with one sweep (a first pace)
-    states = plain(states, wp, kd, jnp.float64(target), jnp.uint32(first))
-    times, steps = (np.asarray(x) for x in jax.device_get((states.time, states.steps)))
+    states = advance(states, first)
+    reached, steps = observe(states)
     done = int(steps.max()) // scene.steps_per_fold  # sweeps of the furthest walker
-    reached = min(float(times.min()), t_end)
     compile_time = _time.perf_counter() - start
 
     from tqdm.auto import tqdm
@@ -311,6 +351,8 @@ def simulate(
     try:
         while True:
             if reached >= target:
+                states = jax.device_put(stops.merged(states), sharding)  # every walker at its stop
+                stops = _Stops(walkers)
                 if target >= t_end or (monitor is not None and monitor(result(jax.device_get(states)))):
                     break
                 target = min(target + every, t_end)
@@ -329,28 +371,19 @@ def simulate(
                 ),
             )
             timer, timed = _time.perf_counter(), done
-            chunk = tail if np.any(times >= target) else plain  # see _chunk_fn
-            states = chunk(states, wp, kd, jnp.float64(target), jnp.uint32(n))
-            times, steps = (np.asarray(x) for x in jax.device_get((states.time, states.steps)))
+            states = advance(states, n)
+            new, steps = observe(states)
             done = int(steps.max()) // scene.steps_per_fold
-            if not np.all(np.isfinite(times)):
-                bad = np.flatnonzero(~np.isfinite(times))
-                raise SimulationError(
-                    f"the time of walker(s) {bad[:4].tolist()} became {times[bad[0]]} by sweep {done}: their "
-                    f"velocities under- or overflowed {scene.dtype} (a temperature too small or too large); "
-                    "use float64 or a shorter run"
-                )
-            new = min(float(times.min()), t_end)
             bar.update(new - reached)
             reached = new
             if checkpoint is not None and _time.perf_counter() - saved_at >= checkpoint_every:
-                save(jax.device_get(states))
+                save(stops.merged(states))
                 saved_at = _time.perf_counter()
     except KeyboardInterrupt:
         interrupted = True
     finally:
         bar.close()
-    host = jax.device_get(states)
+    host = stops.merged(states)
     if checkpoint is not None:
         save(host)
     return result(host)
