@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import jax
 import numpy as np
 
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace
@@ -25,11 +26,12 @@ def mean_sem(samples, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return mean, np.std(x, axis=axis, ddof=1) / math.sqrt(n)
 
 
-def observable(run: Run, kind: type) -> dict:
-    """The carry of the first observable of type ``kind``, per point and replica: (points, R, ...)."""
+def observable(run: Run, kind: type):
+    """The carry of the first observable of type ``kind`` (a dict or a pytree of the same structure),
+    every array per point and replica: (points, R, ...)."""
     for obs, carry in zip(run.scene.observables, run.states.observables, strict=True):
         if isinstance(obs, kind):
-            return {k: run.per_point(v) for k, v in carry.items()}
+            return jax.tree.map(run.per_point, carry)
     raise KeyError(f"the run's scene has no {kind.__name__} observable")
 
 

@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from jaxdsmc import _validate, experiments
+from jaxdsmc import _io, _validate, experiments
 from jaxdsmc.scene import DTYPES, Scene
 
 
@@ -56,6 +56,12 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, **VISCOSITY)
     p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2 (0 at alpha = 1)")
     p.add_argument("--target-error", default=None, help="stop once the relative error of eta* is at most this")
+    p = sub.add_parser("transport", help="Green-Kubo eta*, kappa* and mu* from one run (physics.md)")
+    _common(p, **VISCOSITY)
+    p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2 (0 at alpha = 1)")
+    p.add_argument(
+        "--target-error", default=None, help="stop once the relative errors of eta*, kappa*, mu* are at most this"
+    )
     p = sub.add_parser("reproduce", help="Figs. 1-3 of the seed paper: eta*, J'(0), J1(0) for alpha = 1 ... 0.2")
     p.add_argument("--out", required=True, help="output folder (created)")
     p.add_argument("--quick", action="store_true", help=f"a smaller run: {QUICK}")
@@ -183,6 +189,36 @@ def report_viscosity(r: dict) -> str:
     return "\n".join(lines)
 
 
+def _heat_lines(r: dict) -> list[str]:
+    return [
+        f"<S_x Phi_kappa,x>(0) self = {_fmt(r['g_kappa_self_0'], r['g_kappa_self_0_err'])}   "
+        f"(exact (d+2)(1 + 2 a2)/4 = {_fmt(r['g_kappa_self_0_exact'], r['g_kappa_self_0_exact_err'])}; "
+        f"difference {_fmt(r['g_kappa_self_0_deviation'], r['g_kappa_self_0_deviation_err'])})",
+        f"<S_x Phi_mu,x>(0) self    = {_fmt(r['g_mu_self_0'], r['g_mu_self_0_err'])}   "
+        f"(exact (d+2) a2/4 = {_fmt(r['g_mu_self_0_exact'], r['g_mu_self_0_exact_err'])}; "
+        f"difference {_fmt(r['g_mu_self_0_deviation'], r['g_mu_self_0_deviation_err'])})",
+        f"lambda_kappa = {_fmt(r['lambda_kappa'], r['lambda_kappa_err'], 4)}  (first Sonine "
+        f"{r['lambda_kappa_sonine']:.4f}, units v0_st/l; fit 0 <= t <= {r['heat_fit_window']:.3f}; "
+        f"direct integral to t = {r['heat_cutoff']:.2f})",
+        f"kappa* (exponential fit) = {_fmt(r['kappa_star'], r['kappa_star_err'], 4)}   "
+        f"direct integral {_fmt(r['kappa_star_direct'], r['kappa_star_direct_err'], 4)}",
+        f"kappa* first Sonine: standard {r['kappa_star_sonine']:.4f}, modified {r['kappa_star_modified_sonine']:.4f}",
+        f"mu* (exponential fit)    = {_fmt(r['mu_star'], r['mu_star_err'], 4)}   "
+        f"direct integral {_fmt(r['mu_star_direct'], r['mu_star_direct_err'], 4)}",
+        f"mu* first Sonine: standard {r['mu_star_sonine']:.4f}, modified {r['mu_star_modified_sonine']:.4f}",
+    ]
+
+
+def report_transport(r: dict) -> str:
+    lines = [f"jaxdsmc transport: {_header(r | {'acceptance': 0})}  omega0={r['omega0']:.6g}", ""]
+    lines += [f"averages over {r['transient']:.2f} <= t <= {r['time']:.1f}", *_viscosity_lines(r), *_heat_lines(r)]
+    lines.append(
+        f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s)"
+        + ("   INTERRUPTED" if r["interrupted"] else "")
+    )
+    return "\n".join(lines)
+
+
 def table(results: list[dict]) -> str:
     """One line per alpha: the reproduction table."""
     head = (
@@ -204,10 +240,15 @@ def _viscosity(scene, **settings):
     return experiments.viscosity(scene, **settings)[0]
 
 
+def _transport(scene, **settings):
+    return experiments.transport(scene, **settings)[0]
+
+
 COMMANDS = {
     "cool": (experiments.cool, report_cool),
     "steady": (experiments.steady, report_steady),
     "viscosity": (_viscosity, report_viscosity),
+    "transport": (_transport, report_transport),
 }
 
 CSV_KEYS = (
@@ -288,8 +329,7 @@ def main(argv: list[str] | None = None) -> int:
     result = run(scene, progress=not args.quiet, **settings)
     print(report(result))
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(result, fh, indent=1)
+        _io.write_json(args.json, result)
     return 0
 
 

@@ -1,30 +1,45 @@
-"""Green-Kubo correlations of the traceless momentum flux: J'(t) (Eq. 26 of the seed paper) and its self
-part J1(t) (Eq. 29), with the modified flux Phi left open until the analysis.
+"""Green-Kubo flux correlations, with the modified flux left open until the analysis: the collective
+correlation (J'(t), Eq. 26 of the seed paper), its self part (J1(t), Eq. 29) and the speed histogram,
+for every flux the scene asks for.
 
-The modified flux is Phi_ab(c) = -c_a d ln chi / d c_b = -Q_ab(c) psi(c), psi(c) = (ln chi)'(c)/c, with
-Q the traceless quadratic form; every traceless component gives the same correlation (isotropy), so all
-of them are averaged (2 in 2-D, 5 in 3-D). Since psi is only known once the velocity distribution has been
-measured (Fig. 1), the observable records the correlations *per speed bin* of the time origin,
+A flux is a small spec (``Flux``): the per-particle flux a(v) whose particle sum A is correlated, and the
+features b_f(v) of the time origin from which the modified flux is built once the distribution chi is
+known, Phi(c) = sum_f w_f(|c|) b_f(v) with weights w_f that depend only on the speed (through
+psi(c) = (ln chi)'(c) / c, fitted after the run, Fig. 1):
 
-    C_b(t) = < sum_comp A_comp(t) B_comp,b(0) >,   A = sum_i Q(v_i),   B_b = sum_{i: |v_i| in bin b} Q(v_i),
+- ``SHEAR``, the traceless momentum flux (Eq. 1): a = Q(v), the orthonormal traceless quadratic forms
+  (2 in 2-D, 5 in 3-D, all giving the same correlation by isotropy); Phi_ab(c) = -Q_ab(c) psi(c), so one
+  feature, b = Q(v), with w = -psi / v0^2.
+- ``HEAT``, the heat flux S(c) = (c^2 - (d+2)/2) c (physics.md): a = |v|^2 v (the linear part sums to the
+  total momentum, which is zero), d components; Phi_kappa,x(c) = (1/2)[psi(c) c_x - c_x (d + c^2 psi(c))]
+  and Phi_mu,x(c) = c_x (1 + psi(c)/2) are combinations of b_0 = v and b_1 = |v|^2 v.
 
-so that J'(t) = -sum_b psi(c_b) C_b(t) / (N v0^2 n_comp) for any psi chosen afterwards. One run thus gives the
-speed histogram (Fig. 1) and the correlations for the psi fitted to it.
+Because psi is only known after the run, the time origins are recorded *per speed bin*,
 
-Sampling is exact in real time: A is kept current in O(K) per step from the colliding pairs, each step's
-collision instant and A are recorded, and at every fold the lag points t_o + k dt of all active time
-origins that fell in the sweep read A from the records. Time origins are the folded states (O(N) work
-there); each is weighted by its holding time and placed at its midpoint, so that the origins sample time
-uniformly. An origin keeps its A(t_o + k dt) series in the ring and is contracted with its B once, when
-its slot is reused (``contract``); the analysis contracts the origins still in the ring. The self part
-needs per-particle memory and is measured at the folds of a few origins (every ``self_every``-th), in
-lag bins. Memory is fixed (ring buffers), accumulators are float64.
+    C_bf(t) = < sum_comp A_comp(t) B_comp,bf(0) >,   A = sum_i a(v_i),   B_bf = sum_{i: |v_i| in bin b} b_f(v_i),
+
+so that <A(t) sum_j Phi(c_j(0))> = sum_bf w_f(c_b) C_bf(t) for any psi chosen afterwards. The self part
+needs the one-particle flux with its parts that sum to zero, the features ``own`` g_h(v) (for the heat
+flux |v|^2 v and v): C1_bhf(t) = < sum_{i in b} sum_comp g_h(v_i(t)) b_f(v_i(0)) >, and at t = 0 the
+equal-time sums S0_bhf (the exact identities J1(0) = v0^2 / 2 and <S_x Phi_kappa,x> = (d+2)(1 + 2 a2)/4).
+
+Sampling is exact in real time: A is kept current in O(K) per step from the colliding pairs (the step
+sums named ``flux:<name>``), each step's collision instant and A are recorded, and at every fold the lag
+points t_o + k dt of all active time origins that fell in the sweep read A from the records. Time origins
+are the folded states (O(N) work there); each is weighted by its holding time and placed at its midpoint,
+so that the origins sample time uniformly. An origin keeps its A(t_o + k dt) series in the ring and is
+contracted with its B once, when its slot is reused (``contract``); the analysis contracts the origins
+still in the ring. The self part needs per-particle memory and is measured at the folds of a few origins
+(every ``self_every``-th), in lag bins. Memory is fixed (ring buffers), accumulators are float64. The
+ring, the histogram and the self-part timing are shared by the fluxes.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from dataclasses import replace as _replace
 
 import jax
 import jax.numpy as jnp
@@ -32,6 +47,10 @@ import jax.numpy as jnp
 from jaxdsmc import _pairs, dynamics
 
 F64 = jnp.float64
+
+
+def _pytree(cls):
+    return jax.tree_util.register_dataclass(dataclass(frozen=True)(cls))
 
 
 def traceless_components(v: jax.Array) -> list[jax.Array]:
@@ -49,26 +68,156 @@ def traceless(v: jax.Array) -> jax.Array:
     return jnp.stack(traceless_components(v), axis=-1)
 
 
-def components(dim: int) -> int:
-    return 2 if dim == 2 else 5
+def cubic(v: jax.Array) -> jax.Array:
+    """|v|^2 v, the part of the heat flux S whose particle sum does not vanish: (..., d)."""
+    return dynamics.squared_norm(v)[..., None] * v
 
 
 @dataclass(frozen=True)
-class ShearCorrelation:
-    """Binned Green-Kubo correlations of the traceless momentum flux; see the module docstring.
+class Flux:
+    """A flux of Green-Kubo: what is correlated and what the time origins record; see the module docstring.
+
+    ``degree``: a(v) is homogeneous of this degree (the streaming scale s enters as s^degree);
+    ``flux``: v (..., d) -> a(v) (..., n_comp); ``origin``: v -> the features b_f(v) (..., F, n_comp);
+    ``own``: v -> the one-particle flux features g_h(v) (..., H, n_comp) of the self part.
+    """
+
+    name: str
+    degree: int
+    flux: Callable
+    origin: Callable
+    own: Callable
+
+    @property
+    def row(self) -> str:
+        """The name of its step sums (``PairUpdate.sums``)."""
+        return f"flux:{self.name}"
+
+
+def _shear_features(v):
+    return traceless(v)[..., None, :]
+
+
+def _heat_origin(v):
+    return jnp.stack([v, cubic(v)], axis=-2)
+
+
+def _heat_own(v):
+    return jnp.stack([cubic(v), v], axis=-2)
+
+
+SHEAR = Flux("shear", 2, traceless, _shear_features, _shear_features)
+HEAT = Flux("heat", 3, cubic, _heat_origin, _heat_own)
+
+
+def components(dim: int, flux: Flux = SHEAR) -> int:
+    """Components of ``flux`` in d dimensions (2 or 5 for the shear flux, d for the heat flux)."""
+    return jax.eval_shape(flux.flux, jax.ShapeDtypeStruct((dim,), jnp.float32)).shape[-1]
+
+
+def _features(dim: int, fn: Callable) -> int:
+    return jax.eval_shape(fn, jax.ShapeDtypeStruct((dim,), jnp.float32)).shape[-2]
+
+
+@_pytree
+class Origins:
+    """The ring of time origins (shared by the fluxes) and the lag weights of the finished ones.
+
+    t, w: time and weight of each slot's origin; k: lag points reached; on: still collecting;
+    count: origins taken; overflow: lag points missed (the ring or ``per_fold`` too small);
+    W: sum over finished origins of w at each lag reached; SW: sum of all origin weights.
+    """
+
+    t: jax.Array
+    w: jax.Array
+    k: jax.Array
+    on: jax.Array
+    count: jax.Array
+    overflow: jax.Array
+    W: jax.Array
+    SW: jax.Array
+
+
+@_pytree
+class Collective:
+    """The collective correlation of one flux.
+
+    a: A = sum_i a(v_i) now, a0: at the last fold (stored units); rec_a: A after each step of the sweep;
+    o_a: A at the lag points of each origin in the ring, o_b: its binned features B (bins, F, n_comp);
+    C[k, b, f] = sum_o w_o sum_comp A_o(k) B_o,bf over the finished origins; SA[k] = sum_o w_o A_o(k),
+    SB = sum_o w_o B_o (for the mean subtraction); S0[b, h, f]: equal-time self sums (module docstring).
+    """
+
+    a: jax.Array
+    a0: jax.Array
+    rec_a: jax.Array
+    o_a: jax.Array
+    o_b: jax.Array
+    C: jax.Array
+    SA: jax.Array
+    SB: jax.Array
+    S0: jax.Array
+
+
+@_pytree
+class SelfPart:
+    """The self part, measured at the folds of every ``self_every``-th origin (``m`` of them in a ring),
+    followed on ``ns`` particles: their speed bins, origin time, weight and whether still inside the
+    window; per lag bin the weights W1 and weighted lags T1. The per-flux parts are ``SelfFlux``."""
+
+    bin: jax.Array
+    t: jax.Array
+    w: jax.Array
+    on: jax.Array
+    W1: jax.Array
+    T1: jax.Array
+
+
+@_pytree
+class SelfFlux:
+    """b: the origin features of the followed particles (m, ns, F, n_comp); C1[lag bin, b, h, f]."""
+
+    b: jax.Array
+    C1: jax.Array
+
+
+@_pytree
+class CorrelationCarry:
+    """The carry of ``FluxCorrelation``: settings (window start, bin width ``dv``), the step records
+    (fold time t0, steps since, collision times), the origin ring, the speed histogram H of the origins
+    (weighted), and per flux (in the order of ``FluxCorrelation.fluxes``) the collective and self parts."""
+
+    start: jax.Array
+    dv: jax.Array
+    t0: jax.Array
+    step: jax.Array
+    rec_t: jax.Array
+    origins: Origins
+    H: jax.Array
+    collective: tuple
+    own: SelfPart | None
+    own_fluxes: tuple
+
+
+@dataclass(frozen=True)
+class FluxCorrelation:
+    """Binned Green-Kubo correlations of ``fluxes``; see the module docstring.
 
     Parameters
     ----------
+    fluxes : the fluxes (``SHEAR``, ``HEAT``), sharing origins, bins and the self-part timing.
     lags, lag_time : lag grid t_k = k lag_time, k < lags (real time).
     bins, max_speed : speed bins over [0, max_speed * speed) (``speed`` from the run settings, the
         expected thermal speed); the last bin also holds faster particles.
     origins : ring of active time origins; must cover lags * lag_time of folds.
     per_fold : bound on the lag points of one origin that fall in one sweep.
-    self_every, self_origins, self_lags, self_particles : J1(t) from every ``self_every``-th origin
-        (0: only J1(0)), a ring of ``self_origins`` of them, in ``self_lags`` lag bins over the same window,
-        followed on the first ``self_particles`` particles (labels are exchangeable; J1(0) uses all).
+    self_every, self_origins, self_lags, self_particles : the self part from every ``self_every``-th origin
+        (0: only its equal-time value), a ring of ``self_origins`` of them, in ``self_lags`` lag bins over
+        the same window, followed on the first ``self_particles`` particles (labels are exchangeable; the
+        equal-time value uses all).
     """
 
+    fluxes: tuple = (SHEAR,)
     lags: int = 120
     lag_time: float = 0.05
     bins: int = 320
@@ -84,187 +233,216 @@ class ShearCorrelation:
     def window(self) -> float:
         return self.lags * self.lag_time
 
-    def init(self, scene, state, settings):
-        n, c, b = scene.particles, components(scene.dim), self.bins
-        f, L = scene.steps_per_fold, self.origins
+    def index(self, flux: Flux) -> int:
+        """Position of ``flux`` in ``fluxes`` (and in the carry's tuples)."""
+        return self.fluxes.index(flux)
+
+    def init(self, scene, state, settings) -> CorrelationCarry:
+        d, b, f, L = scene.dim, self.bins, scene.steps_per_fold, self.origins
         zeros = lambda *shape: jnp.zeros(shape, F64)  # noqa: E731
-        a = dynamics.particle_sum(traceless(state.velocities))
-        carry = {
-            "start": settings["start"],
-            "dv": settings["speed"] * self.max_speed / b,
-            "a": a,
-            "a0": a,
-            "t0": state.time,
-            "step": jnp.zeros((), jnp.int32),
-            "rec_t": zeros(f),
-            "rec_a": zeros(f, c),
-            # the ring of time origins: time, weight, binned B, A at the lag points reached so far
-            "o_t": zeros(L),
-            "o_w": zeros(L),
-            "o_b": zeros(L, b, c),
-            "o_a": zeros(L, self.lags, c),
-            "o_k": jnp.zeros((L,), jnp.int32),
-            "o_on": jnp.zeros((L,), bool),
-            "count": jnp.zeros((), jnp.int32),
-            "overflow": jnp.zeros((), jnp.int32),
-            # accumulated over the finished (contracted) origins
-            "C": zeros(self.lags, b),
-            "W": zeros(self.lags),
-            "SA": zeros(self.lags, c),
-            "SB": zeros(b, c),
-            "SW": zeros(),
-            "H": zeros(b),
-            "S0": zeros(b),
-        }
+
+        def collective(flux):
+            c, nf, nh = components(d, flux), _features(d, flux.origin), _features(d, flux.own)
+            a = dynamics.particle_sum(flux.flux(state.velocities))
+            return Collective(
+                a=a,
+                a0=a,
+                rec_a=zeros(f, c),
+                o_a=zeros(L, self.lags, c),
+                o_b=zeros(L, b, nf, c),
+                C=zeros(self.lags, b, nf),
+                SA=zeros(self.lags, c),
+                SB=zeros(b, nf, c),
+                S0=zeros(b, nh, nf),
+            )
+
+        m, ns = self.self_origins, min(scene.particles, self.self_particles)
+        own, own_fluxes = None, ()
         if self.self_every:
-            m, ns = self.self_origins, min(n, self.self_particles)
-            carry |= {
-                "s_bin": jnp.zeros((m, ns), jnp.int32),
-                "s_q": jnp.zeros((m, ns, c), scene.jnp_dtype),
-                "s_t": zeros(m),
-                "s_w": zeros(m),
-                "s_on": jnp.zeros((m,), bool),
-                "C1": zeros(self.self_lags, b),
-                "W1": zeros(self.self_lags),
-                "T1": zeros(self.self_lags),
-            }
-        return carry
+            own = SelfPart(
+                bin=jnp.zeros((m, ns), jnp.int32),
+                t=zeros(m),
+                w=zeros(m),
+                on=jnp.zeros((m,), bool),
+                W1=zeros(self.self_lags),
+                T1=zeros(self.self_lags),
+            )
+            own_fluxes = tuple(
+                SelfFlux(
+                    b=jnp.zeros((m, ns, _features(d, fl.origin), components(d, fl)), scene.jnp_dtype),
+                    C1=zeros(self.self_lags, b, _features(d, fl.own), _features(d, fl.origin)),
+                )
+                for fl in self.fluxes
+            )
+        i32 = jnp.zeros((), jnp.int32)
+        return CorrelationCarry(
+            start=settings["start"],
+            dv=settings["speed"] * self.max_speed / b,
+            t0=state.time,
+            step=i32,
+            rec_t=zeros(f),
+            origins=Origins(
+                t=zeros(L),
+                w=zeros(L),
+                k=jnp.zeros((L,), jnp.int32),
+                on=jnp.zeros((L,), bool),
+                count=i32,
+                overflow=i32,
+                W=zeros(self.lags),
+                SW=zeros(),
+            ),
+            H=zeros(b),
+            collective=tuple(collective(fl) for fl in self.fluxes),
+            own=own,
+            own_fluxes=own_fluxes,
+        )
 
-    def step_rows_count(self, scene) -> int:
-        return components(scene.dim)
-
-    def step_rows(self, scene, before, after):
-        """The change of A = sum_i Q(v_i) per candidate pair (zero where not accepted): (n_comp, K)."""
-        qa, qb = traceless_components(after), traceless_components(before)
-        return [a[0] + a[1] - b[0] - b[1] for a, b in zip(qa, qb, strict=True)]
+    def step_rows(self, scene, before, after) -> dict:
+        """The change of A per candidate pair (zero where not accepted), per flux: {row name: (n_comp, K)}."""
+        return {
+            fl.row: (fl.flux(after[0]) + fl.flux(after[1]) - fl.flux(before[0]) - fl.flux(before[1])).T
+            for fl in self.fluxes
+        }
 
     def on_step(self, scene, carry, before, after, info, params, pairs):
-        a = carry["a"] + pairs.sums[scene.observables.index(self)]
-        i = carry["step"]
-        return {
-            **carry,
-            "a": a,
-            "rec_t": carry["rec_t"].at[i].set(info.collision_time),
-            "rec_a": carry["rec_a"].at[i].set(a),
-            "step": i + 1,
-        }
+        i = carry.step
+        parts = []
+        for fl, part in zip(self.fluxes, carry.collective, strict=True):
+            a = part.a + pairs.sums[fl.row]
+            parts.append(_replace(part, a=a, rec_a=part.rec_a.at[i].set(a)))
+        return _replace(carry, rec_t=carry.rec_t.at[i].set(info.collision_time), step=i + 1, collective=tuple(parts))
 
     def _lag_points(self, scene, carry, t_fold, omega0):
         """Record A at the lag points of the active origins that fell in the finished sweep."""
-        L, P = self.origins, self.per_fold
-        k = carry["o_k"][:, None] + jnp.arange(P, dtype=jnp.int32)[None, :]
-        t = carry["o_t"][:, None] + k * self.lag_time
-        ok = carry["o_on"][:, None] & (k < self.lags) & (t <= t_fold)
-        n = jnp.searchsorted(carry["rec_t"], t, side="right")
-        a_t = jnp.where((n == 0)[..., None], carry["a0"], carry["rec_a"][jnp.maximum(n - 1, 0)])
-        if scene.streaming:
-            a_t = a_t * jnp.exp(2 * omega0 * (t - carry["t0"]))[..., None]
+        L, P, o = self.origins, self.per_fold, carry.origins
+        k = o.k[:, None] + jnp.arange(P, dtype=jnp.int32)[None, :]
+        t = o.t[:, None] + k * self.lag_time
+        ok = o.on[:, None] & (k < self.lags) & (t <= t_fold)
+        n = jnp.searchsorted(carry.rec_t, t, side="right")
         rows = jnp.where(ok, k, self.lags)
-        o_a = carry["o_a"].at[jnp.arange(L)[:, None], rows].set(a_t, mode="drop")
-        o_k = carry["o_k"] + jnp.sum(ok, axis=1, dtype=jnp.int32)
-        pending = carry["o_on"] & (o_k < self.lags) & (carry["o_t"] + o_k * self.lag_time <= t_fold)
-        return {
-            **carry,
-            "o_a": o_a,
-            "o_k": o_k,
-            "o_on": carry["o_on"] & (o_k < self.lags),
-            "overflow": carry["overflow"] + jnp.sum(pending, dtype=jnp.int32),
-        }
+        parts = []
+        for fl, part in zip(self.fluxes, carry.collective, strict=True):
+            a_t = jnp.where((n == 0)[..., None], part.a0, part.rec_a[jnp.maximum(n - 1, 0)])
+            if scene.streaming:
+                a_t = a_t * jnp.exp(fl.degree * omega0 * (t - carry.t0))[..., None]
+            parts.append(_replace(part, o_a=part.o_a.at[jnp.arange(L)[:, None], rows].set(a_t, mode="drop")))
+        o_k = o.k + jnp.sum(ok, axis=1, dtype=jnp.int32)
+        pending = o.on & (o_k < self.lags) & (o.t + o_k * self.lag_time <= t_fold)
+        origins = _replace(
+            o, k=o_k, on=o.on & (o_k < self.lags), overflow=o.overflow + jnp.sum(pending, dtype=jnp.int32)
+        )
+        return _replace(carry, origins=origins, collective=tuple(parts))
 
     @staticmethod
     def contract(o_a, o_b, o_w, o_k, lags):
-        """The contribution of finished origins: C[k, b] = sum_o w_o sum_comp A_o(k) B_o(b), the weights
-        W[k] of the lags reached and SA[k] = sum_o w_o A_o(k). Leading axes of the inputs are origins."""
+        """The contribution of finished origins: C[k, b, f] = sum_o w_o sum_comp A_o(k) B_o(b, f), the
+        weights W[k] of the lags reached and SA[k] = sum_o w_o A_o(k). Leading axes of the inputs are origins."""
         reached = (jnp.arange(lags)[None, :] < o_k[:, None]) * o_w[:, None]  # (L, lags)
         wa = o_a * reached[..., None]
-        c = sum(wa[:, :, None, i] * o_b[:, None, :, i] for i in range(o_a.shape[-1]))  # (L, lags, bins)
-        return jnp.sum(c, axis=0), jnp.sum(reached, axis=0), jnp.sum(wa, axis=0)
+        return jnp.einsum("lkc,lbfc->kbf", wa, o_b), jnp.sum(reached, axis=0), jnp.sum(wa, axis=0)
 
-    def _self_part(self, scene, carry, state, q, inside, weight, t_origin, bins):
-        m, nb = self.self_origins, self.bins
+    def _self_part(self, scene, carry, state, own_v, origin_v, inside, weight, t_origin, bins):
+        m, nb, own = self.self_origins, self.bins, carry.own
         width = self.window / self.self_lags
-        lag = state.time - carry["s_t"]
+        lag = state.time - own.t
         lbin = jnp.floor(lag / width).astype(jnp.int32)
-        ok = carry["s_on"] & (lbin < self.self_lags)
-        ns = carry["s_bin"].shape[1]
-        x = sum(q[None, :ns, i] * carry["s_q"][..., i] for i in range(q.shape[-1]))  # (m, ns), float32
-        flat = (jnp.arange(m, dtype=jnp.int32)[:, None] * nb + carry["s_bin"]).reshape(-1)
-        per_bin = _pairs.segment_sum(x.reshape(-1), flat, m * nb).reshape(m, nb).astype(F64)
-        w = jnp.where(ok, carry["s_w"], 0.0)
+        ok = own.on & (lbin < self.self_lags)
+        ns = own.bin.shape[1]
+        flat = (jnp.arange(m, dtype=jnp.int32)[:, None] * nb + own.bin).reshape(-1)
+        w = jnp.where(ok, own.w, 0.0)
         rows = jnp.where(ok, lbin, self.self_lags)
-        carry = {
-            **carry,
-            "C1": carry["C1"].at[rows].add(per_bin * w[:, None], mode="drop"),
-            "W1": carry["W1"].at[rows].add(w, mode="drop"),
-            "T1": carry["T1"].at[rows].add(w * lag, mode="drop"),
-            "s_on": ok,
-        }
         # a new self origin every self_every-th origin
-        new = inside & (carry["count"] % self.self_every == 0)
-        slot = (carry["count"] // self.self_every) % m
-        put = lambda key, val: carry[key].at[slot].set(jnp.where(new, val, carry[key][slot]))  # noqa: E731
-        return {
-            **carry,
-            "s_bin": put("s_bin", bins[:ns]),
-            "s_q": put("s_q", q[:ns]),
-            "s_t": put("s_t", t_origin),
-            "s_w": put("s_w", weight),
-            "s_on": put("s_on", True),
-        }
+        new = inside & (carry.origins.count % self.self_every == 0)
+        slot = (carry.origins.count // self.self_every) % m
+        put = lambda old, val: old.at[slot].set(jnp.where(new, val, old[slot]))  # noqa: E731
+        parts = []
+        for part, g, b in zip(carry.own_fluxes, own_v, origin_v, strict=True):
+            x = jnp.einsum("nhc,mnfc->mnhf", g[:ns], part.b)  # scene dtype
+            nh, nf = x.shape[-2:]
+            per_bin = _pairs.segment_sum(x.reshape(m * ns, nh * nf), flat, m * nb).reshape(m, nb, nh, nf).astype(F64)
+            c1 = part.C1.at[rows].add(per_bin * w[:, None, None, None], mode="drop")
+            parts.append(SelfFlux(b=put(part.b, b[:ns]), C1=c1))
+        own = SelfPart(
+            bin=put(own.bin, bins[:ns]),
+            t=put(own.t, t_origin),
+            w=put(own.w, weight),
+            on=put(ok, True),
+            W1=own.W1.at[rows].add(w, mode="drop"),
+            T1=own.T1.at[rows].add(w * lag, mode="drop"),
+        )
+        return _replace(carry, own=own, own_fluxes=tuple(parts))
 
     def on_fold(self, scene, carry, state, params):
         omega0 = jnp.asarray(params.omega0, F64)
         carry = self._lag_points(scene, carry, state.time, omega0)
         v = state.velocities
-        q = traceless(v)
-        a = dynamics.particle_sum(q)
         speed = jnp.sqrt(dynamics.squared_norm(v))
-        bins = jnp.clip(jnp.floor(speed / carry["dv"].astype(v.dtype)).astype(jnp.int32), 0, self.bins - 1)
+        bins = jnp.clip(jnp.floor(speed / carry.dv.astype(v.dtype)).astype(jnp.int32), 0, self.bins - 1)
         # holding time of the folded state: until the collisions of the next step, at half its d tau,
         # with the number of processed candidates at the run's average (it does not depend on the velocities)
         k_eff = state.candidates.astype(F64) / jnp.maximum(state.steps, 1)
         dtau = 2 * k_eff / (scene.particles * scene.beta * 2 * jnp.sqrt(state.vmax2.astype(F64)))
         hold = dynamics.elapsed(scene, dtau / 2, omega0)
-        inside = state.time >= carry["start"]
+        inside = state.time >= carry.start
         w = jnp.where(inside, hold, 0.0)
         t_origin = state.time + hold / 2
+        o = carry.origins
         # the origin leaving the ring (finished, or cut short: overflow) is contracted into the sums
-        slot = carry["count"] % self.origins
-        leaving = inside & (carry["o_w"][slot] > 0)
-        dc, dw, dsa = self.contract(
-            carry["o_a"][slot][None],
-            carry["o_b"][slot][None],
-            carry["o_w"][slot][None],
-            carry["o_k"][slot][None],
-            self.lags,
-        )
+        slot = o.count % self.origins
+        leaving = inside & (o.w[slot] > 0)
         keep = jnp.where(leaving, 1.0, 0.0)
-        # one scatter-add of (Q, 1, |Q|^2) per particle; float32 within a bin, float64 from there on
-        stats = jnp.concatenate([q, jnp.ones_like(speed)[:, None], dynamics.squared_norm(q)[:, None]], axis=1)
-        per_bin = _pairs.segment_sum(stats, bins, self.bins).astype(F64)
-        b, counts, q2 = per_bin[:, :-2], per_bin[:, -2], per_bin[:, -1]
-        put = lambda key, val: carry[key].at[slot].set(jnp.where(inside, val, carry[key][slot]))  # noqa: E731
-        new = {
-            **carry,
-            "a": a,
-            "a0": a,
-            "t0": state.time,
-            "step": jnp.zeros((), jnp.int32),
-            "C": carry["C"] + keep * dc,
-            "W": carry["W"] + keep * dw,
-            "SA": carry["SA"] + keep * dsa,
-            "o_t": put("o_t", t_origin),
-            "o_w": put("o_w", w),
-            "o_b": put("o_b", b),
-            "o_a": put("o_a", jnp.zeros_like(carry["o_a"][slot])),
-            "o_k": put("o_k", 0),
-            "o_on": put("o_on", True),
-            "overflow": carry["overflow"] + (leaving & carry["o_on"][slot]),
-            "SB": carry["SB"] + w * b,
-            "SW": carry["SW"] + w,
-            "H": carry["H"] + w * counts,
-            "S0": carry["S0"] + w * q2,
-        }
+        put = lambda old, val: old.at[slot].set(jnp.where(inside, val, old[slot]))  # noqa: E731
+        # one scatter-add per particle of every flux's origin features, a 1 and the equal-time self products;
+        # float32 within a bin, float64 from there on
+        origin_v = [fl.origin(v) for fl in self.fluxes]
+        own_v = [fl.own(v) for fl in self.fluxes]
+        n = v.shape[0]
+        stats = [b.reshape(n, -1) for b in origin_v] + [jnp.ones((n, 1), v.dtype)]
+        stats += [jnp.einsum("nhc,nfc->nhf", g, b).reshape(n, -1) for g, b in zip(own_v, origin_v, strict=True)]
+        per_bin = _pairs.segment_sum(jnp.concatenate(stats, axis=1), bins, self.bins).astype(F64)
+        sizes = [s.shape[1] for s in stats]
+        cuts = [sum(sizes[: i + 1]) for i in range(len(sizes) - 1)]
+        pieces = jnp.split(per_bin, cuts, axis=1)
+        nfl = len(self.fluxes)
+        b_bins, counts, s0_bins = pieces[:nfl], pieces[nfl][:, 0], pieces[nfl + 1 :]
+        parts, dw = [], None
+        for fl, part, b, s0 in zip(self.fluxes, carry.collective, b_bins, s0_bins, strict=True):
+            b = b.reshape(part.o_b.shape[1:])
+            dc, dw, dsa = self.contract(
+                part.o_a[slot][None], part.o_b[slot][None], o.w[slot][None], o.k[slot][None], self.lags
+            )
+            a = dynamics.particle_sum(fl.flux(v))
+            parts.append(
+                Collective(
+                    a=a,
+                    a0=a,
+                    rec_a=part.rec_a,
+                    o_a=put(part.o_a, jnp.zeros_like(part.o_a[slot])),
+                    o_b=put(part.o_b, b),
+                    C=part.C + keep * dc,
+                    SA=part.SA + keep * dsa,
+                    SB=part.SB + w * b,
+                    S0=part.S0 + w * s0.reshape(part.S0.shape),
+                )
+            )
+        origins = Origins(
+            t=put(o.t, t_origin),
+            w=put(o.w, w),
+            k=put(o.k, 0),
+            on=put(o.on, True),
+            count=o.count,
+            overflow=o.overflow + (leaving & o.on[slot]),
+            W=o.W + keep * dw,
+            SW=o.SW + w,
+        )
+        new = _replace(
+            carry,
+            t0=state.time,
+            step=jnp.zeros((), jnp.int32),
+            origins=origins,
+            H=carry.H + w * counts,
+            collective=tuple(parts),
+        )
         if self.self_every:
-            new = self._self_part(scene, new, state, q, inside, w, t_origin, bins)
-        return {**new, "count": carry["count"] + inside}
+            new = self._self_part(scene, new, state, own_v, origin_v, inside, w, t_origin, bins)
+        return _replace(new, origins=_replace(new.origins, count=o.count + inside))

@@ -237,11 +237,19 @@ def _pair_physics(scene: Scene, u, cand, uniforms, chosen, vmax2, alpha):
         ratio = jnp.sqrt(g2 / gmax2)
         logp = jnp.where(accepted, jnp.log(ratio), jnp.log1p(-jnp.minimum(ratio, 1 - eps)))
         rows.append(jnp.where(chosen, logp, 0))
-    # rows (m, K) that observables add to the per-step sum, computed here once with the physics
+    # named rows (m, K) that observables add to the per-step sum, computed here once with the physics
+    named = _named_rows(scene, pair, new)
+    rows.extend(r for name in sorted(named) for r in named[name])
+    return pair, new, accepted, bound, jnp.stack(rows)
+
+
+def _named_rows(scene: Scene, before, after) -> dict:
+    """The rows observables ask for by name (``step_rows``): {name: (m, K)}, stacked in sorted name order."""
+    named = {}
     for obs in scene.observables:
         if hasattr(obs, "step_rows"):
-            rows.extend(obs.step_rows(scene, pair, new))
-    return pair, new, accepted, bound, jnp.stack(rows)
+            named |= obs.step_rows(scene, before, after)
+    return named
 
 
 def collide(
@@ -299,12 +307,13 @@ def collide(
         deferred=~chosen,
         owner=owner,
     )
-    extra, first = [], 5 if scene.score else 4
-    for obs in scene.observables:
-        m = obs.step_rows_count(scene) if hasattr(obs, "step_rows") else 0
-        extra.append(sums[first : first + m].astype(F64))
-        first += m
-    pairs = PairUpdate(before=pair, after=new, accepted=accepted, sums=tuple(extra))
+    named, first = {}, 5 if scene.score else 4
+    shapes = jax.eval_shape(partial(_named_rows, scene), pair, new)
+    for name in sorted(shapes):
+        block = shapes[name]
+        named[name] = sums[first : first + block.shape[0]].astype(F64)
+        first += block.shape[0]
+    pairs = PairUpdate(before=pair, after=new, accepted=accepted, sums=named)
     carries = tuple(
         obs.on_step(scene, c, state, new_state, info, params, pairs)
         for obs, c in zip(scene.observables, state.observables, strict=True)

@@ -12,7 +12,8 @@ import math
 import numpy as np
 
 from jaxdsmc import analysis, theory
-from jaxdsmc.correlations import ShearCorrelation
+from jaxdsmc import transport as heat_transport
+from jaxdsmc.correlations import HEAT, SHEAR, FluxCorrelation
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace
 from jaxdsmc.runner import Run, simulate
 from jaxdsmc.scene import Params, Scene
@@ -183,27 +184,74 @@ def _steady_setup(alpha, dim: int, omega0, time: float, transient):
     return alpha, om, speed, start
 
 
-def viscosity_scene(scene: Scene, correlation: ShearCorrelation | None = None) -> Scene:
-    """The scene of a viscosity measurement: streaming, stationary averages and the flux correlations.
+#: The heat-flux correlation of the transport scene: a window of 12 time units (the kappa* integrand decays at
+#: nu0 (nu_kappa* - 2 zeta*), 0.51 at alpha = 0.2 in 2-D: its cut-off 3 / (lambda - omega0) lies within it).
+TRANSPORT = {"lags": 240}
+
+
+def viscosity_scene(scene: Scene, correlation: FluxCorrelation | None = None) -> Scene:
+    """The scene of a viscosity measurement: streaming, stationary averages and the shear-flux correlations.
 
     The default ring of time origins is sized to cover the correlation window at the scene's fold
     interval, estimated with a generous majorant (g_max = 8 v0) and the share of candidates that conflicts
     leave for the next step (about 2K/N).
     """
-    if correlation is None:
-        corr = ShearCorrelation()
-        n, k = scene.particles, scene.pairs
-        processed = k * max(1 - 2 * k / n, 0.1)
-        fold_interval = scene.steps_per_fold * 2 * processed / (n * scene.beta * 8.0)
-        origins = max(corr.origins, math.ceil(1.5 * corr.window / fold_interval))
-        per_fold = max(corr.per_fold, math.ceil(2 * fold_interval * 8.0 / 5.0 / corr.lag_time) + 2)
-        correlation = dataclasses.replace(corr, origins=origins, per_fold=per_fold)
+    return _correlation_scene(scene, correlation or _sized(scene, FluxCorrelation()))
+
+
+def transport_scene(scene: Scene, correlation: FluxCorrelation | None = None) -> Scene:
+    """The scene of ``transport``: as ``viscosity_scene`` with the shear and the heat flux (``TRANSPORT``)."""
+    corr = FluxCorrelation(fluxes=(SHEAR, HEAT), **TRANSPORT)
+    return _correlation_scene(scene, correlation or _sized(scene, corr))
+
+
+def _sized(scene: Scene, corr: FluxCorrelation) -> FluxCorrelation:
+    n, k = scene.particles, scene.pairs
+    processed = k * max(1 - 2 * k / n, 0.1)
+    fold_interval = scene.steps_per_fold * 2 * processed / (n * scene.beta * 8.0)
+    origins = max(corr.origins, math.ceil(1.5 * corr.window / fold_interval))
+    per_fold = max(corr.per_fold, math.ceil(2 * fold_interval * 8.0 / 5.0 / corr.lag_time) + 2)
+    return dataclasses.replace(corr, origins=origins, per_fold=per_fold)
+
+
+def _correlation_scene(scene: Scene, correlation: FluxCorrelation) -> Scene:
     return scene.replace(streaming=True, observables=(StationaryAverages(), correlation))
 
 
-def viscosity(
-    scene: Scene,
+def viscosity(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation | None = None, **kwargs) -> list[dict]:
+    """Green-Kubo shear viscosity (Eqs. 24-29 of the seed paper) at one or several alpha, batched.
+
+    All points run in one compiled call (``scene.replicas`` replicas each). With ``target_error`` the run
+    stops once the relative standard error of eta* (Eq. 27) is at most that at every point, with
+    ``time`` as the cap. Returns one JSON-ready dict per point (see ``jaxdsmc.viscosity.measure``);
+    keyword arguments: ``omega0``, ``seed``, ``transient``, ``target_error``, ``progress``.
+    """
+    return _green_kubo(viscosity_scene(scene, correlation), alpha, measure, ("eta_star",), time=time, **kwargs)
+
+
+def transport(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation | None = None, **kwargs) -> list[dict]:
+    """eta*, kappa* and mu* by Green-Kubo from one run (``jaxdsmc.transport``), as ``viscosity``; with
+    ``target_error`` the run stops once the relative errors of eta*, kappa* and mu* are all at most that
+    (mu* is left out at alpha = 1, where it vanishes)."""
+    return _green_kubo(
+        transport_scene(scene, correlation),
+        alpha,
+        heat_transport.measure,
+        ("eta_star", "kappa_star", "mu_star"),
+        time=time,
+        **kwargs,
+    )
+
+
+def _relative_errors(m: dict, keys) -> list[float]:
+    return [m[f"{k}_err"] / abs(m[k]) for k in keys if not (k == "mu_star" and m["alpha"] == 1.0)]
+
+
+def _green_kubo(
+    vscene: Scene,
     alpha,
+    measure_fn,
+    target_keys,
     *,
     time: float,
     omega0=None,
@@ -211,16 +259,8 @@ def viscosity(
     transient=None,
     target_error: float | None = None,
     progress: bool = True,
-    correlation: ShearCorrelation | None = None,
 ) -> list[dict]:
-    """Green-Kubo shear viscosity (Eqs. 24-29 of the seed paper) at one or several alpha, batched.
-
-    All points run in one compiled call (``scene.replicas`` replicas each). With ``target_error`` the run
-    stops once the relative standard error of eta* (Eq. 27) is at most that at every point, with
-    ``time`` as the cap. Returns one JSON-ready dict per point (see ``jaxdsmc.viscosity.measure``).
-    """
-    alpha, om, speed, start = _steady_setup(alpha, scene.dim, omega0, time, transient)
-    vscene = viscosity_scene(scene, correlation)
+    alpha, om, speed, start = _steady_setup(alpha, vscene.dim, omega0, time, transient)
     params = Params(alpha=alpha, omega0=om)
     history = []
 
@@ -228,7 +268,9 @@ def viscosity(
         if partial.time <= float(np.max(start)) + 2 * vscene.observables[1].window:
             return False
         try:
-            rel = [m["eta_star_err"] / m["eta_star"] for m in (measure(partial, p) for p in range(alpha.size))]
+            rel = [
+                e for m in (measure_fn(partial, p) for p in range(alpha.size)) for e in _relative_errors(m, target_keys)
+            ]
         except (ValueError, RuntimeError):
             return False
         history.append((partial.time, partial.wall_time, max(rel)))
@@ -249,7 +291,7 @@ def viscosity(
     common = _common(run)
     stat = analysis.observable(run, StationaryAverages)
     for p in range(alpha.size):
-        m = measure(run, p)
+        m = measure_fn(run, p)
         a2 = analysis.ratio_stats(stat["a2"][p : p + 1], stat["a2_weight"][p : p + 1])
         m |= {
             **{

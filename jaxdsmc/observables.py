@@ -6,7 +6,10 @@ Each observable is a static (hashable) object with three pure hooks, called by `
   ``start`` and ``end`` of the averaging window in real time and ``speed``, the expected thermal speed;
 - ``on_step(scene, carry, before, after, info, params, pairs) -> carry``: after every collision step
   (``pairs``: the ``PairUpdate`` of the step);
-- ``on_fold(scene, carry, state, params) -> carry``: after every fold.
+- ``on_fold(scene, carry, state, params) -> carry``: after every fold;
+- optionally ``step_rows(scene, before, after) -> {name: (m, K)}``: per-candidate rows computed with the
+  collision physics, whose sums over the step's pairs ``on_step`` reads as ``pairs.sums[name]``
+  (observables that ask for the same name share the rows).
 
 The stored state between two steps holds on [before.time, after.time): time averages weight it by that
 holding time, so sampling at step counts (whose real duration depends on the majorant) biases nothing.

@@ -101,10 +101,11 @@ class StepInfo:
 @_pytree
 class PairUpdate:
     """The candidate pairs of one step (not carried): velocities before and after, (2, K, d), in the
-    stored units, unchanged where not accepted; and, per observable, the sums over the pairs of the rows
-    it asked for with ``step_rows`` (computed with the collision physics, for O(K) incremental sums)."""
+    stored units, unchanged where not accepted; and ``sums``, by name, the sums over the pairs of the rows
+    that observables asked for with ``step_rows`` (computed with the collision physics, for O(K)
+    incremental sums): {name: (m,) float64}."""
 
     before: jax.Array
     after: jax.Array
     accepted: jax.Array
-    sums: tuple
+    sums: dict

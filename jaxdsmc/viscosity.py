@@ -1,4 +1,4 @@
-"""The shear viscosity of the HCS by Green-Kubo, from a run with ``ShearCorrelation`` and
+"""The shear viscosity of the HCS by Green-Kubo, from a run with ``FluxCorrelation`` and
 ``StationaryAverages``: the velocity distribution and its fit (Fig. 1), J'(t), J1(t), J2(0) (Fig. 3)
 and eta* (Fig. 2), with jackknife errors over the replicas (every replica left out in turn, the whole
 analysis, fit of the distribution included, repeated).
@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import math
 
+import jax
 import numpy as np
 
 from jaxdsmc import analysis, distribution, greenkubo, theory
-from jaxdsmc.correlations import ShearCorrelation, components
+from jaxdsmc.correlations import SHEAR, Flux, FluxCorrelation, components
 from jaxdsmc.observables import StationaryAverages
 from jaxdsmc.runner import Run
-
-_POOLED = ("H", "SW", "S0", "C", "W", "SA", "SB", "C1", "W1", "T1")
 
 
 def _jackknife(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -37,32 +36,154 @@ def _subsets(x: np.ndarray) -> np.ndarray:
     return np.concatenate([total[None], total[None] - x], axis=0)
 
 
-def _correlations(s: dict, psi_b: np.ndarray, n: int, v0: np.ndarray, n_comp: int, n_self: int) -> dict:
-    """J'(t_k), J1(0) and J1(t) for pooled sums ``s`` (leading axis: subsets) and psi at the bin centres;
-    J1(t) is followed on ``n_self`` particles."""
-    norm = -1.0 / (n * v0**2 * n_comp)
-    cov = s["C"] / s["W"][..., None] - np.einsum(
-        "skc,sbc->skb", s["SA"] / s["W"][..., None], s["SB"] / s["SW"][:, None, None]
+def flux_sums(carry, obs: FluxCorrelation, flux: Flux) -> dict:
+    """The accumulated sums of ``flux`` per replica (R, ...), with the origins still in the ring contracted
+    as the fold would have: C, W, SA, SB, SW, S0, H and, with a self part, C1, W1, T1."""
+    i = obs.index(flux)
+    part, o = carry.collective[i], carry.origins
+    ring = jax.vmap(lambda a, b, w, k: FluxCorrelation.contract(a, b, w, k, obs.lags))(part.o_a, part.o_b, o.w, o.k)
+    out = {
+        "C": part.C + np.asarray(ring[0]),
+        "W": o.W + np.asarray(ring[1]),
+        "SA": part.SA + np.asarray(ring[2]),
+        "SB": part.SB,
+        "SW": o.SW,
+        "S0": part.S0,
+        "H": carry.H,
+    }
+    if carry.own is not None:
+        out |= {"C1": carry.own_fluxes[i].C1, "W1": carry.own.W1, "T1": carry.own.T1}
+    return {k: np.asarray(v, np.float64) for k, v in out.items()}
+
+
+def correlation(s: dict, weights, coef, coef_own, n: int, n_self: int, n_comp: int) -> dict:
+    """A flux correlation (1/N) <A(t) sum_j Phi(c_j(0))> / n_comp from pooled sums ``s`` (leading axes:
+    subsets or replicas), for the modified flux Phi = sum_f weights[..., b, f] b_f at the bin centres and
+    the A side ``coef`` (...) times the collective features: at the lags, its equal-time self part
+    (``coef_own`` (..., H) on the self features) and, if measured, its self part at the lag bins
+    (followed on ``n_self`` particles)."""
+    coef, coef_own = np.asarray(coef), np.asarray(coef_own)
+    cov = s["C"] / s["W"][..., None, None] - np.einsum(
+        "...kc,...bfc->...kbf", s["SA"] / s["W"][..., None], s["SB"] / s["SW"][..., None, None, None]
     )
     out = {
-        "j_prime": norm[:, None] * np.einsum("skb,sb->sk", cov, psi_b),
-        "j1_0": norm * np.einsum("sb,sb->s", s["S0"] / s["SW"][:, None], psi_b),
+        "j": coef[..., None] * np.einsum("...kbf,...bf->...k", cov, weights) / (n * n_comp),
+        "j1_0": np.einsum("...bhf,...bf,...h->...", s["S0"], weights, coef_own) / (s["SW"] * n * n_comp),
     }
     if "C1" in s:
         with np.errstate(invalid="ignore", divide="ignore"):
-            norm_self = -1.0 / (n_self * v0**2 * n_comp)
-            out["j1"] = norm_self[:, None] * np.einsum("skb,sb->sk", s["C1"] / s["W1"][..., None], psi_b)
+            c1 = np.einsum("...kbhf,...bf,...h->...k", s["C1"], weights, coef_own)
+            out["j1"] = c1 / (s["W1"] * n_self * n_comp)
             out["j1_lag"] = s["T1"] / s["W1"]
     return out
 
 
-def _per_walker_ring(acc: dict, obs: ShearCorrelation) -> tuple:
-    """C, W, SA of the origins left in every walker's ring (R, ...)."""
-    parts = [
-        ShearCorrelation.contract(acc["o_a"][r], acc["o_b"][r], acc["o_w"][r], acc["o_k"][r], obs.lags)
-        for r in range(acc["o_a"].shape[0])
-    ]
-    return tuple(np.stack([np.asarray(p[i]) for p in parts]) for i in range(3))
+def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
+    """What every flux analysis of one parameter point needs: the pooled sums per flux, v0_st and psi at
+    the bin centres for every jackknife subset (all replicas, then each left out), and the distribution
+    with its fit (Fig. 1)."""
+    scene = run.scene
+    obs = next(o for o in scene.observables if isinstance(o, FluxCorrelation))
+    carry = jax.tree.map(lambda x: x[point], analysis.observable(run, FluxCorrelation))
+    if np.any(np.asarray(carry.origins.overflow) > 0):
+        raise RuntimeError("correlation ring overflow: raise FluxCorrelation.origins or per_fold")
+    stat = {k: v[point] for k, v in analysis.observable(run, StationaryAverages).items()}
+    lo, hi = run.window[0][point], run.window[1][point]
+    blocks = next(o for o in scene.observables if isinstance(o, StationaryAverages)).blocks
+    first = int(np.searchsorted(lo + (hi - lo) * np.arange(blocks) / blocks, lo if start is None else start))
+    n, dim, reps = scene.particles, scene.dim, scene.replicas
+    alpha, omega0 = float(run.params.alpha[point]), float(run.params.omega0[point])
+    per_rep = {fl.name: flux_sums(carry, obs, fl) for fl in obs.fluxes}
+    sums = {name: {k: _subsets(v) for k, v in d.items()} for name, d in per_rep.items()}
+    temperature = _subsets(stat["temperature"][:, first:].sum(-1)) / _subsets(stat["duration"][:, first:].sum(-1))
+    v0 = np.sqrt(2 * temperature)  # (R + 1,)
+    a2 = _subsets(stat["a2"][:, first:].sum(-1)) / _subsets(stat["a2_weight"][:, first:].sum(-1))
+    hist, hist_rep = next(iter(sums.values())), next(iter(per_rep.values()))
+
+    dv = float(np.asarray(carry.dv)[0])
+    edges_v = dv * np.arange(obs.bins + 1)
+    centres_v = 0.5 * (edges_v[1:] + edges_v[:-1])
+    # the speed density per shell (the last shell also holds the overflow: left out of the fit)
+    frac = hist["H"][:, :-1] / (hist["SW"][:, None] * n)
+    shells = distribution.shell_volume(edges_v[:-2], edges_v[1:-1], dim)
+    dens, dens_rep = frac / shells, hist_rep["H"][:, :-1] / (hist_rep["SW"][:, None] * n) / shells
+    dens_err = (
+        analysis.mean_sem(dens_rep, axis=0)[1] if reps >= 2 else np.sqrt(dens[0] / np.maximum(hist["H"][0, :-1], 1))
+    )
+    maxwellian = alpha == 1.0
+    if maxwellian:
+        # elastic: chi is the Maxwellian, psi = -2 exactly (Phi = 2 c_x c_y)
+        psi_b = np.full((reps + 1, obs.bins), -2.0)
+        theta = None
+    else:
+        theta = distribution.fit_log_chi(centres_v[:-1], dens, dens_err)[0]
+        g = np.asarray(distribution.fitted_log_derivative(theta, centres_v))  # d ln f / dv, (R + 1, bins)
+        psi_b = v0[:, None] ** 2 * g / centres_v[None, :]
+    return {
+        "scene": scene,
+        "obs": obs,
+        "alpha": alpha,
+        "omega0": omega0,
+        "v0": v0,
+        "temperature": temperature,
+        "a2": a2,
+        "psi_b": psi_b,
+        "sums": sums,
+        "per_rep": per_rep,
+        "n_self": min(n, obs.self_particles),
+        "distribution": _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian),
+    }
+
+
+def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian) -> dict:
+    """The distribution in units of v0_st (Fig. 1): chi, the numerical derivative of ln chi, the fit."""
+    reps = dens_rep.shape[0]
+    c_edges = edges_v[:-1] / v0[0]
+    c = 0.5 * (c_edges[1:] + c_edges[:-1])
+    chi = dens[0] * v0[0] ** dim
+    chi_rep = dens_rep * v0[0] ** dim
+    c_mid, dlog = distribution.log_derivative(c, chi)
+    dlog_rep = distribution.log_derivative(c, chi_rep)[1]
+    with np.errstate(invalid="ignore"):
+        dlog_err = analysis.mean_sem(dlog_rep, axis=0)[1] if reps >= 2 else np.full_like(dlog, np.nan)
+    out = {
+        "c": c.tolist(),
+        "chi": chi.tolist(),
+        "c_derivative": c_mid.tolist(),
+        "dlnchi": dlog.tolist(),
+        "dlnchi_err": dlog_err.tolist(),
+        "maxwellian": maxwellian,
+    }
+    if theta is not None:
+        fit = v0[0] * np.asarray(distribution.fitted_log_derivative(theta[0], c * v0[0]))
+        kappa = float(distribution.parameters(theta[0])[0])
+        out |= {
+            "fit": fit.tolist(),
+            "fit_params_velocity_units": [float(x) for x in distribution.parameters(theta[0])],
+            "kappa": kappa * v0[0] ** 2,
+            "tail_rate": distribution.tail_rate(theta[0]) * v0[0],
+            "tail_rate_derived": 2 * (2.0 if dim == 2 else math.pi) / (2 * omega0 / v0[0]),
+        }
+    return out
+
+
+def replica_errors(ctx: dict, name: str, weights_fn) -> np.ndarray:
+    """Standard errors of a flux correlation at the lags from the replica scatter, with the full-sample
+    psi and v0 (the weights of the exponential fits). ``weights_fn(psi_b, v0) -> (weights, coef, coef_own)``."""
+    reps = ctx["scene"].replicas
+    if reps < 2:
+        return np.full(ctx["obs"].lags, np.nan)
+    w, coef, coef_own = weights_fn(ctx["psi_b"][0], ctx["v0"][0])
+    s = ctx["per_rep"][name]
+    fl = next(f for f in ctx["obs"].fluxes if f.name == name)
+    per = correlation(s, w, coef, coef_own, ctx["scene"].particles, ctx["n_self"], components(ctx["scene"].dim, fl))
+    return analysis.mean_sem(per["j"], axis=0)[1]
+
+
+def shear_weights(psi_b, v0):
+    """Phi_xy(c) = -Q(c) psi(c) (Eq. 2) on the feature Q(v): weight -psi / v0^2; the A side is Delta = Q(v)."""
+    psi_b, v0 = np.asarray(psi_b), np.asarray(v0)
+    return (-psi_b / v0[..., None] ** 2)[..., None], np.ones_like(v0), np.ones_like(v0)[..., None]
 
 
 def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
@@ -71,52 +192,22 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
     ``start``: discard the averages before this time (default: the window start). Time origins of the
     correlations are only taken after the window start of the run.
     """
-    scene = run.scene
-    obs = next(o for o in scene.observables if isinstance(o, ShearCorrelation))
-    acc = {k: v[point] for k, v in analysis.observable(run, ShearCorrelation).items()}
-    if np.any(acc["overflow"] > 0):
-        raise RuntimeError("correlation ring overflow: raise ShearCorrelation.origins or per_fold")
-    stat = {k: v[point] for k, v in analysis.observable(run, StationaryAverages).items()}
-    lo, hi = run.window[0][point], run.window[1][point]
-    blocks = next(o for o in scene.observables if isinstance(o, StationaryAverages)).blocks
-    first = int(np.searchsorted(lo + (hi - lo) * np.arange(blocks) / blocks, lo if start is None else start))
-    n, dim, n_comp, reps = scene.particles, scene.dim, components(scene.dim), scene.replicas
-    alpha, omega0 = float(run.params.alpha[point]), float(run.params.omega0[point])
+    ctx = prepare(run, point, start)
+    return shear(ctx) | {"distribution": ctx["distribution"]}
 
-    # the origins still in the ring: contract them as the fold would have
-    ring = _per_walker_ring(acc, obs)
-    acc = {**acc} | {k: acc[k] + np.asarray(x) for k, x in zip(("C", "W", "SA"), ring, strict=True)}
-    keys = [k for k in _POOLED if k in acc]
-    s = {k: _subsets(acc[k]) for k in keys}
-    temperature = _subsets(stat["temperature"][:, first:].sum(-1)) / _subsets(stat["duration"][:, first:].sum(-1))
-    v0 = np.sqrt(2 * temperature)  # (R + 1,)
 
-    dv = float(acc["dv"][0])
-    edges_v = dv * np.arange(obs.bins + 1)
-    centres_v = 0.5 * (edges_v[1:] + edges_v[:-1])
-    # the speed density per shell (the last shell also holds the overflow: left out of the fit)
-    frac = s["H"][:, :-1] / (s["SW"][:, None] * n)
-    per_rep = acc["H"][:, :-1] / (acc["SW"][:, None] * n)
-    shells = distribution.shell_volume(edges_v[:-2], edges_v[1:-1], dim)
-    dens, dens_rep = frac / shells, per_rep / shells
-    dens_err = analysis.mean_sem(dens_rep, axis=0)[1] if reps >= 2 else np.sqrt(dens[0] / np.maximum(s["H"][0, :-1], 1))
-    maxwellian = alpha == 1.0
-    if maxwellian:
-        # elastic: chi is the Maxwellian and Phi = 2 c_x c_y exactly (psi = -2)
-        psi_b = np.full((reps + 1, obs.bins), -2.0)
-        theta = None
-    else:
-        theta = distribution.fit_log_chi(centres_v[:-1], dens, dens_err)[0]
-        g = np.asarray(distribution.fitted_log_derivative(theta, centres_v))  # d ln f / dv, (R + 1, bins)
-        psi_b = v0[:, None] ** 2 * g / centres_v[None, :]
-
-    n_self = min(n, obs.self_particles)
-    corr = _correlations(s, psi_b, n, v0, n_comp, n_self)
+def shear(ctx: dict) -> dict:
+    """The eta* part of ``measure`` from a ``prepare``d point."""
+    scene, obs, v0 = ctx["scene"], ctx["obs"], ctx["v0"]
+    n, dim, reps = scene.particles, scene.dim, scene.replicas
+    alpha, omega0 = ctx["alpha"], ctx["omega0"]
+    n_comp = components(dim, SHEAR)
+    corr = correlation(ctx["sums"][SHEAR.name], *shear_weights(ctx["psi_b"], v0), n, ctx["n_self"], n_comp)
+    corr["j_prime"] = corr.pop("j")
     t = np.arange(obs.lags) * obs.lag_time
     # J'(t) errors for the fit weights: replica scatter with the full-sample psi
-    rep_sums = {k: acc[k] for k in keys}
-    per = _correlations(rep_sums, np.broadcast_to(psi_b[0], (reps, obs.bins)), n, np.full(reps, v0[0]), n_comp, n_self)
-    jp_err = analysis.mean_sem(per["j_prime"], axis=0)[1] if reps >= 2 else np.full(obs.lags, np.nan)
+    jp_err = replica_errors(ctx, SHEAR.name, shear_weights)
+    temperature = ctx["temperature"]
     nu0 = theory.nu0(dim)
     lam_s = float(theory.shear_decay_rate(alpha, dim))
     gk = [
@@ -155,31 +246,4 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
         j1, j1_err = _jackknife(corr["j1"])
         ok = np.isfinite(j1)
         out |= {"j1_times": corr["j1_lag"][0][ok].tolist(), "j1": j1[ok].tolist(), "j1_err": j1_err[ok].tolist()}
-    # the distribution in units of v0_st (Fig. 1)
-    c_edges = edges_v[:-1] / v0[0]
-    c = 0.5 * (c_edges[1:] + c_edges[:-1])
-    chi = dens[0] * v0[0] ** dim
-    chi_rep = dens_rep * v0[0] ** dim
-    c_mid, dlog = distribution.log_derivative(c, chi)
-    dlog_rep = distribution.log_derivative(c, chi_rep)[1]
-    with np.errstate(invalid="ignore"):
-        dlog_err = analysis.mean_sem(dlog_rep, axis=0)[1] if reps >= 2 else np.full_like(dlog, np.nan)
-    out["distribution"] = {
-        "c": c.tolist(),
-        "chi": chi.tolist(),
-        "c_derivative": c_mid.tolist(),
-        "dlnchi": dlog.tolist(),
-        "dlnchi_err": dlog_err.tolist(),
-        "maxwellian": maxwellian,
-    }
-    if theta is not None:
-        fit = v0[0] * np.asarray(distribution.fitted_log_derivative(theta[0], c * v0[0]))
-        kappa = float(distribution.parameters(theta[0])[0])
-        out["distribution"] |= {
-            "fit": fit.tolist(),
-            "fit_params_velocity_units": [float(x) for x in distribution.parameters(theta[0])],
-            "kappa": kappa * v0[0] ** 2,
-            "tail_rate": distribution.tail_rate(theta[0]) * v0[0],
-            "tail_rate_derived": 2 * (2.0 if dim == 2 else math.pi) / (2 * omega0 / v0[0]),
-        }
     return out

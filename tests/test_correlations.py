@@ -1,13 +1,16 @@
 """The correlation bookkeeping against a brute-force evaluation of its definition on a recorded trajectory."""
 
+import functools
 import math
 
 import jax
 import numpy as np
+import pytest
 
 import jaxdsmc as jd
 from jaxdsmc import dynamics
-from jaxdsmc.correlations import ShearCorrelation, traceless
+from jaxdsmc.correlations import HEAT, SHEAR, FluxCorrelation
+from jaxdsmc.viscosity import flux_sums
 
 
 def _run_recorded(scene, params, sweeps, start, seed=0):
@@ -15,30 +18,48 @@ def _run_recorded(scene, params, sweeps, start, seed=0):
     events = [(0.0, np.asarray(state.velocities, np.float64), 0.0)]  # (time, stored u, fold time of u's units)
     folds = []  # (time, folded velocities, vmax2, processed candidates per step so far)
     base = jax.random.key(seed + 1)
+    draw = jax.jit(functools.partial(dynamics.draw, scene))
+    collide = jax.jit(functools.partial(dynamics.collide, scene))
+    fold = jax.jit(functools.partial(dynamics.fold, scene))
     for s in range(sweeps):
         key = jax.random.fold_in(base, s)
         for j in range(scene.steps_per_fold):
-            draws = dynamics.draw(scene, key, np.uint32(j))
+            draws = draw(key, np.uint32(j))
             fold_time = float(state.fold_time)
-            state, info = dynamics.collide(scene, state, draws, params)
+            state, info = collide(state, draws, params)
             events.append((float(info.collision_time), np.asarray(state.velocities, np.float64), fold_time))
-        state = dynamics.fold(scene, state, params)
+        state = fold(state, params)
         events.append((float(state.time), np.asarray(state.velocities, np.float64), float(state.time)))
         k_eff = float(state.candidates) / int(state.steps)
         folds.append((float(state.time), np.asarray(state.velocities, np.float64), float(state.vmax2), k_eff))
     return state, events, folds
 
 
-def _flux(events, t, omega0):
-    """A(t) = sum_i Q(v_i(t)) of the real velocities at time t, from the recorded events."""
+def _flux(events, omega0, flux):
+    """t -> A(t) = sum_i a(v_i(t)) of the real velocities at time t, from the recorded events."""
     times = np.array([e[0] for e in events])
-    i = np.searchsorted(times, t, side="right") - 1
-    _, u, t_fold = events[i]
-    return np.exp(2 * omega0 * (t - t_fold)) * np.asarray(traceless(u)).sum(0)
+    sums = np.stack([np.asarray(flux.flux(u)).sum(0) for _, u, _ in events])
+    folds = np.array([e[2] for e in events])
+
+    def at(t):
+        i = np.searchsorted(times, t, side="right") - 1
+        return np.exp(flux.degree * omega0 * (t - folds[i])) * sums[i]
+
+    return at
 
 
-def test_binned_correlations_match_their_definition():
-    obs = ShearCorrelation(
+def _per_bin(x, bins, nbins):
+    out = np.zeros((nbins,) + x.shape[1:])
+    np.add.at(out, bins, x)
+    return out
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_binned_correlations_match_their_definition(dim):
+    """Every sum of the shear and heat correlations (collective C, SA, SB, the histogram, the equal-time
+    self sums S0 and the self part C1) against its definition evaluated on the recorded trajectory."""
+    obs = FluxCorrelation(
+        fluxes=(SHEAR, HEAT),
         lags=25,
         lag_time=0.05,
         bins=12,
@@ -49,53 +70,60 @@ def test_binned_correlations_match_their_definition():
         self_origins=40,
         self_lags=10,
     )
-    scene = jd.Scene(particles=64, pairs=8, steps_per_fold=5, streaming=True, dtype="float64", observables=(obs,))
+    scene = jd.Scene(
+        dim=dim, particles=64, pairs=8, steps_per_fold=5, streaming=True, dtype="float64", observables=(obs,)
+    )
     params = jd.Params(alpha=0.7, omega0=0.3)
     start = 0.4
     state, events, folds = _run_recorded(scene, params, sweeps=60, start=start)
     acc = jax.device_get(state.observables[0])
-    assert int(acc["overflow"]) == 0
-    ring = ShearCorrelation.contract(acc["o_a"], acc["o_b"], acc["o_w"], acc["o_k"], obs.lags)
-    c_obs, w_obs = acc["C"] + np.asarray(ring[0]), acc["W"] + np.asarray(ring[1])
-
+    assert int(acc.origins.overflow) == 0
     n, omega0, dv = scene.particles, 0.3, 5.0 / 12
     t_last = folds[-1][0]
-    c_ref, w_ref = np.zeros_like(c_obs), np.zeros_like(w_obs)
-    h_ref, s0_ref = np.zeros(obs.bins), np.zeros(obs.bins)
-    c1_ref, w1_ref = np.zeros_like(acc["C1"]), np.zeros_like(acc["W1"])
+    width = obs.window / obs.self_lags
     origins = []
     for t_f, u, vmax2, k_eff in folds:
         if t_f < start:
             continue
         dtau = 2 * k_eff / (n * scene.beta * 2 * math.sqrt(vmax2))
         hold = math.log1p(omega0 * dtau / 2) / omega0
-        t_o, w = t_f + hold / 2, hold
-        q = np.asarray(traceless(u))
         bins = np.clip(np.floor(np.sqrt((u * u).sum(1)) / dv).astype(int), 0, obs.bins - 1)
-        b = np.zeros((obs.bins, q.shape[1]))
-        np.add.at(b, bins, q)
-        np.add.at(h_ref, bins, w)
-        np.add.at(s0_ref, bins, w * (q * q).sum(1))
-        for k in range(obs.lags):
-            t = t_o + k * obs.lag_time
-            if t <= t_last:
-                c_ref[k] += w * b @ _flux(events, t, omega0)
-                w_ref[k] += w
-        origins.append((t_o, w, bins, q))
-    # the self part at the folds after each origin, in lag bins of width window / self_lags
-    width = obs.window / obs.self_lags
-    for t_o, w, bins, q0 in origins:
-        for t_f, u, _, _ in folds:
-            lag = t_f - t_o
-            if 0 < lag < obs.window:
-                x = (np.asarray(traceless(u)) * q0).sum(1)
-                row = int(lag // width)
-                np.add.at(c1_ref[row], bins, w * x)
-                w1_ref[row] += w
-    np.testing.assert_allclose(w_obs, w_ref, rtol=1e-12)
-    np.testing.assert_allclose(c_obs, c_ref, rtol=1e-9, atol=1e-12 * np.abs(c_ref).max())
-    np.testing.assert_allclose(acc["H"], h_ref, rtol=1e-12)
-    np.testing.assert_allclose(acc["S0"], s0_ref, rtol=1e-9)
-    np.testing.assert_allclose(acc["W1"], w1_ref, rtol=1e-12)
-    np.testing.assert_allclose(acc["C1"], c1_ref, rtol=1e-9, atol=1e-12 * np.abs(c1_ref).max())
-    assert w_ref[-1] > 0 and np.count_nonzero(w1_ref) > 5
+        origins.append((t_f + hold / 2, hold, bins, u))
+    h_ref = sum(_per_bin(np.full(n, w), bins, obs.bins) for _, w, bins, _ in origins)
+    np.testing.assert_allclose(acc.H, h_ref, rtol=1e-12)
+    for flux in (SHEAR, HEAT):
+        i = obs.index(flux)
+        sums = flux_sums(jax.tree.map(lambda x: np.asarray(x)[None], acc), obs, flux)
+        sums = {k: v[0] for k, v in sums.items()}
+        c_ref, w_ref = np.zeros_like(sums["C"]), np.zeros_like(sums["W"])
+        sa_ref, sb_ref, s0_ref = np.zeros_like(sums["SA"]), np.zeros_like(sums["SB"]), np.zeros_like(sums["S0"])
+        c1_ref, w1_ref = np.zeros_like(sums["C1"]), np.zeros_like(sums["W1"])
+        flux_at = _flux(events, omega0, flux)
+        for t_o, w, bins, u0 in origins:
+            b = _per_bin(np.asarray(flux.origin(u0)), bins, obs.bins)  # (bins, F, comp)
+            sb_ref += w * b
+            s0_ref += w * _per_bin(np.einsum("nhc,nfc->nhf", flux.own(u0), flux.origin(u0)), bins, obs.bins)
+            for k in range(obs.lags):
+                t = t_o + k * obs.lag_time
+                if t <= t_last:
+                    a = flux_at(t)
+                    c_ref[k] += w * np.einsum("bfc,c->bf", b, a)
+                    sa_ref[k] += w * a
+                    w_ref[k] += w
+            # the self part at the folds after the origin, in lag bins of width window / self_lags
+            for t_f, u, _, _ in folds:
+                lag = t_f - t_o
+                if 0 < lag < obs.window:
+                    x = np.einsum("nhc,nfc->nhf", flux.own(u), flux.origin(u0))
+                    row = int(lag // width)
+                    c1_ref[row] += w * _per_bin(x, bins, obs.bins)
+                    w1_ref[row] += w
+        tiny = lambda x: 1e-12 * np.abs(x).max()  # noqa: E731
+        np.testing.assert_allclose(sums["W"], w_ref, rtol=1e-12)
+        np.testing.assert_allclose(sums["C"], c_ref, rtol=1e-9, atol=tiny(c_ref))
+        np.testing.assert_allclose(sums["SA"], sa_ref, rtol=1e-9, atol=tiny(sa_ref))
+        np.testing.assert_allclose(sums["SB"], sb_ref, rtol=1e-9, atol=tiny(sb_ref))
+        np.testing.assert_allclose(sums["S0"], s0_ref, rtol=1e-9, atol=tiny(s0_ref))
+        np.testing.assert_allclose(sums["W1"], w1_ref, rtol=1e-12)
+        np.testing.assert_allclose(sums["C1"], c1_ref, rtol=1e-9, atol=tiny(c1_ref))
+        assert w_ref[-1] > 0 and np.count_nonzero(w1_ref) > 5 and i == (flux is HEAT)

@@ -5,7 +5,7 @@ import pytest
 
 import jaxdsmc as jd
 from jaxdsmc import experiments
-from jaxdsmc.correlations import ShearCorrelation
+from jaxdsmc.correlations import FluxCorrelation
 
 ALPHAS = (1.0, 0.9, 0.6, 0.3)
 #: Chapman-Enskog shear viscosity of dilute hard disks beyond the first Sonine approximation, in units of
@@ -85,7 +85,7 @@ def test_lambda_near_first_sonine(results):
 
 
 def test_memory_does_not_grow_with_the_run():
-    scene = experiments.viscosity_scene(jd.Scene(particles=200, replicas=2), ShearCorrelation(lags=20, origins=16))
+    scene = experiments.viscosity_scene(jd.Scene(particles=200, replicas=2), FluxCorrelation(lags=20, origins=16))
     sizes = []
     for time in (20.0, 60.0):
         run = jd.simulate(scene, jd.Params(alpha=0.7, omega0=0.3), time=time, progress=False)
