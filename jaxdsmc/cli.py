@@ -6,7 +6,6 @@ Bad input ends the program with one line on stderr and exit code 2, before anyth
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -62,7 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--target-error", default=None, help="stop once the relative errors of eta*, kappa*, mu* are at most this"
     )
-    p = sub.add_parser("reproduce", help="Figs. 1-3 of the seed paper: eta*, J'(0), J1(0) for alpha = 1 ... 0.2")
+    p = sub.add_parser(
+        "reproduce", help="Figs. 1-3 of the seed paper: eta*, J'(0), J1(0) for alpha = 1 ... 0.2 (--heat: kappa*, mu*)"
+    )
     p.add_argument("--out", required=True, help="output folder (created)")
     p.add_argument("--quick", action="store_true", help=f"a smaller run: {QUICK}")
     for flag, help_ in (
@@ -75,6 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
         ("--pairs", "candidate pairs per step"),
     ):
         p.add_argument(flag, default=None, help=f"{help_} (default: the paper's run, see the README)")
+    p.add_argument("--heat", action="store_true", help="also kappa* and mu* (Figs. 4, 5; the transport scene)")
+    p.add_argument("--alphas", default=None, help="comma-separated alphas in [0, 1]; default 1.0,0.9,...,0.2")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -236,6 +239,26 @@ def table(results: list[dict]) -> str:
     return "\n".join(rows)
 
 
+def heat_table(results: list[dict]) -> str:
+    """One line per alpha: kappa*, mu* and the equal-time checks (deviations from the exact values)."""
+    cols = ("kappa_star", "kappa_star_direct", "mu_star", "mu_star_direct")
+    head = f"{'alpha':>5} " + " ".join(f"{c:>17} {'+-':>6}" for c in cols)
+    head += (
+        f" {'k Son.':>7} {'k mod.':>7} {'mu Son.':>7} {'mu mod.':>7} {'dG_k(0)':>8} {'+-':>6} {'dG_mu(0)':>8} {'+-':>6}"
+    )
+    rows = [head]
+    for r in results:
+        line = f"{r['alpha']:5.2f} " + " ".join(f"{r[c]:17.4f} {r[c + '_err']:6.4f}" for c in cols)
+        line += (
+            f" {r['kappa_star_sonine']:7.4f} {r['kappa_star_modified_sonine']:7.4f} {r['mu_star_sonine']:7.4f}"
+            f" {r['mu_star_modified_sonine']:7.4f} {r['g_kappa_self_0_deviation']:8.4f}"
+            f" {r['g_kappa_self_0_deviation_err']:6.4f} {r['g_mu_self_0_deviation']:8.4f}"
+            f" {r['g_mu_self_0_deviation_err']:6.4f}"
+        )
+        rows.append(line)
+    return "\n".join(rows)
+
+
 def _viscosity(scene, **settings):
     return experiments.viscosity(scene, **settings)[0]
 
@@ -277,6 +300,24 @@ CSV_KEYS = (
 )
 
 
+HEAT_CSV_KEYS = tuple(
+    f"{k}{e}"
+    for k in ("kappa_star", "kappa_star_direct", "mu_star", "mu_star_direct", "lambda_kappa")
+    + ("g_kappa_self_0", "g_kappa_self_0_deviation", "g_mu_self_0", "g_mu_self_0_deviation")
+    for e in ("", "_err")
+) + ("kappa_star_sonine", "kappa_star_modified_sonine", "mu_star_sonine", "mu_star_modified_sonine")
+
+
+def _alphas(text: str | None) -> np.ndarray:
+    """The --alphas list: comma-separated, each in [0, 1], no repeats."""
+    if text is None:
+        return np.array(ALPHAS)
+    values = [_validate.real("alphas", x.strip(), 0.0, 1.0) for x in text.split(",")]
+    if len(set(values)) != len(values):
+        raise ValueError(f"alphas must not repeat a value, got {text!r}")
+    return np.array(values)
+
+
 def reproduce(args) -> int:
     base = QUICK if args.quick else DEFAULT
     for key, value in base.items():
@@ -285,30 +326,40 @@ def reproduce(args) -> int:
     try:
         scene = _scene(args)
         settings = _settings(args)
+        alphas = _alphas(args.alphas)
         os.makedirs(args.out, exist_ok=True)
     except (ValueError, OSError) as exc:
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
         return 2
     from jaxdsmc import figures
 
-    results = experiments.viscosity(scene, np.array(ALPHAS), progress=not args.quiet, **settings)
+    run = experiments.transport if args.heat else experiments.viscosity
+    results = run(scene, alphas, progress=not args.quiet, **settings)
     out = args.out
-    figures.fig1_dlnchi(next(r for r in results if abs(r["alpha"] - 0.6) < 1e-9), os.path.join(out, "fig1_dlnchi.png"))
+    # Fig. 1 at the alpha nearest 0.6
+    figures.fig1_dlnchi(min(results, key=lambda r: abs(r["alpha"] - 0.6)), os.path.join(out, "fig1_dlnchi.png"))
     figures.fig2_eta(results, os.path.join(out, "fig2_eta.png"))
     figures.fig3_j0(results, os.path.join(out, "fig3_j0.png"))
     figures.correlation(results[::2], os.path.join(out, "j_prime.png"))
-    with open(os.path.join(out, "results.json"), "w") as fh:
-        json.dump(results, fh, indent=1)
-    with open(os.path.join(out, "results.csv"), "w") as fh:
-        fh.write(",".join(CSV_KEYS) + "\n")
-        for r in results:
-            fh.write(",".join(f"{r[k]:.6g}" if r[k] is not None else "nan" for k in CSV_KEYS) + "\n")
+    keys = CSV_KEYS
+    if args.heat:
+        figures.fig4_kappa(results, os.path.join(out, "fig4_kappa.png"))
+        figures.fig5_mu(results, os.path.join(out, "fig5_mu.png"))
+        keys = CSV_KEYS + HEAT_CSV_KEYS
+    _io.write_json(os.path.join(out, "results.json"), results)
+    rows = [",".join(keys)]
+    rows += [
+        ",".join(f"{r[k]:.6g}" if r[k] is not None and np.isfinite(r[k]) else "nan" for k in keys) for r in results
+    ]
+    _io.write_atomic(os.path.join(out, "results.csv"), "\n".join(rows) + "\n")
     r = results[0]
     print(
         f"jaxdsmc reproduce: d={r['dim']}  N={r['particles']}  replicas={r['replicas']} per alpha  "
         f"time={r['time']:g}  seed={r['seed']}  {r['dtype']}"
     )
     print(table(results))
+    if args.heat:
+        print(heat_table(results))
     print(f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s); figures and tables in {out}")
     return 0
 

@@ -184,9 +184,11 @@ def _steady_setup(alpha, dim: int, omega0, time: float, transient):
     return alpha, om, speed, start
 
 
-#: The heat-flux correlation of the transport scene: a window of 12 time units (the kappa* integrand decays at
-#: nu0 (nu_kappa* - 2 zeta*), 0.51 at alpha = 0.2 in 2-D: its cut-off 3 / (lambda - omega0) lies within it).
-TRANSPORT = {"lags": 240}
+#: The correlations of the transport scene: a window of 8 time units, which holds the cut-off of the kappa*
+#: integrand, 3 / (lambda - omega0) (``jaxdsmc.transport.CUTOFF``), for every decay rate lambda - omega0 above 0.375
+#: (measured 1.0 to 1.1 at alpha = 0.9 ... 0.3 in 2-D; the first-Sonine rate is 0.51 at alpha = 0.2); beyond the
+#: cut-off the integrand is noise (docs/heat_cutoff.png, window 12).
+TRANSPORT = {"lags": 160}
 
 
 def viscosity_scene(scene: Scene, correlation: FluxCorrelation | None = None) -> Scene:
@@ -196,16 +198,17 @@ def viscosity_scene(scene: Scene, correlation: FluxCorrelation | None = None) ->
     interval, estimated with a generous majorant (g_max = 8 v0) and the share of candidates that conflicts
     leave for the next step (about 2K/N).
     """
-    return _correlation_scene(scene, correlation or _sized(scene, FluxCorrelation()))
+    return _correlation_scene(scene, correlation or sized_correlation(scene, FluxCorrelation()))
 
 
 def transport_scene(scene: Scene, correlation: FluxCorrelation | None = None) -> Scene:
     """The scene of ``transport``: as ``viscosity_scene`` with the shear and the heat flux (``TRANSPORT``)."""
     corr = FluxCorrelation(fluxes=(SHEAR, HEAT), **TRANSPORT)
-    return _correlation_scene(scene, correlation or _sized(scene, corr))
+    return _correlation_scene(scene, correlation or sized_correlation(scene, corr))
 
 
-def _sized(scene: Scene, corr: FluxCorrelation) -> FluxCorrelation:
+def sized_correlation(scene: Scene, corr: FluxCorrelation) -> FluxCorrelation:
+    """``corr`` with its ring of time origins sized to cover its window (see ``viscosity_scene``)."""
     n, k = scene.particles, scene.pairs
     processed = k * max(1 - 2 * k / n, 0.1)
     fold_interval = scene.steps_per_fold * 2 * processed / (n * scene.beta * 8.0)
@@ -273,8 +276,8 @@ def _green_kubo(
             ]
         except (ValueError, RuntimeError):
             return False
-        history.append((partial.time, partial.wall_time, max(rel)))
-        return max(rel) <= target_error
+        history.append((partial.time, partial.wall_time, float(np.max(rel))))
+        return all(e <= target_error for e in rel)  # NaN (a failed fit) is not converged
 
     run = simulate(
         vscene,

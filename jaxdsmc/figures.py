@@ -1,4 +1,5 @@
-"""Figures 1-3 of the seed paper from ``jaxdsmc.viscosity`` results (matplotlib, Agg backend)."""
+"""Figures 1-3 of the seed paper from ``jaxdsmc.viscosity`` results, and kappa*, mu* (Figs. 4, 5) from
+``jaxdsmc.transport`` results (matplotlib, Agg backend)."""
 
 from __future__ import annotations
 
@@ -8,13 +9,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from jaxdsmc import theory  # noqa: E402
+from jaxdsmc import _io, theory  # noqa: E402
 
 
 def _finish(fig, ax, path):
     ax.legend(frameon=False)
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
+    _io.write_with(path, lambda tmp: fig.savefig(tmp, dpi=150, format="png"))
     plt.close(fig)
 
 
@@ -43,40 +44,70 @@ def fig1_dlnchi(result: dict, path, max_err: float = 0.4) -> None:
     _finish(fig, ax, path)
 
 
-def fig2_eta(results: list[dict], path) -> None:
-    """eta* against alpha with error bars, and the standard and modified first Sonine curves."""
+def _coefficient(results: list[dict], path, key: str, sonine, fit_label: str, ylabel: str, title: str) -> None:
+    """A transport coefficient against alpha with error bars (``key`` and ``key``_direct), and the standard
+    and modified first Sonine curves ``sonine(alpha, dim, kind)``."""
     dim = results[0]["dim"]
     a = np.array([r["alpha"] for r in results])
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     grid = np.linspace(0.0, 1.0, 201)
-    ax.plot(grid, theory.eta_star(grid, dim), "-", color="k", lw=1.2, label="first Sonine (standard)")
-    ax.plot(
-        grid, theory.eta_star(grid, dim, kind="modified"), "--", color="gray", lw=1.2, label="first Sonine (modified)"
-    )
-    ax.errorbar(
-        a,
-        [r["eta_star"] for r in results],
-        [r["eta_star_err"] for r in results],
-        fmt="o",
-        ms=5,
-        capsize=2,
-        label=r"DSMC, exponential fit (Eq. 27)",
-    )
-    ax.errorbar(
-        a + 0.012,
-        [r["eta_star_direct"] for r in results],
-        [r["eta_star_direct_err"] for r in results],
-        fmt="s",
-        mfc="none",
-        ms=4,
-        capsize=2,
-        label="DSMC, direct integral (Eq. 24)",
-    )
+    ax.plot(grid, sonine(grid, dim), "-", color="k", lw=1.2, label="first Sonine (standard)")
+    ax.plot(grid, sonine(grid, dim, kind="modified"), "--", color="gray", lw=1.2, label="first Sonine (modified)")
+    for shift, suffix, fmt, label in ((0.0, "", "o", fit_label), (0.012, "_direct", "s", "DSMC, direct integral")):
+        ax.errorbar(
+            a + shift,
+            [r[key + suffix] for r in results],
+            [r[key + suffix + "_err"] for r in results],
+            fmt=fmt,
+            mfc="C0" if suffix == "" else "none",
+            ms=5 if suffix == "" else 4,
+            capsize=2,
+            label=label,
+        )
     ax.set_xlabel(r"coefficient of normal restitution $\alpha$")
-    ax.set_ylabel(r"$\eta^* = \eta / \eta_0$")
-    ax.set_title(f"reduced shear viscosity, d = {dim}, N = {results[0]['particles']}")
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"{title}, d = {dim}, N = {results[0]['particles']}")
     ax.set_xlim(min(a) - 0.05, 1.05)
     _finish(fig, ax, path)
+
+
+def fig2_eta(results: list[dict], path) -> None:
+    """eta* against alpha with error bars, and the standard and modified first Sonine curves."""
+    _coefficient(
+        results,
+        path,
+        "eta_star",
+        theory.eta_star,
+        "DSMC, exponential fit (Eq. 27)",
+        r"$\eta^* = \eta / \eta_0$",
+        "reduced shear viscosity",
+    )
+
+
+def fig4_kappa(results: list[dict], path) -> None:
+    """kappa* against alpha (``jaxdsmc.transport``), and the standard and modified first Sonine curves."""
+    _coefficient(
+        results,
+        path,
+        "kappa_star",
+        theory.kappa_star,
+        "DSMC, exponential fit",
+        r"$\kappa^* = \kappa / \kappa_0$",
+        "reduced thermal conductivity",
+    )
+
+
+def fig5_mu(results: list[dict], path) -> None:
+    """mu* against alpha (``jaxdsmc.transport``), and the standard and modified first Sonine curves."""
+    _coefficient(
+        results,
+        path,
+        "mu_star",
+        theory.mu_star,
+        "DSMC, exponential fit of G_kappa",
+        r"$\mu^* = n \mu / (T \kappa_0)$",
+        "reduced diffusive heat conductivity",
+    )
 
 
 def fig3_j0(results: list[dict], path) -> None:

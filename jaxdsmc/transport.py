@@ -28,6 +28,8 @@ Estimators (each per jackknife subset; errors from the scatter between replicas)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from jaxdsmc import greenkubo, theory
@@ -82,6 +84,14 @@ def coefficients(t, g_k, g_mu, g_k_err, *, omega0: float, v0: float, nu0: float,
     }
 
 
+def _or_nan(fn, *args, **kwargs):
+    """fn(...), or None where G_kappa does not decay (a subset with too little data): its values are NaN."""
+    try:
+        return fn(*args, **kwargs)
+    except ValueError:
+        return None
+
+
 def heat(ctx: dict) -> dict:
     """kappa*, mu*, the equal-time checks (against the measured a2) and the correlations of a
     ``jaxdsmc.viscosity.prepare``d point."""
@@ -98,7 +108,8 @@ def heat(ctx: dict) -> dict:
     lam_s = float(theory.heat_decay_rate(alpha, dim))
     nu0 = theory.nu0(dim)
     fits = [
-        coefficients(
+        _or_nan(
+            coefficients,
             t,
             corr["kappa"]["j"][i],
             corr["mu"]["j"][i],
@@ -111,6 +122,10 @@ def heat(ctx: dict) -> dict:
         )
         for i in range(v0.size)
     ]
+    keys = next(f for f in fits if f is not None).keys() if any(fits) else ()
+    if not keys:
+        raise ValueError("G_kappa(t) exp(+omega0 t) does not decay in the fit window for any replica subset")
+    fits = [f if f is not None else dict.fromkeys(keys, math.nan) for f in fits]
     # the running integral of the kappa* integrand without a tail, K nu0 v0 Integral_0^t_k (the cut-off study)
     f = corr["kappa"]["j"] * np.exp(omega0 * t)
     k_pref = 4 * (dim - 1) / (dim * (dim + 2)) * nu0 * v0[:, None]
@@ -128,7 +143,7 @@ def heat(ctx: dict) -> dict:
     exact_mu = m4 / dim - (dim + 2) / dim * m2 + (dim + 2) / 4
     val = {}
     for key, x in [
-        *((key, np.array([f[key] for f in fits])) for key in fits[0]),
+        *((key, np.array([f[key] for f in fits])) for key in keys),
         ("g_kappa_0", corr["kappa"]["j"][:, 0]),
         ("g_mu_0", corr["mu"]["j"][:, 0]),
         ("g_kappa_self_0", corr["kappa"]["j1_0"]),

@@ -170,3 +170,45 @@ def test_reproduce_bad_input(capsys, tmp_path):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "particles" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_transport_command(tmp_path):
+    path = tmp_path / "t.json"
+    proc = _run(
+        "transport", "--alpha", "0.7", "--particles", "300", "--replicas", "3", "--time", "60",
+        "--json", str(path), "--quiet",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "kappa* (exponential fit)" in proc.stdout and "<S_x Phi_mu,x>(0)" in proc.stdout
+    data = json.loads(path.read_text())
+    for key in (
+        "eta_star", "eta_star_err", "eta_star_direct", "j1_0", "lambda_eta",
+        "kappa_star", "kappa_star_err", "kappa_star_direct", "kappa_star_direct_err",
+        "mu_star", "mu_star_err", "mu_star_direct", "mu_star_direct_err",
+        "g_kappa_self_0", "g_kappa_self_0_err", "g_kappa_self_0_exact", "g_mu_self_0", "g_mu_self_0_exact",
+        "kappa_star_sonine", "kappa_star_modified_sonine", "mu_star_sonine", "mu_star_modified_sonine",
+    ):  # fmt: skip
+        assert key in data, key
+
+
+def test_reproduce_heat_in_3d_with_chosen_alphas(tmp_path):
+    out = tmp_path / "heat"
+    proc = _run(
+        "reproduce", "--out", str(out), "--heat", "--dim", "3", "--alphas", "1.0,0.5",
+        "--particles", "200", "--replicas", "2", "--time", "40", "--quiet",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    for name in ("fig1_dlnchi.png", "fig2_eta.png", "fig4_kappa.png", "fig5_mu.png", "results.csv", "results.json"):
+        assert (out / name).stat().st_size > 0, name
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) == 3 and "kappa_star" in rows[0].split(",")
+    assert [r["alpha"] for r in json.loads((out / "results.json").read_text())] == [1.0, 0.5]
+    assert all(r["dim"] == 3 for r in json.loads((out / "results.json").read_text()))
+
+
+@pytest.mark.parametrize("alphas", ["0.5,1.2", "0.5,,0.3", "x", "0.5,0.5"])
+def test_reproduce_bad_alphas(capsys, tmp_path, alphas):
+    assert cli.main(["reproduce", "--out", str(tmp_path / "x"), "--alphas", alphas]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "alphas" in err
+    assert not (tmp_path / "x").exists()
