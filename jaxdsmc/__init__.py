@@ -4,7 +4,7 @@ from jaxdsmc._host import configure as _configure
 
 _configure()
 
-from jaxdsmc import analysis, correlations, dynamics, experiments, observables, theory  # noqa: E402
+from jaxdsmc import analysis, correlations, dynamics, experiments, observables, theory, transport  # noqa: E402
 from jaxdsmc.dynamics import fold, init, make, step, sweep  # noqa: E402
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace  # noqa: E402
 from jaxdsmc.runner import Run, simulate  # noqa: E402
@@ -33,4 +33,5 @@ __all__ = [
     "step",
     "sweep",
     "theory",
+    "transport",
 ]
