@@ -43,8 +43,9 @@ def exponential_fit(t: np.ndarray, j: np.ndarray, j_err: np.ndarray, t_max: floa
 
 def integral(t: np.ndarray, j: np.ndarray, omega0: float, lam: float, cutoff: float | None = None) -> float:
     """Integral_0^inf J(t) exp(-omega0 t) dt: trapezoids to ``cutoff`` (default CUTOFF / lambda; at most to
-    the last lag) plus the exponential tail J(t_c) exp(-omega0 t_c) / (lambda + omega0)."""
-    sel = t <= min(CUTOFF / lam if cutoff is None else cutoff, t[-1])
+    the last lag reached, J finite) plus the exponential tail J(t_c) exp(-omega0 t_c) / (lambda + omega0)."""
+    reached = t[np.isfinite(j)]
+    sel = (t <= min(CUTOFF / lam if cutoff is None else cutoff, reached[-1])) & np.isfinite(j)
     f = j[sel] * np.exp(-omega0 * t[sel])
     head = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t[sel])))
     return head + float(f[-1]) / (lam + omega0)

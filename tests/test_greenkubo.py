@@ -96,3 +96,10 @@ def test_fit_handles_several_curves_at_once():
     np.testing.assert_allclose(theta[1], one, rtol=1e-6, atol=1e-6)
     assert abs(float(distribution.parameters(theta[0])[0]) - 2) < 0.05  # kappa of a Maxwellian
     assert math.isfinite(distribution.tail_rate(theta[1]))
+
+
+def test_integral_stops_at_the_last_lag_reached():
+    """A short run reaches only the first lags (NaN beyond): the integral ends there with the exponential tail."""
+    t = np.arange(120) * 0.05
+    j = np.where(t < 1.0, np.exp(-2.0 * t), np.nan)
+    assert abs(greenkubo.integral(t, j, omega0=0.5, lam=2.0) - 1 / 2.5) < 1e-3
