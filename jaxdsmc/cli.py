@@ -377,7 +377,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
         return 2
     run, report = COMMANDS[args.command]
-    result = run(scene, progress=not args.quiet, **settings)
+    try:
+        result = run(scene, progress=not args.quiet, **settings)
+    except ValueError as exc:  # a run too short for its analysis (e.g. no decay of J'(t) measured yet)
+        print(f"jaxdsmc: error: the run is too short for its analysis (raise --time): {exc}", file=sys.stderr)
+        return 2
     print(report(result))
     if args.json:
         _io.write_json(args.json, result)

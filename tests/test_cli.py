@@ -212,3 +212,10 @@ def test_reproduce_bad_alphas(capsys, tmp_path, alphas):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "alphas" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_a_run_too_short_for_the_analysis_is_one_line(capsys):
+    args = ["transport", "--alpha", "0.6", "--time", "0.2", "--particles", "100", "--replicas", "2", "--quiet"]
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--time" in err
