@@ -13,6 +13,7 @@ from jaxdsmc import (  # noqa: E402
     observables,
     restitution,
     theory,
+    transport,
 )
 from jaxdsmc.dynamics import fold, init, make, step, sweep  # noqa: E402
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace  # noqa: E402
@@ -44,4 +45,5 @@ __all__ = [
     "step",
     "sweep",
     "theory",
+    "transport",
 ]

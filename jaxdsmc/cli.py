@@ -138,7 +138,15 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, **VISCOSITY)
     p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2 (0 at alpha = 1)")
     p.add_argument("--target-error", default=None, help="stop once the relative error of eta* is at most this")
-    p = sub.add_parser("reproduce", help="Figs. 1-3 of the seed paper: eta*, J'(0), J1(0) for alpha = 1 ... 0.2")
+    p = sub.add_parser("transport", help="Green-Kubo eta*, kappa* and mu* from one run (physics.md)")
+    _common(p, **VISCOSITY)
+    p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2 (0 at alpha = 1)")
+    p.add_argument(
+        "--target-error", default=None, help="stop once the relative errors of eta*, kappa*, mu* are at most this"
+    )
+    p = sub.add_parser(
+        "reproduce", help="Figs. 1-3 of the seed paper: eta*, J'(0), J1(0) for alpha = 1 ... 0.2 (--heat: kappa*, mu*)"
+    )
     p.add_argument("--out", required=True, help="output folder (created)")
     p.add_argument("--quick", action="store_true", help=f"a smaller run: {QUICK}")
     for flag, help_ in (
@@ -151,6 +159,8 @@ def build_parser() -> argparse.ArgumentParser:
         ("--pairs", "candidate pairs per step"),
     ):
         p.add_argument(flag, default=None, help=f"{help_} (default: the paper's run, see the README)")
+    p.add_argument("--heat", action="store_true", help="also kappa* and mu* (Figs. 4, 5; the transport scene)")
+    p.add_argument("--alphas", default=None, help="comma-separated alphas in [0, 1]; default 1.0,0.9,...,0.2")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     checkpoint_flags(p)
     add_distributed(p)
@@ -335,6 +345,36 @@ def report_viscosity(r: dict) -> str:
     return "\n".join(lines)
 
 
+def _heat_lines(r: dict) -> list[str]:
+    return [
+        f"<S_x Phi_kappa,x>(0) self = {_fmt(r['g_kappa_self_0'], r['g_kappa_self_0_err'])}   "
+        f"(exact (d+2)(1 + 2 a2)/4 = {_fmt(r['g_kappa_self_0_exact'], r['g_kappa_self_0_exact_err'])}; "
+        f"difference {_fmt(r['g_kappa_self_0_deviation'], r['g_kappa_self_0_deviation_err'])})",
+        f"<S_x Phi_mu,x>(0) self    = {_fmt(r['g_mu_self_0'], r['g_mu_self_0_err'])}   "
+        f"(exact (d+2) a2/4 = {_fmt(r['g_mu_self_0_exact'], r['g_mu_self_0_exact_err'])}; "
+        f"difference {_fmt(r['g_mu_self_0_deviation'], r['g_mu_self_0_deviation_err'])})",
+        f"lambda_kappa = {_fmt(r['lambda_kappa'], r['lambda_kappa_err'], 4)}  (first Sonine "
+        f"{r['lambda_kappa_sonine']:.4f}, units v0_st/l; fit 0 <= t <= {r['heat_fit_window']:.3f}; "
+        f"direct integral to t = {r['heat_cutoff']:.2f})",
+        f"kappa* (exponential fit) = {_fmt(r['kappa_star'], r['kappa_star_err'], 4)}   "
+        f"direct integral {_fmt(r['kappa_star_direct'], r['kappa_star_direct_err'], 4)}",
+        f"kappa* first Sonine: standard {r['kappa_star_sonine']:.4f}, modified {r['kappa_star_modified_sonine']:.4f}",
+        f"mu* (exponential fit)    = {_fmt(r['mu_star'], r['mu_star_err'], 4)}   "
+        f"direct integral {_fmt(r['mu_star_direct'], r['mu_star_direct_err'], 4)}",
+        f"mu* first Sonine: standard {r['mu_star_sonine']:.4f}, modified {r['mu_star_modified_sonine']:.4f}",
+    ]
+
+
+def report_transport(r: dict) -> str:
+    lines = [f"jaxdsmc transport: {_header(r | {'acceptance': 0})}  omega0={r['omega0']:.6g}", ""]
+    lines += [f"averages over {r['transient']:.2f} <= t <= {r['time']:.1f}", *_viscosity_lines(r), *_heat_lines(r)]
+    lines.append(
+        f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s)"
+        + ("   INTERRUPTED" if r["interrupted"] else "")
+    )
+    return "\n".join(lines)
+
+
 def table(results: list[dict]) -> str:
     """One line per alpha: the reproduction table ("n/a" where a quantity could not be measured)."""
     head = (
@@ -364,14 +404,39 @@ def table(results: list[dict]) -> str:
     return "\n".join(rows)
 
 
+def heat_table(results: list[dict]) -> str:
+    """One line per alpha: kappa*, mu* and the equal-time checks (deviations from the exact values)."""
+    cols = ("kappa_star", "kappa_star_direct", "mu_star", "mu_star_direct")
+    head = f"{'alpha':>5} " + " ".join(f"{c:>17} {'+-':>6}" for c in cols)
+    head += (
+        f" {'k Son.':>7} {'k mod.':>7} {'mu Son.':>7} {'mu mod.':>7} {'dG_k(0)':>8} {'+-':>6} {'dG_mu(0)':>8} {'+-':>6}"
+    )
+    rows = [head]
+    for r in results:
+        line = f"{r['alpha']:5.2f} " + " ".join(f"{r[c]:17.4f} {r[c + '_err']:6.4f}" for c in cols)
+        line += (
+            f" {r['kappa_star_sonine']:7.4f} {r['kappa_star_modified_sonine']:7.4f} {r['mu_star_sonine']:7.4f}"
+            f" {r['mu_star_modified_sonine']:7.4f} {r['g_kappa_self_0_deviation']:8.4f}"
+            f" {r['g_kappa_self_0_deviation_err']:6.4f} {r['g_mu_self_0_deviation']:8.4f}"
+            f" {r['g_mu_self_0_deviation_err']:6.4f}"
+        )
+        rows.append(line)
+    return "\n".join(rows)
+
+
 def _viscosity(scene, **settings):
     return experiments.viscosity(scene, **settings)[0]
+
+
+def _transport(scene, **settings):
+    return experiments.transport(scene, **settings)[0]
 
 
 COMMANDS = {
     "cool": (experiments.cool, report_cool),
     "steady": (experiments.steady, report_steady),
     "viscosity": (_viscosity, report_viscosity),
+    "transport": (_transport, report_transport),
 }
 
 CSV_KEYS = (
@@ -398,6 +463,24 @@ CSV_KEYS = (
     "eta_star_sonine",
     "eta_star_modified_sonine",
 )
+
+
+HEAT_CSV_KEYS = tuple(
+    f"{k}{e}"
+    for k in ("kappa_star", "kappa_star_direct", "mu_star", "mu_star_direct", "lambda_kappa")
+    + ("g_kappa_self_0", "g_kappa_self_0_deviation", "g_mu_self_0", "g_mu_self_0_deviation")
+    for e in ("", "_err")
+) + ("kappa_star_sonine", "kappa_star_modified_sonine", "mu_star_sonine", "mu_star_modified_sonine")
+
+
+def _alphas(text: str | None) -> np.ndarray:
+    """The --alphas list: comma-separated, each in [0, 1], no repeats."""
+    if text is None:
+        return np.array(ALPHAS)
+    values = [_validate.real("alphas", x.strip(), 0.0, 1.0) for x in text.split(",")]
+    if len(set(values)) != len(values):
+        raise ValueError(f"alphas must not repeat a value, got {text!r}")
+    return np.array(values)
 
 
 def _warn(results: list[dict]) -> None:
@@ -436,8 +519,9 @@ def reproduce(args, argv: list[str]) -> int:
             setattr(args, key, value)
     scene = _scene(args)
     settings = _settings(args)
+    alphas = _alphas(args.alphas)
     cluster(args)
-    if (code := _join(args, argv, scene.replicas * len(ALPHAS))) is not None:
+    if (code := _join(args, argv, scene.replicas * len(alphas))) is not None:
         return code
     if distributed.is_main():  # files are process 0's business; the others stop at their first collective
         if os.path.exists(args.out) and not os.path.isdir(args.out):
@@ -447,19 +531,26 @@ def reproduce(args, argv: list[str]) -> int:
         os.makedirs(args.out, exist_ok=True)
     from jaxdsmc import figures
 
-    results = experiments.viscosity(scene, np.array(ALPHAS), progress=not args.quiet, **settings)
+    run = experiments.transport if args.heat else experiments.viscosity
+    results = run(scene, alphas, progress=not args.quiet, **settings)
     if not distributed.is_main():
         return 0
     data = [_strict(r) for r in results]
     out = args.out
-    figures.fig1_dlnchi(next(r for r in results if abs(r["alpha"] - 0.6) < 1e-9), os.path.join(out, "fig1_dlnchi.png"))
+    # Fig. 1 at the alpha nearest 0.6
+    figures.fig1_dlnchi(min(results, key=lambda r: abs(r["alpha"] - 0.6)), os.path.join(out, "fig1_dlnchi.png"))
     figures.fig2_eta(results, os.path.join(out, "fig2_eta.png"))
     figures.fig3_j0(results, os.path.join(out, "fig3_j0.png"))
     figures.correlation(results[::2], os.path.join(out, "j_prime.png"))
+    keys = CSV_KEYS
+    if args.heat:
+        figures.fig4_kappa(results, os.path.join(out, "fig4_kappa.png"))
+        figures.fig5_mu(results, os.path.join(out, "fig5_mu.png"))
+        keys = CSV_KEYS + HEAT_CSV_KEYS
     _io.write_json(os.path.join(out, "results.json"), data)
-    csv = [",".join(CSV_KEYS)]
+    csv = [",".join(keys)]
     for r in data:
-        csv.append(",".join("" if r[k] is None else f"{r[k]:.6g}" for k in CSV_KEYS))
+        csv.append(",".join("" if r[k] is None else f"{r[k]:.6g}" for k in keys))
     _io.write_atomic(os.path.join(out, "results.csv"), "\n".join(csv) + "\n")
     r = results[0]
     print(
@@ -467,6 +558,8 @@ def reproduce(args, argv: list[str]) -> int:
         f"time={r['time']:g}  seed={r['seed']}  {r['dtype']}"
     )
     print(table(results))
+    if args.heat:
+        print(heat_table(results))
     print(f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s); figures and tables in {out}")
     _warn(results)
     return 0

@@ -12,7 +12,8 @@ import math
 import numpy as np
 
 from jaxdsmc import _validate, analysis, theory
-from jaxdsmc.correlations import ShearCorrelation
+from jaxdsmc import transport as heat_transport
+from jaxdsmc.correlations import HEAT, SHEAR, FluxCorrelation
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace
 from jaxdsmc.runner import Run, simulate
 from jaxdsmc.scene import Params, Scene
@@ -269,21 +270,40 @@ def _steady_setup(alpha, dim: int, omega0, time: float, transient):
     return alpha, om, speed, start
 
 
-def viscosity_scene(scene: Scene, correlation: ShearCorrelation | None = None) -> Scene:
-    """The scene of a viscosity measurement: streaming, stationary averages and the flux correlations.
+#: The correlations of the transport scene: a window of 8 time units, which holds the cut-off of the kappa*
+#: integrand, 3 / (lambda - omega0) (``jaxdsmc.transport.CUTOFF``), for every decay rate lambda - omega0 above 0.375
+#: (measured 1.0 to 1.1 at alpha = 0.9 ... 0.3 in 2-D; the first-Sonine rate is 0.51 at alpha = 0.2); beyond the
+#: cut-off the integrand is noise (docs/heat_cutoff.png, window 12).
+TRANSPORT = {"lags": 160}
+
+
+def viscosity_scene(scene: Scene, correlation: FluxCorrelation | None = None) -> Scene:
+    """The scene of a viscosity measurement: streaming, stationary averages and the shear-flux correlations.
 
     The default ring of time origins is sized to cover the correlation window at the scene's fold
     interval, estimated with a generous majorant (g_max = 8 v0) and the share of candidates that conflicts
     leave for the next step (about 2K/N).
     """
-    if correlation is None:
-        corr = ShearCorrelation()
-        n, k = scene.particles, scene.pairs
-        processed = k * max(1 - 2 * k / n, 0.1)
-        fold_interval = scene.steps_per_fold * 2 * processed / (n * scene.beta * 8.0)
-        origins = max(corr.origins, math.ceil(1.5 * corr.window / fold_interval))
-        per_fold = max(corr.per_fold, math.ceil(2 * fold_interval * 8.0 / 5.0 / corr.lag_time) + 2)
-        correlation = dataclasses.replace(corr, origins=origins, per_fold=per_fold)
+    return _correlation_scene(scene, correlation or sized_correlation(scene, FluxCorrelation()))
+
+
+def transport_scene(scene: Scene, correlation: FluxCorrelation | None = None) -> Scene:
+    """The scene of ``transport``: as ``viscosity_scene`` with the shear and the heat flux (``TRANSPORT``)."""
+    corr = FluxCorrelation(fluxes=(SHEAR, HEAT), **TRANSPORT)
+    return _correlation_scene(scene, correlation or sized_correlation(scene, corr))
+
+
+def sized_correlation(scene: Scene, corr: FluxCorrelation) -> FluxCorrelation:
+    """``corr`` with its ring of time origins sized to cover its window (see ``viscosity_scene``)."""
+    n, k = scene.particles, scene.pairs
+    processed = k * max(1 - 2 * k / n, 0.1)
+    fold_interval = scene.steps_per_fold * 2 * processed / (n * scene.beta * 8.0)
+    origins = max(corr.origins, math.ceil(1.5 * corr.window / fold_interval))
+    per_fold = max(corr.per_fold, math.ceil(2 * fold_interval * 8.0 / 5.0 / corr.lag_time) + 2)
+    return dataclasses.replace(corr, origins=origins, per_fold=per_fold)
+
+
+def _correlation_scene(scene: Scene, correlation: FluxCorrelation) -> Scene:
     return scene.replace(streaming=True, observables=(StationaryAverages(), correlation))
 
 
@@ -306,9 +326,46 @@ MEASURED = tuple(
 ) + ("fit_window", "times", "j_prime", "j_prime_err", "fast_fraction", "distribution")
 
 
-def viscosity(
-    scene: Scene,
+def viscosity(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation | None = None, **kwargs) -> list[dict]:
+    """Green-Kubo shear viscosity (Eqs. 24-29 of the seed paper) at one or several alpha, batched.
+
+    All points run in one compiled call (``scene.replicas`` replicas each). With ``target_error`` the run
+    stops once the relative standard error of eta* (Eq. 27) is at most that at every point, with
+    ``time`` as the cap (the error is checked every 5% of ``time``, so the stopping point is a function of
+    the seed). Returns one JSON-ready dict per point (see ``jaxdsmc.viscosity.measure``); a quantity the
+    run cannot give is None, with the reason in "warnings". Keyword arguments: ``omega0``, ``seed``,
+    ``transient``, ``target_error``, ``progress``, and ``simulate``'s ``checkpoint``, ``checkpoint_every``.
+    """
+    return _green_kubo(
+        viscosity_scene(scene, correlation), alpha, measure, ("eta_star",), MEASURED, time=time, **kwargs
+    )
+
+
+def transport(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation | None = None, **kwargs) -> list[dict]:
+    """eta*, kappa* and mu* by Green-Kubo from one run (``jaxdsmc.transport``), as ``viscosity``; with
+    ``target_error`` the run stops once the relative errors of eta*, kappa* and mu* are all at most that
+    (mu* is left out at alpha = 1, where it vanishes)."""
+    return _green_kubo(
+        transport_scene(scene, correlation),
+        alpha,
+        heat_transport.measure,
+        ("eta_star", "kappa_star", "mu_star"),
+        MEASURED + heat_transport.MEASURED,
+        time=time,
+        **kwargs,
+    )
+
+
+def _relative_errors(m: dict, keys) -> list[float]:
+    return [m[f"{k}_err"] / abs(m[k]) for k in keys if not (k == "mu_star" and m["alpha"] == 1.0)]
+
+
+def _green_kubo(
+    vscene: Scene,
     alpha,
+    measure_fn,
+    target_keys,
+    null_keys,
     *,
     time: float,
     omega0=None,
@@ -316,26 +373,16 @@ def viscosity(
     transient=None,
     target_error: float | None = None,
     progress: bool = True,
-    correlation: ShearCorrelation | None = None,
     **run_options,
 ) -> list[dict]:
-    """Green-Kubo shear viscosity (Eqs. 24-29 of the seed paper) at one or several alpha, batched.
-
-    All points run in one compiled call (``scene.replicas`` replicas each). With ``target_error`` the run
-    stops once the relative standard error of eta* (Eq. 27) is at most that at every point, with
-    ``time`` as the cap (the error is checked every 5% of ``time``, so the stopping point is a function of
-    the seed). Returns one JSON-ready dict per point (see ``jaxdsmc.viscosity.measure``); a quantity the
-    run cannot give is None, with the reason in "warnings". ``run_options`` go to ``simulate``.
-    """
     time = _validate.real("time", time, 0.0, lo_open=True)
     if target_error is not None:
         target_error = _validate.real("target_error", target_error, 0.0, 1.0, lo_open=True)
     Params(alpha=alpha, omega0=0.0 if omega0 is None else omega0)  # validates alpha and omega0
-    alpha, om, speed, start = _steady_setup(alpha, scene.dim, omega0, time, transient)
+    alpha, om, speed, start = _steady_setup(alpha, vscene.dim, omega0, time, transient)
     _check_elastic_streaming(alpha, om)
     for t0 in start:
         _validate.real("transient", t0, 0.0, time, hi_open=True)
-    vscene = viscosity_scene(scene, correlation)
     params = Params(alpha=alpha, omega0=om)
     history = []
 
@@ -343,14 +390,14 @@ def viscosity(
         if partial.time <= float(np.max(start)) + 2 * vscene.observables[1].window:
             return False
         try:
-            ms = [measure(partial, p) for p in range(alpha.size)]
+            ms = [measure_fn(partial, p) for p in range(alpha.size)]
         except analysis.Unmeasurable:
             return False
-        if any(m["eta_star_err"] is None or not m["eta_star"] for m in ms):
+        if any(m[f"{k}_err"] is None or not m[k] for m in ms for k in target_keys):
             return False
-        rel = [m["eta_star_err"] / abs(m["eta_star"]) for m in ms]
-        history.append((partial.time, partial.wall_time, max(rel)))
-        return max(rel) <= target_error
+        rel = [e for m in ms for e in _relative_errors(m, target_keys)]
+        history.append((partial.time, partial.wall_time, float(np.max(rel))))
+        return all(e <= target_error for e in rel)
 
     run = simulate(
         vscene,
@@ -369,10 +416,10 @@ def viscosity(
     for p in range(alpha.size):
         warnings = _run_warnings(run)
         try:
-            m = measure(run, p)
+            m = measure_fn(run, p)
             warnings += m.pop("warnings")
         except analysis.Unmeasurable as exc:
-            m = dict.fromkeys(MEASURED)
+            m = dict.fromkeys(null_keys)
             warnings.append(f"the Green-Kubo quantities are null: {exc}")
         with np.errstate(invalid="ignore", divide="ignore"):
             a2 = analysis.ratio_stats(stat["a2"][p : p + 1], stat["a2_weight"][p : p + 1])
@@ -403,9 +450,9 @@ def viscosity(
             "wall_time_s": run.wall_time,
             "compile_time_s": run.compile_time,
             "omega0": float(om[p]),
-            "eta_star_sonine": float(theory.eta_star(alpha[p], scene.dim)),
-            "eta_star_modified_sonine": float(theory.eta_star(alpha[p], scene.dim, kind="modified")),
-            "lambda_eta_sonine": float(theory.shear_decay_rate(alpha[p], scene.dim)),
+            "eta_star_sonine": float(theory.eta_star(alpha[p], vscene.dim)),
+            "eta_star_modified_sonine": float(theory.eta_star(alpha[p], vscene.dim, kind="modified")),
+            "lambda_eta_sonine": float(theory.shear_decay_rate(alpha[p], vscene.dim)),
             "warnings": warnings,
         }
         out.append(m)

@@ -43,10 +43,14 @@ def exponential_fit(t: np.ndarray, j: np.ndarray, j_err: np.ndarray, t_max: floa
     return float(np.exp(intercept)), float(-slope)
 
 
-def integral(t: np.ndarray, j: np.ndarray, omega0: float, lam: float) -> float:
-    """Integral_0^inf J(t) exp(-omega0 t) dt: trapezoids to CUTOFF / lambda (at most to the last lag) plus
-    the exponential tail; ``lam + omega0`` > 0 (a decaying integrand)."""
-    sel = t <= (min(CUTOFF / lam, t[-1]) if lam > 0 else t[-1])
+def integral(t: np.ndarray, j: np.ndarray, omega0: float, lam: float, cutoff: float | None = None) -> float:
+    """Integral_0^inf J(t) exp(-omega0 t) dt: trapezoids to ``cutoff`` (default CUTOFF / lambda; at most to
+    the last lag reached, J finite) plus the exponential tail J(t_c) exp(-omega0 t_c) / (lambda + omega0);
+    ``lam + omega0`` > 0 (a decaying integrand)."""
+    reached = t[np.isfinite(j)]
+    if cutoff is None:
+        cutoff = CUTOFF / lam if lam > 0 else reached[-1]
+    sel = (t <= min(cutoff, reached[-1])) & np.isfinite(j)
     f = j[sel] * np.exp(-omega0 * t[sel])
     head = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t[sel])))
     return head + float(f[-1]) / (lam + omega0)

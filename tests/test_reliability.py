@@ -13,7 +13,7 @@ import pytest
 
 import jaxdsmc as jd
 from jaxdsmc import cli, experiments
-from jaxdsmc.correlations import ShearCorrelation
+from jaxdsmc.correlations import FluxCorrelation
 
 # --- bad input on the command line: one line on stderr, exit 2, no file ---------------------------------
 
@@ -79,10 +79,10 @@ API_CASES = [
     (lambda: jd.Scene(dim="2"), "dim"),
     (lambda: jd.TemperatureTrace(points=1), "points"),
     (lambda: jd.StationaryAverages(blocks=0), "blocks"),
-    (lambda: ShearCorrelation(lag_time=0.0), "lag_time"),
-    (lambda: ShearCorrelation(bins=2), "bins"),
-    (lambda: ShearCorrelation(max_speed=math.nan), "max_speed"),
-    (lambda: ShearCorrelation(self_particles=0), "self_particles"),
+    (lambda: FluxCorrelation(lag_time=0.0), "lag_time"),
+    (lambda: FluxCorrelation(bins=2), "bins"),
+    (lambda: FluxCorrelation(max_speed=math.nan), "max_speed"),
+    (lambda: FluxCorrelation(self_particles=0), "self_particles"),
     (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=math.inf, progress=False), "time"),
     (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, chunks=0, progress=False), "chunks"),
     (lambda: jd.simulate(SMALL, jd.Params(alpha=0.5), time=1.0, speed=-1.0, progress=False), "speed"),
