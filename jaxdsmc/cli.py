@@ -355,7 +355,7 @@ def _heat_lines(r: dict) -> list[str]:
         f"difference {_fmt(r['g_mu_self_0_deviation'], r['g_mu_self_0_deviation_err'])})",
         f"lambda_kappa = {_fmt(r['lambda_kappa'], r['lambda_kappa_err'], 4)}  (first Sonine "
         f"{r['lambda_kappa_sonine']:.4f}, units v0_st/l; fit 0 <= t <= {r['heat_fit_window']:.3f}; "
-        f"direct integral to t = {r['heat_cutoff']:.2f})",
+        f"direct integral to t = {_fmt(r['heat_cutoff'], digits=2, with_err=False)})",
         f"kappa* (exponential fit) = {_fmt(r['kappa_star'], r['kappa_star_err'], 4)}   "
         f"direct integral {_fmt(r['kappa_star_direct'], r['kappa_star_direct_err'], 4)}",
         f"kappa* first Sonine: standard {r['kappa_star_sonine']:.4f}, modified {r['kappa_star_modified_sonine']:.4f}",
@@ -413,12 +413,13 @@ def heat_table(results: list[dict]) -> str:
     )
     rows = [head]
     for r in results:
-        line = f"{r['alpha']:5.2f} " + " ".join(f"{r[c]:17.4f} {r[c + '_err']:6.4f}" for c in cols)
+        cell = lambda key, width, r=r: f"{_fmt(r[key], digits=4, with_err=False):>{width}}"  # noqa: E731
+        line = f"{r['alpha']:5.2f} " + " ".join(f"{cell(c, 17)} {cell(c + '_err', 6)}" for c in cols)
         line += (
             f" {r['kappa_star_sonine']:7.4f} {r['kappa_star_modified_sonine']:7.4f} {r['mu_star_sonine']:7.4f}"
-            f" {r['mu_star_modified_sonine']:7.4f} {r['g_kappa_self_0_deviation']:8.4f}"
-            f" {r['g_kappa_self_0_deviation_err']:6.4f} {r['g_mu_self_0_deviation']:8.4f}"
-            f" {r['g_mu_self_0_deviation_err']:6.4f}"
+            f" {r['mu_star_modified_sonine']:7.4f} {cell('g_kappa_self_0_deviation', 8)}"
+            f" {cell('g_kappa_self_0_deviation_err', 6)} {cell('g_mu_self_0_deviation', 8)}"
+            f" {cell('g_mu_self_0_deviation_err', 6)}"
         )
         rows.append(line)
     return "\n".join(rows)

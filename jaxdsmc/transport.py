@@ -159,12 +159,7 @@ def heat(ctx: dict) -> dict:
         val[key], val[f"{key}_err"] = _number(m), _number(e)
     out = {
         **val,
-        "kappa_star_sonine": float(theory.kappa_star(alpha, dim)),
-        "kappa_star_modified_sonine": float(theory.kappa_star(alpha, dim, kind="modified")),
-        "mu_star_sonine": float(theory.mu_star(alpha, dim)),
-        "mu_star_modified_sonine": float(theory.mu_star(alpha, dim, kind="modified")),
-        "lambda_kappa_sonine": lam_s,
-        "heat_fit_window": FIT_WINDOW / lam_s,
+        **sonine(alpha, dim),
         "g_kappa": corr["kappa"]["j"][0].tolist(),
         "g_kappa_err": errs["kappa"].tolist(),
         "g_mu": corr["mu"]["j"][0].tolist(),
@@ -173,6 +168,20 @@ def heat(ctx: dict) -> dict:
         "kappa_running_err": running_err.tolist(),
     }
     return out
+
+
+def sonine(alpha: float, dim: int) -> dict:
+    """The first Sonine kappa*, mu* (standard and modified; ``jaxdsmc.theory``), the decay rate of G_kappa
+    and the fit window that follows from it."""
+    lam_s = float(theory.heat_decay_rate(alpha, dim))
+    return {
+        "kappa_star_sonine": float(theory.kappa_star(alpha, dim)),
+        "kappa_star_modified_sonine": float(theory.kappa_star(alpha, dim, kind="modified")),
+        "mu_star_sonine": float(theory.mu_star(alpha, dim)),
+        "mu_star_modified_sonine": float(theory.mu_star(alpha, dim, kind="modified")),
+        "lambda_kappa_sonine": lam_s,
+        "heat_fit_window": FIT_WINDOW / lam_s,
+    }
 
 
 def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
@@ -184,7 +193,7 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
     try:
         out |= heat(ctx)
     except Unmeasurable as exc:
-        out |= dict.fromkeys(MEASURED)
+        out |= dict.fromkeys(MEASURED) | sonine(ctx["alpha"], ctx["scene"].dim)
         warnings.append(f"kappa* and mu* are null: {exc}")
     return out | {"distribution": ctx["distribution"], "fast_fraction": ctx["fast_fraction"], "warnings": warnings}
 
@@ -212,12 +221,6 @@ MEASURED = tuple(
     )
     for e in ("", "_err")
 ) + (
-    "kappa_star_sonine",
-    "kappa_star_modified_sonine",
-    "mu_star_sonine",
-    "mu_star_modified_sonine",
-    "lambda_kappa_sonine",
-    "heat_fit_window",
     "g_kappa",
     "g_kappa_err",
     "g_mu",

@@ -93,9 +93,10 @@ def correlation(s: dict, weights, coef, coef_own, n: int, n_self: int, n_comp: i
     (``coef_own`` (..., H) on the self features) and, if measured, its self part at the lag bins
     (followed on ``n_self`` particles)."""
     coef, coef_own = np.asarray(coef), np.asarray(coef_own)
-    cov = s["C"] / s["W"][..., None, None] - np.einsum(
-        "...kc,...bfc->...kbf", s["SA"] / s["W"][..., None], s["SB"] / s["SW"][..., None, None, None]
-    )
+    with np.errstate(invalid="ignore", divide="ignore"):  # lags not reached yet (W = 0): NaN, reported as null
+        cov = s["C"] / s["W"][..., None, None] - np.einsum(
+            "...kc,...bfc->...kbf", s["SA"] / s["W"][..., None], s["SB"] / s["SW"][..., None, None, None]
+        )
     out = {
         "j": coef[..., None] * np.einsum("...kbf,...bf->...k", cov, weights) / (n * n_comp),
         "j1_0": np.einsum("...bhf,...bf,...h->...", s["S0"], weights, coef_own) / (s["SW"] * n * n_comp),

@@ -214,8 +214,13 @@ def test_reproduce_bad_alphas(capsys, tmp_path, alphas):
     assert not (tmp_path / "x").exists()
 
 
-def test_a_run_too_short_for_the_analysis_is_one_line(capsys):
+def test_a_run_too_short_for_the_analysis_gives_nulls_and_warnings(tmp_path, capsys):
+    out = tmp_path / "t.json"
     args = ["transport", "--alpha", "0.6", "--time", "0.2", "--particles", "100", "--replicas", "2", "--quiet"]
-    assert cli.main(args) == 2
+    assert cli.main([*args, "--json", str(out)]) == 0
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "--time" in err
+    assert "Traceback" not in err and all(line.startswith("jaxdsmc: warning: ") for line in err.splitlines())
+    data = json.loads(out.read_text())
+    assert data["eta_star"] is None and data["kappa_star"] is None
+    assert data["kappa_star_sonine"] == pytest.approx(1.51323, abs=1e-5)  # physics.md check value
+    assert any("eta*" in w for w in data["warnings"])
