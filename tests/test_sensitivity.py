@@ -61,6 +61,7 @@ def _identity(alpha, windows, replicas, seed):
 
 def _check_identity(results):
     for (ratio, err), (dzeta, dzeta_err) in results:
+        print(f"omega0 dT/domega0 / T = {ratio:.4f} +- {err:.4f}, dzeta0/domega0 = {dzeta:.4f} +- {dzeta_err:.4f}")
         assert abs(ratio - 2) < 4 * err and err < 0.05, (ratio, err)
         assert abs(dzeta) < 4 * dzeta_err and dzeta_err < 0.05, (dzeta, dzeta_err)
 
@@ -94,3 +95,100 @@ def test_free_cooling_maxwellian_short_time_slope():
     m, e = jd.analysis.mean_sem(slope)
     exact = 2 * 0.6 * np.sqrt(np.pi) * 0.5**1.5
     assert abs(m - exact) < 4 * e and e < 0.05 * exact, (m, e, exact)
+
+
+def _fd_steady(n, replicas, time, h, seed, start):
+    """Central differences of T_st, zeta0 = 2 omega0 / sqrt(2 T_st) (Eq. 10) and a2 of plain runs at
+    alpha = 0.6 +- h (same seed); per replica, for the jackknife."""
+    omega0 = float(jd.theory.zeta0(0.6, 2)) / 2
+    scene = jd.Scene(particles=n, replicas=replicas, streaming=True, observables=(jd.StationaryAverages(),))
+    per = []
+    for a in (0.6 - h, 0.6 + h):
+        run = jd.simulate(scene, jd.Params(alpha=a, omega0=omega0), time=time, seed=seed, progress=False)
+        acc = jd.analysis.observable(run, jd.StationaryAverages)
+        first = int(np.ceil(start / time * 100))
+        temp = acc["temperature"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
+        a2 = acc["a2"][0, :, first:].sum(-1) / acc["a2_weight"][0, :, first:].sum(-1)
+        per.append((temp, a2))
+    (t0, a0), (t1, a1) = per
+    zeta = lambda t: 2 * omega0 / np.sqrt(2 * t)  # noqa: E731
+    return {
+        "temperature": sensitivity.jackknife(lambda x, y: (y - x) / (2 * h), t0, t1),
+        "zeta0": sensitivity.jackknife(lambda x, y: (zeta(y) - zeta(x)) / (2 * h), t0, t1),
+        "a2": sensitivity.jackknife(lambda x, y: (y - x) / (2 * h), a0, a1),
+    }
+
+
+@pytest.mark.slow
+def test_steady_alpha_derivatives_against_finite_differences():
+    """dT_st/dalpha, dzeta0/dalpha, da2/dalpha at alpha = 0.6 (N = 100, omega0 = zeta0_Sonine/2) by the
+    windowed estimator (default window 6/omega0, truncation bias about 0.5%, below the errors of 5% on T_st)
+    against central differences (h = 0.03) of plain runs; within 4 combined standard errors. The pathwise
+    part alone is 20-40% off at such windows (physics.md; benchmarks/sensitivity_window.py)."""
+    omega0 = float(jd.theory.zeta0(0.6, 2)) / 2
+    start = 5 / omega0
+    d = sensitivity.steady(
+        jd.Scene(particles=100, replicas=128), 0.6, omega0, time=3000.0, transient=start, seed=21, progress=False
+    )
+    fd = _fd_steady(100, 64, 1200.0, 0.03, seed=22, start=start)
+    print("windows", d["windows"])
+    for key in ("temperature", "zeta0", "a2"):
+        v, e = d[key]["alpha"]["value"], d[key]["alpha"]["err"]
+        f, fe = (float(x) for x in fd[key])
+        z = (v - f) / np.hypot(e, fe)
+        print(f"d{key}/dalpha: estimator {v:.4f} +- {e:.4f}, finite differences {f:.4f} +- {fe:.4f}, z = {z:.2f}")
+        assert abs(z) < 4, (key, v, e, f, fe)
+    assert d["temperature"]["alpha"]["err"] < 0.06 * abs(fd["temperature"][0])
+
+
+@pytest.mark.slow
+def test_free_cooling_alpha_derivative_against_finite_differences():
+    """dT(t)/dalpha at t = 0.5, 2, 10 (alpha = 0.6, N = 200) against central differences (h = 0.02) with
+    common random numbers (the same seed) of plain runs, observed on the same interpolated trace; within 4
+    combined standard errors. The pathwise part alone is off by 5-10% (and beyond its error at t = 2)."""
+    scene = jd.Scene(particles=200, replicas=1024)
+    obs = sensitivity.Trace(points=21)
+    sr = sensitivity.simulate(
+        scene, jd.Params(alpha=0.6), wrt=("alpha",), time=10.0, observable=obs, progress=False, seed=31
+    )
+    times, value, err = sensitivity.trace_derivative(sr)
+    h, runs = 0.02, []
+    for a in (0.6 - h, 0.6 + h):
+        run = jd.simulate(scene.replace(observables=(obs,)), jd.Params(alpha=a), time=10.0, seed=32, progress=False)
+        runs.append(jd.analysis.observable(run, sensitivity.Trace)["record_temperature"][0])
+    fd, fd_err = jd.analysis.mean_sem((runs[1] - runs[0]) / (2 * h))
+    for t in (0.5, 2.0, 10.0):
+        i = int(np.argmin(np.abs(times - t)))
+        z = (value[0, i] - fd[i]) / np.hypot(err[0, i], fd_err[i])
+        print(
+            f"t = {t}: estimator {value[0, i]:.5f} +- {err[0, i]:.5f}, FD {fd[i]:.5f} +- {fd_err[i]:.5f}, z = {z:.2f}"
+        )
+        assert abs(z) < 4 and err[0, i] < 0.1 * abs(fd[i]), (t, value[0, i], err[0, i], fd[i], fd_err[i])
+
+
+@pytest.mark.slow
+def test_exponential_law_derivatives_against_finite_differences():
+    """Free cooling with alpha(g_n) = alpha_inf + (1 - alpha_inf) exp(-g_n/g_c), alpha_inf = 0.5, g_c = 0.5:
+    dT(t)/dalpha_inf and dT(t)/dg_c at t = 1 and 4 (N = 200) against central differences with common random
+    numbers, within 4 combined standard errors."""
+    scene = jd.Scene(particles=200, replicas=512, restitution=restitution.Exponential())
+    obs = sensitivity.Trace(points=5)
+    params = {"alpha": 0.5, "g_c": 0.5}
+    sr = sensitivity.simulate(
+        scene, jd.Params(**params), wrt=("alpha", "g_c"), time=4.0, observable=obs, progress=False, seed=41
+    )
+    times, value, err = sensitivity.trace_derivative(sr)
+    for j, (name, h) in enumerate((("alpha", 0.02), ("g_c", 0.02))):
+        runs = []
+        for s in (-1, 1):
+            p = jd.Params(**(params | {name: params[name] + s * h}))
+            run = jd.simulate(scene.replace(observables=(obs,)), p, time=4.0, seed=42, progress=False)
+            runs.append(jd.analysis.observable(run, sensitivity.Trace)["record_temperature"][0])
+        fd, fd_err = jd.analysis.mean_sem((runs[1] - runs[0]) / (2 * h))
+        for i in (1, 4):
+            z = (value[j, i] - fd[i]) / np.hypot(err[j, i], fd_err[i])
+            print(
+                f"dT({times[i]})/d{name}: {value[j, i]:.5f} +- {err[j, i]:.5f}, "
+                f"FD {fd[i]:.5f} +- {fd_err[i]:.5f}, z = {z:.2f}"
+            )
+            assert abs(z) < 4 and err[j, i] < 0.15 * abs(fd[i]), (name, times[i], value[j, i], err[j, i], fd[i])
