@@ -4,7 +4,16 @@ from jaxdsmc._host import configure as _configure
 
 _configure()
 
-from jaxdsmc import analysis, correlations, dynamics, experiments, observables, restitution, theory  # noqa: E402
+from jaxdsmc import (  # noqa: E402
+    analysis,
+    correlations,
+    dynamics,
+    experiments,
+    observables,
+    restitution,
+    sensitivity,
+    theory,
+)
 from jaxdsmc.dynamics import fold, init, make, step, sweep  # noqa: E402
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace  # noqa: E402
 from jaxdsmc.runner import Run, simulate  # noqa: E402
@@ -30,6 +39,7 @@ __all__ = [
     "make",
     "observables",
     "restitution",
+    "sensitivity",
     "simulate",
     "step",
     "sweep",

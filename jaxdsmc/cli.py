@@ -89,7 +89,7 @@ def _scene(args) -> Scene:
     dim = _validate.integer("dim", args.dim, 2, 3)
     n = _validate.integer("particles", args.particles, 2)
     pairs = None if args.pairs is None else _validate.integer("pairs", args.pairs, 1, n // 2)
-    law = restitution.law(args.law)
+    law = restitution.law(getattr(args, "law", "constant"))
     if args.command != "cool" and not law.steady:
         raise ValueError(
             f"law: {args.law!r} has no steady representation (alpha depends on the impact speed); use cool"
@@ -123,7 +123,28 @@ def _settings(args) -> dict:
         out["g_c"] = _validate.real("g_c", args.g_c, 0.0, lo_open=True)
     elif getattr(args, "g_c", None) is not None:
         raise ValueError("g_c: only the exponential law (--law exponential) has a speed scale")
+    if getattr(args, "sensitivity", False):
+        _check_sensitivity(args, out)
     return out
+
+
+def _check_sensitivity(args, settings: dict) -> None:
+    """--sensitivity needs two replicas (the baseline and the error bars) and, for steady, omega0 > 0 and
+    room for one window of ``Windows.window`` / omega0 after the transient."""
+    from jaxdsmc.sensitivity import Windows
+
+    if _validate.integer("replicas", args.replicas, 1) < 2:
+        raise ValueError("replicas: --sensitivity needs at least 2 replicas (baseline and error bars)")
+    if args.command != "steady":
+        return
+    omega0 = settings.get("omega0", experiments.default_omega0(settings["alpha"], int(args.dim)))
+    if omega0 <= 0:
+        raise ValueError("omega0: --sensitivity needs omega0 > 0 (its windows last a multiple of 1/omega0)")
+    time = settings["time"]
+    transient = settings.get("transient", min(max(10.0, 5.0 / omega0), time / 2))
+    need = transient + Windows.window / omega0
+    if time < need:
+        raise ValueError(f"time: --sensitivity needs time >= transient + {Windows.window:g}/omega0 = {need:.4g}")
 
 
 def _fmt(value, err=None, digits=5) -> str:

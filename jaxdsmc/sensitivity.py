@@ -109,6 +109,7 @@ class Trace(_Interpolated):
             "sum4": _sum4(state.velocities),
             "spacing": settings["end"] / (self.points - 1),
             "next": jnp.zeros((), jnp.int32),
+            "overflow": jnp.zeros((), jnp.int32),
             "start": settings["start"],
             "end": settings["end"],
             RECORD + "temperature": nan,
@@ -136,10 +137,13 @@ class Trace(_Interpolated):
             a = carry["start"] + b * length
             part = _integral(t0, t1, y0, y1, a, a + length)
             blocks = blocks.at[:, b].add(jnp.where((b >= 0) & (b < self.blocks), part, 0.0), mode="drop")
+        nxt = carry["next"] + jnp.sum(hit, dtype=jnp.int32)
+        missed = (nxt < self.points) & (nxt * carry["spacing"] < t1)
         return {
             **carry,
             "sum4": sum4,
-            "next": carry["next"] + jnp.sum(hit, dtype=jnp.int32),
+            "next": nxt,
+            "overflow": carry["overflow"] + missed,
             RECORD + "temperature": rec(RECORD + "temperature", value),
             RECORD + "trace_log_prob": rec(RECORD + "trace_log_prob", jnp.broadcast_to(after.log_prob, idx.shape)),
             RECORD + "blocks": blocks,
@@ -286,8 +290,8 @@ def simulate(
     observable=None,
     progress: bool = True,
 ) -> SensitivityRun:
-    """Run every walker as ``runner.simulate`` does (same seed, same primal run) and carry the tangents
-    with respect to the ``Params`` fields ``wrt``.
+    """Run every walker as ``runner.simulate`` does (the same random numbers for the same seed) and carry
+    the tangents with respect to the ``Params`` fields ``wrt``.
 
     ``observable``: a ``Trace`` (default) or ``Windows``; ``window``: its (start, end) in real time, as in
     ``runner.simulate``. The scene's own observables are replaced by it, and the decisions are scored.
@@ -386,6 +390,8 @@ def score_terms(value: np.ndarray, tangent: np.ndarray, score: np.ndarray) -> np
 def trace_derivative(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """dE[T(t_g)]/dtheta on the grid of a ``Trace``: times (G,), value and standard error (len(wrt), G)."""
     obs = srun.run.scene.observables[0]
+    if np.any(srun.run.states.observables[0]["overflow"] > 0):
+        raise RuntimeError("the trace grid is finer than the collision steps; use fewer trace points")
     rec, tan = srun.records, srun.tangents
     terms = score_terms(rec["temperature"][point], tan["temperature"][point], tan["trace_log_prob"][point])
     from jaxdsmc.analysis import mean_sem

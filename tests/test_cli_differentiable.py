@@ -29,6 +29,9 @@ def test_cool_with_the_exponential_law(tmp_path, capsys):
         (["cool", "--law", "exponential", "--g-c", "inf"], "g_c"),
         (["cool", "--g-c", "1"], "g_c"),
         (["cool", "--law", "viscoelastic"], "law"),
+        (["cool", "--sensitivity", "--replicas", "1"], "replicas"),
+        (["steady", "--sensitivity", "--time", "20"], "time"),
+        (["steady", "--sensitivity", "--omega0", "0"], "omega0"),
     ],
 )
 def test_bad_law_input(tmp_path, capsys, args, name):

@@ -1,5 +1,7 @@
 """Derivatives through the engine: forward and reverse mode agree; the estimators of jaxdsmc.sensitivity."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -69,8 +71,9 @@ def _check_identity(results):
 def test_stationary_identity_omega0_dT_domega0_equals_2T():
     """Exact (physics.md): T_st = 2 omega0^2 / zeta0(alpha)^2, so omega0 dT_st/domega0 / T_st = 2 and
     dzeta0/domega0 = 0 (zeta0 of Eq. 10), within 4 standard errors (alpha = 0.6 here, 0.9 in the slow suite).
-    Windows of 8/omega0 leave a truncation bias of about 0.001 (benchmarks/sensitivity_window.py), far below
-    the errors (about 0.02)."""
+    Windows of 8/omega0 leave an expected truncation bias of about -2 exp(-7.5) ~ -0.001 (the relaxation of T
+    at the rate omega0, as measured at shorter windows by benchmarks/sensitivity_window.py), far below the
+    errors (about 0.02)."""
     _check_identity(_identity([0.6], windows=10, replicas=16, seed=3))
 
 
@@ -79,15 +82,28 @@ def test_stationary_identity_at_two_alphas():
     _check_identity(_identity([0.6, 0.9], windows=40, replicas=32, seed=4))
 
 
+@dataclasses.dataclass(frozen=True)
+class _CountingTrace(sensitivity.Trace):
+    """A Trace that counts how often its step hook is traced (compiled)."""
+
+    counter: list = dataclasses.field(default_factory=list, hash=False, compare=False)
+
+    def on_step(self, *args):
+        self.counter.append(1)
+        return super().on_step(*args)
+
+
 def test_free_cooling_maxwellian_short_time_slope():
     """From a Maxwellian at T(0) = 1/2, dT/dt(0) = -zeta_M T(0) with zeta_M = nu0 ((d+2)/(4d)) (1 - alpha^2)
     v0 (physics.md), so dT(t)/dalpha = 2 alpha sqrt(pi) T(0)^(3/2) t + O(t^2) (d = 2). A straight-line fit of
     dT(t)/dalpha / t over 0 < t <= 0.2 per replica gives the slope, within 4 standard errors (the O(t^2)
-    remainder of the fit, with zeta_M t <= 0.16, is about 1%, below the error)."""
-    scene = jd.Scene(particles=200, replicas=64)
-    sr = sensitivity.simulate(
-        scene, jd.Params(alpha=0.6), wrt=("alpha",), time=0.2, observable=sensitivity.Trace(points=11), progress=False
-    )
+    remainder of the fit, with zeta_M t <= 0.16, is about 1%, below the error). Another alpha does not
+    recompile."""
+    scene, obs = jd.Scene(particles=200, replicas=64), _CountingTrace(points=11)
+    sr = sensitivity.simulate(scene, jd.Params(alpha=0.6), wrt=("alpha",), time=0.2, observable=obs, progress=False)
+    traced = len(obs.counter)
+    sensitivity.simulate(scene, jd.Params(alpha=0.7), wrt=("alpha",), time=0.2, observable=obs, progress=False)
+    assert len(obs.counter) == traced >= 1
     rec, tan = sr.records, sr.tangents
     terms = sensitivity.score_terms(rec["temperature"][0], tan["temperature"][0], tan["trace_log_prob"][0])[:, 0]
     times = np.linspace(0, 0.2, 11)[1:]
@@ -124,7 +140,7 @@ def test_steady_alpha_derivatives_against_finite_differences():
     """dT_st/dalpha, dzeta0/dalpha, da2/dalpha at alpha = 0.6 (N = 100, omega0 = zeta0_Sonine/2) by the
     windowed estimator (default window 6/omega0, truncation bias about 0.5%, below the errors of 5% on T_st)
     against central differences (h = 0.03) of plain runs; within 4 combined standard errors. The pathwise
-    part alone is 20-40% off at such windows (physics.md; benchmarks/sensitivity_window.py)."""
+    part alone is about 25% off (physics.md)."""
     omega0 = float(jd.theory.zeta0(0.6, 2)) / 2
     start = 5 / omega0
     d = sensitivity.steady(
@@ -145,7 +161,7 @@ def test_steady_alpha_derivatives_against_finite_differences():
 def test_free_cooling_alpha_derivative_against_finite_differences():
     """dT(t)/dalpha at t = 0.5, 2, 10 (alpha = 0.6, N = 200) against central differences (h = 0.02) with
     common random numbers (the same seed) of plain runs, observed on the same interpolated trace; within 4
-    combined standard errors. The pathwise part alone is off by 5-10% (and beyond its error at t = 2)."""
+    combined standard errors."""
     scene = jd.Scene(particles=200, replicas=1024)
     obs = sensitivity.Trace(points=21)
     sr = sensitivity.simulate(
@@ -192,3 +208,28 @@ def test_exponential_law_derivatives_against_finite_differences():
                 f"FD {fd[i]:.5f} +- {fd_err[i]:.5f}, z = {z:.2f}"
             )
             assert abs(z) < 4 and err[j, i] < 0.15 * abs(fd[i]), (name, times[i], value[j, i], err[j, i], fd[i])
+
+
+@pytest.mark.parametrize("dim,law", [(2, "constant"), (2, "exponential"), (3, "constant")])
+def test_certain_accepts_and_zero_relative_velocity_give_finite_derivatives(dim, law):
+    """A pair with |g| = g_max (accepted with probability 1 - 8 eps) and a pair with g = 0 (rejected with
+    certainty): the per-pair physics and the log-probability of the decisions have finite values, tangents
+    and gradients (the derivative of |g| at g = 0 is taken as 0)."""
+    scene = jd.Scene(dim=dim, particles=4, pairs=2, score=True, dtype="float64", restitution=restitution.law(law))
+    e = np.eye(dim)[0]
+    u = jnp.asarray(np.stack([e, -e, 0.3 * np.ones(dim), 0.3 * np.ones(dim)]))
+    cand = jnp.asarray([[0, 2], [1, 3]], jnp.uint32)
+    uniforms = jnp.full((dim, 2), 0.999)
+    chosen = jnp.asarray([True, True])
+
+    def f(u, alpha):
+        _, new, accepted, _, rows = dynamics._pair_physics(scene, u, cand, uniforms, chosen, 1.0, alpha, 0.5)
+        return new, rows, accepted
+
+    (new, rows, accepted), (dnew, drows, _) = jax.jvp(f, (u, 0.6), (jnp.ones_like(u), 1.0))
+    assert list(np.asarray(accepted)) == [True, False]
+    assert rows[4, 0] < 0 and rows[4, 1] == 0  # log p: just below 0 for the certain accept, 0 for the reject
+    for x in (new, rows, dnew, drows):
+        assert np.all(np.isfinite(np.asarray(x)))
+    grads = jax.grad(lambda u, a: jnp.sum(f(u, a)[1][4]) + jnp.sum(f(u, a)[0]), argnums=(0, 1))(u, 0.6)
+    assert all(np.all(np.isfinite(np.asarray(g))) for g in grads)
