@@ -233,3 +233,35 @@ def test_certain_accepts_and_zero_relative_velocity_give_finite_derivatives(dim,
         assert np.all(np.isfinite(np.asarray(x)))
     grads = jax.grad(lambda u, a: jnp.sum(f(u, a)[1][4]) + jnp.sum(f(u, a)[0]), argnums=(0, 1))(u, 0.6)
     assert all(np.all(np.isfinite(np.asarray(g))) for g in grads)
+
+
+@pytest.mark.slow
+def test_cool_zeta0_and_a2_derivatives_against_finite_differences():
+    """sensitivity.cool (what `jaxdsmc cool --sensitivity` reports): dzeta0/dalpha of the Haff fit over
+    2.5 <= t <= 10 and da2/dalpha of the time average of a2 over the same interval, alpha = 0.6, N = 200,
+    against central differences (h = 0.02, common random numbers) of the same observables of plain runs;
+    within 4 combined standard errors."""
+    scene, transient, h = jd.Scene(particles=200, replicas=512), 2.5, 0.02
+    d = sensitivity.cool(scene, 0.6, time=10.0, transient=transient, seed=51, trace_points=41, progress=False)
+    obs = sensitivity.Trace(points=41)
+    per = []
+    for a in (0.6 - h, 0.6 + h):
+        run = jd.simulate(scene.replace(observables=(obs,)), jd.Params(alpha=a), time=10.0, seed=52, progress=False)
+        acc = jd.analysis.observable(run, sensitivity.Trace)
+        per.append((acc["record_temperature"][0], acc["record_blocks"][0][:, 1, 25:].sum(-1) / 7.5))
+    times = np.linspace(0, 10, 41)
+    sel = times >= transient
+
+    def zeta0(trace):  # sqrt(2) x the slope of T^(-1/2), as jaxdsmc.analysis.haff_fit
+        return np.sqrt(2) * np.polyfit(times[sel], trace[sel] ** -0.5, 1)[0]
+
+    fd = {
+        "zeta0": sensitivity.jackknife(lambda x, y: (zeta0(y) - zeta0(x)) / (2 * h), per[0][0], per[1][0]),
+        "a2": sensitivity.jackknife(lambda x, y: (y - x) / (2 * h), per[0][1], per[1][1]),
+    }
+    for key in ("zeta0", "a2"):
+        v, e = d[key]["alpha"]["value"], d[key]["alpha"]["err"]
+        f, fe = (float(x) for x in fd[key])
+        z = (v - f) / np.hypot(e, fe)
+        print(f"cool d{key}/dalpha: estimator {v:.4f} +- {e:.4f}, finite differences {f:.4f} +- {fe:.4f}, z = {z:.2f}")
+        assert abs(z) < 4, (key, v, e, f, fe)
