@@ -12,6 +12,7 @@ from jaxdsmc import (  # noqa: E402
     experiments,
     observables,
     restitution,
+    sensitivity,
     theory,
     transport,
 )
@@ -41,6 +42,7 @@ __all__ = [
     "make",
     "observables",
     "restitution",
+    "sensitivity",
     "simulate",
     "step",
     "sweep",

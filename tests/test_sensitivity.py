@@ -1,5 +1,7 @@
 """Derivatives through the engine: forward and reverse mode agree; the estimators of jaxdsmc.sensitivity."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -61,6 +63,7 @@ def _identity(alpha, windows, replicas, seed):
 
 def _check_identity(results):
     for (ratio, err), (dzeta, dzeta_err) in results:
+        print(f"omega0 dT/domega0 / T = {ratio:.4f} +- {err:.4f}, dzeta0/domega0 = {dzeta:.4f} +- {dzeta_err:.4f}")
         assert abs(ratio - 2) < 4 * err and err < 0.05, (ratio, err)
         assert abs(dzeta) < 4 * dzeta_err and dzeta_err < 0.05, (dzeta, dzeta_err)
 
@@ -68,8 +71,9 @@ def _check_identity(results):
 def test_stationary_identity_omega0_dT_domega0_equals_2T():
     """Exact (physics.md): T_st = 2 omega0^2 / zeta0(alpha)^2, so omega0 dT_st/domega0 / T_st = 2 and
     dzeta0/domega0 = 0 (zeta0 of Eq. 10), within 4 standard errors (alpha = 0.6 here, 0.9 in the slow suite).
-    Windows of 8/omega0 leave a truncation bias of about 0.001 (benchmarks/sensitivity_window.py), far below
-    the errors (about 0.02)."""
+    Windows of 8/omega0 leave an expected truncation bias of about -2 exp(-7.5) ~ -0.001 (the relaxation of T
+    at the rate omega0, as measured at shorter windows by benchmarks/sensitivity_window.py), far below the
+    errors (about 0.02)."""
     _check_identity(_identity([0.6], windows=10, replicas=16, seed=3))
 
 
@@ -78,15 +82,28 @@ def test_stationary_identity_at_two_alphas():
     _check_identity(_identity([0.6, 0.9], windows=40, replicas=32, seed=4))
 
 
+@dataclasses.dataclass(frozen=True)
+class _CountingTrace(sensitivity.Trace):
+    """A Trace that counts how often its step hook is traced (compiled)."""
+
+    counter: list = dataclasses.field(default_factory=list, hash=False, compare=False)
+
+    def on_step(self, *args):
+        self.counter.append(1)
+        return super().on_step(*args)
+
+
 def test_free_cooling_maxwellian_short_time_slope():
     """From a Maxwellian at T(0) = 1/2, dT/dt(0) = -zeta_M T(0) with zeta_M = nu0 ((d+2)/(4d)) (1 - alpha^2)
     v0 (physics.md), so dT(t)/dalpha = 2 alpha sqrt(pi) T(0)^(3/2) t + O(t^2) (d = 2). A straight-line fit of
     dT(t)/dalpha / t over 0 < t <= 0.2 per replica gives the slope, within 4 standard errors (the O(t^2)
-    remainder of the fit, with zeta_M t <= 0.16, is about 1%, below the error)."""
-    scene = jd.Scene(particles=200, replicas=64)
-    sr = sensitivity.simulate(
-        scene, jd.Params(alpha=0.6), wrt=("alpha",), time=0.2, observable=sensitivity.Trace(points=11), progress=False
-    )
+    remainder of the fit, with zeta_M t <= 0.16, is about 1%, below the error). Another alpha does not
+    recompile."""
+    scene, obs = jd.Scene(particles=200, replicas=64), _CountingTrace(points=11)
+    sr = sensitivity.simulate(scene, jd.Params(alpha=0.6), wrt=("alpha",), time=0.2, observable=obs, progress=False)
+    traced = len(obs.counter)
+    sensitivity.simulate(scene, jd.Params(alpha=0.7), wrt=("alpha",), time=0.2, observable=obs, progress=False)
+    assert len(obs.counter) == traced >= 1
     rec, tan = sr.records, sr.tangents
     terms = sensitivity.score_terms(rec["temperature"][0], tan["temperature"][0], tan["trace_log_prob"][0])[:, 0]
     times = np.linspace(0, 0.2, 11)[1:]
@@ -94,3 +111,157 @@ def test_free_cooling_maxwellian_short_time_slope():
     m, e = jd.analysis.mean_sem(slope)
     exact = 2 * 0.6 * np.sqrt(np.pi) * 0.5**1.5
     assert abs(m - exact) < 4 * e and e < 0.05 * exact, (m, e, exact)
+
+
+def _fd_steady(n, replicas, time, h, seed, start):
+    """Central differences of T_st, zeta0 = 2 omega0 / sqrt(2 T_st) (Eq. 10) and a2 of plain runs at
+    alpha = 0.6 +- h (same seed); per replica, for the jackknife."""
+    omega0 = float(jd.theory.zeta0(0.6, 2)) / 2
+    scene = jd.Scene(particles=n, replicas=replicas, streaming=True, observables=(jd.StationaryAverages(),))
+    per = []
+    for a in (0.6 - h, 0.6 + h):
+        run = jd.simulate(scene, jd.Params(alpha=a, omega0=omega0), time=time, seed=seed, progress=False)
+        acc = jd.analysis.observable(run, jd.StationaryAverages)
+        first = int(np.ceil(start / time * 100))
+        temp = acc["temperature"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
+        a2 = acc["a2"][0, :, first:].sum(-1) / acc["a2_weight"][0, :, first:].sum(-1)
+        per.append((temp, a2))
+    (t0, a0), (t1, a1) = per
+    zeta = lambda t: 2 * omega0 / np.sqrt(2 * t)  # noqa: E731
+    return {
+        "temperature": sensitivity.jackknife(lambda x, y: (y - x) / (2 * h), t0, t1),
+        "zeta0": sensitivity.jackknife(lambda x, y: (zeta(y) - zeta(x)) / (2 * h), t0, t1),
+        "a2": sensitivity.jackknife(lambda x, y: (y - x) / (2 * h), a0, a1),
+    }
+
+
+@pytest.mark.slow
+def test_steady_alpha_derivatives_against_finite_differences():
+    """dT_st/dalpha, dzeta0/dalpha, da2/dalpha at alpha = 0.6 (N = 100, omega0 = zeta0_Sonine/2) by the
+    windowed estimator (default window 6/omega0, truncation bias about 0.5%, below the errors of 5% on T_st)
+    against central differences (h = 0.03) of plain runs; within 4 combined standard errors. The pathwise
+    part alone is about 25% off (physics.md)."""
+    omega0 = float(jd.theory.zeta0(0.6, 2)) / 2
+    start = 5 / omega0
+    d = sensitivity.steady(
+        jd.Scene(particles=100, replicas=128), 0.6, omega0, time=3000.0, transient=start, seed=21, progress=False
+    )
+    fd = _fd_steady(100, 64, 1200.0, 0.03, seed=22, start=start)
+    print("windows", d["windows"])
+    for key in ("temperature", "zeta0", "a2"):
+        v, e = d[key]["alpha"]["value"], d[key]["alpha"]["err"]
+        f, fe = (float(x) for x in fd[key])
+        z = (v - f) / np.hypot(e, fe)
+        print(f"d{key}/dalpha: estimator {v:.4f} +- {e:.4f}, finite differences {f:.4f} +- {fe:.4f}, z = {z:.2f}")
+        assert abs(z) < 4, (key, v, e, f, fe)
+    assert d["temperature"]["alpha"]["err"] < 0.06 * abs(fd["temperature"][0])
+
+
+@pytest.mark.slow
+def test_free_cooling_alpha_derivative_against_finite_differences():
+    """dT(t)/dalpha at t = 0.5, 2, 10 (alpha = 0.6, N = 200) against central differences (h = 0.02) with
+    common random numbers (the same seed) of plain runs, observed on the same interpolated trace; within 4
+    combined standard errors."""
+    scene = jd.Scene(particles=200, replicas=1024)
+    obs = sensitivity.Trace(points=21)
+    sr = sensitivity.simulate(
+        scene, jd.Params(alpha=0.6), wrt=("alpha",), time=10.0, observable=obs, progress=False, seed=31
+    )
+    times, value, err = sensitivity.trace_derivative(sr)
+    h, runs = 0.02, []
+    for a in (0.6 - h, 0.6 + h):
+        run = jd.simulate(scene.replace(observables=(obs,)), jd.Params(alpha=a), time=10.0, seed=32, progress=False)
+        runs.append(jd.analysis.observable(run, sensitivity.Trace)["record_temperature"][0])
+    fd, fd_err = jd.analysis.mean_sem((runs[1] - runs[0]) / (2 * h))
+    for t in (0.5, 2.0, 10.0):
+        i = int(np.argmin(np.abs(times - t)))
+        z = (value[0, i] - fd[i]) / np.hypot(err[0, i], fd_err[i])
+        print(
+            f"t = {t}: estimator {value[0, i]:.5f} +- {err[0, i]:.5f}, FD {fd[i]:.5f} +- {fd_err[i]:.5f}, z = {z:.2f}"
+        )
+        assert abs(z) < 4 and err[0, i] < 0.1 * abs(fd[i]), (t, value[0, i], err[0, i], fd[i], fd_err[i])
+
+
+@pytest.mark.slow
+def test_exponential_law_derivatives_against_finite_differences():
+    """Free cooling with alpha(g_n) = alpha_inf + (1 - alpha_inf) exp(-g_n/g_c), alpha_inf = 0.5, g_c = 0.5:
+    dT(t)/dalpha_inf and dT(t)/dg_c at t = 1 and 4 (N = 200) against central differences with common random
+    numbers, within 4 combined standard errors."""
+    scene = jd.Scene(particles=200, replicas=512, restitution=restitution.Exponential())
+    obs = sensitivity.Trace(points=5)
+    params = {"alpha": 0.5, "g_c": 0.5}
+    sr = sensitivity.simulate(
+        scene, jd.Params(**params), wrt=("alpha", "g_c"), time=4.0, observable=obs, progress=False, seed=41
+    )
+    times, value, err = sensitivity.trace_derivative(sr)
+    for j, (name, h) in enumerate((("alpha", 0.02), ("g_c", 0.02))):
+        runs = []
+        for s in (-1, 1):
+            p = jd.Params(**(params | {name: params[name] + s * h}))
+            run = jd.simulate(scene.replace(observables=(obs,)), p, time=4.0, seed=42, progress=False)
+            runs.append(jd.analysis.observable(run, sensitivity.Trace)["record_temperature"][0])
+        fd, fd_err = jd.analysis.mean_sem((runs[1] - runs[0]) / (2 * h))
+        for i in (1, 4):
+            z = (value[j, i] - fd[i]) / np.hypot(err[j, i], fd_err[i])
+            print(
+                f"dT({times[i]})/d{name}: {value[j, i]:.5f} +- {err[j, i]:.5f}, "
+                f"FD {fd[i]:.5f} +- {fd_err[i]:.5f}, z = {z:.2f}"
+            )
+            assert abs(z) < 4 and err[j, i] < 0.15 * abs(fd[i]), (name, times[i], value[j, i], err[j, i], fd[i])
+
+
+@pytest.mark.parametrize("dim,law", [(2, "constant"), (2, "exponential"), (3, "constant")])
+def test_certain_accepts_and_zero_relative_velocity_give_finite_derivatives(dim, law):
+    """A pair with |g| = g_max (accepted with probability 1 - 8 eps) and a pair with g = 0 (rejected with
+    certainty): the per-pair physics and the log-probability of the decisions have finite values, tangents
+    and gradients (the derivative of |g| at g = 0 is taken as 0)."""
+    scene = jd.Scene(dim=dim, particles=4, pairs=2, score=True, dtype="float64", restitution=restitution.law(law))
+    e = np.eye(dim)[0]
+    u = jnp.asarray(np.stack([e, -e, 0.3 * np.ones(dim), 0.3 * np.ones(dim)]))
+    cand = jnp.asarray([[0, 2], [1, 3]], jnp.uint32)
+    uniforms = jnp.full((dim, 2), 0.999)
+    chosen = jnp.asarray([True, True])
+
+    def f(u, alpha):
+        _, new, accepted, _, rows = dynamics._pair_physics(scene, u, cand, uniforms, chosen, 1.0, alpha, 0.5)
+        return new, rows, accepted
+
+    (new, rows, accepted), (dnew, drows, _) = jax.jvp(f, (u, 0.6), (jnp.ones_like(u), 1.0))
+    assert list(np.asarray(accepted)) == [True, False]
+    assert rows[4, 0] < 0 and rows[4, 1] == 0  # log p: just below 0 for the certain accept, 0 for the reject
+    for x in (new, rows, dnew, drows):
+        assert np.all(np.isfinite(np.asarray(x)))
+    grads = jax.grad(lambda u, a: jnp.sum(f(u, a)[1][4]) + jnp.sum(f(u, a)[0]), argnums=(0, 1))(u, 0.6)
+    assert all(np.all(np.isfinite(np.asarray(g))) for g in grads)
+
+
+@pytest.mark.slow
+def test_cool_zeta0_and_a2_derivatives_against_finite_differences():
+    """sensitivity.cool (what `jaxdsmc cool --sensitivity` reports): dzeta0/dalpha of the Haff fit over
+    2.5 <= t <= 10 and da2/dalpha of the time average of a2 over the same interval, alpha = 0.6, N = 200,
+    against central differences (h = 0.02, common random numbers) of the same observables of plain runs;
+    within 4 combined standard errors."""
+    scene, transient, h = jd.Scene(particles=200, replicas=512), 2.5, 0.02
+    d = sensitivity.cool(scene, 0.6, time=10.0, transient=transient, seed=51, trace_points=41, progress=False)
+    obs = sensitivity.Trace(points=41)
+    per = []
+    for a in (0.6 - h, 0.6 + h):
+        run = jd.simulate(scene.replace(observables=(obs,)), jd.Params(alpha=a), time=10.0, seed=52, progress=False)
+        acc = jd.analysis.observable(run, sensitivity.Trace)
+        per.append((acc["record_temperature"][0], acc["record_blocks"][0][:, 1, 25:].sum(-1) / 7.5))
+    times = np.linspace(0, 10, 41)
+    sel = times >= transient
+
+    def zeta0(trace):  # sqrt(2) x the slope of T^(-1/2), as jaxdsmc.analysis.haff_fit
+        return np.sqrt(2) * np.polyfit(times[sel], trace[sel] ** -0.5, 1)[0]
+
+    fd = {
+        "zeta0": sensitivity.jackknife(lambda x, y: (zeta0(y) - zeta0(x)) / (2 * h), per[0][0], per[1][0]),
+        "a2": sensitivity.jackknife(lambda x, y: (y - x) / (2 * h), per[0][1], per[1][1]),
+    }
+    for key in ("zeta0", "a2"):
+        v, e = d[key]["alpha"]["value"], d[key]["alpha"]["err"]
+        f, fe = (float(x) for x in fd[key])
+        z = (v - f) / np.hypot(e, fe)
+        print(f"cool d{key}/dalpha: estimator {v:.4f} +- {e:.4f}, finite differences {f:.4f} +- {fe:.4f}, z = {z:.2f}")
+        assert abs(z) < 4, (key, v, e, f, fe)
