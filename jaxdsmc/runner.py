@@ -14,7 +14,9 @@ from __future__ import annotations
 import functools
 import math
 import os
+import signal
 import sys
+import threading
 import time as _time
 from dataclasses import dataclass
 
@@ -348,8 +350,19 @@ def simulate(
 
     # the first sweep ran with the compilation: a safe first pace (a resumed run: the compilation alone)
     timer, timed, saved_at = start, 0 if resumed_at is None else done, _time.perf_counter()
+    # Ctrl-C sets a flag that the loop reads between chunks: a KeyboardInterrupt raised inside the dispatch
+    # of a chunk could leave ``states`` pointing at donated (deleted) buffers; a second Ctrl-C raises
+    signals = []
+
+    def on_sigint(signum, frame):
+        if signals:
+            raise KeyboardInterrupt
+        signals.append(signum)
+
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, on_sigint) if main else None
     try:
-        while True:
+        while not signals:
             if reached >= target:
                 states = jax.device_put(stops.merged(states), sharding)  # every walker at its stop
                 stops = _Stops(walkers)
@@ -379,10 +392,13 @@ def simulate(
             if checkpoint is not None and _time.perf_counter() - saved_at >= checkpoint_every:
                 save(stops.merged(states))
                 saved_at = _time.perf_counter()
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # a monitor's, or Ctrl-C outside the main thread
         interrupted = True
     finally:
         bar.close()
+        if main:
+            signal.signal(signal.SIGINT, previous)
+    interrupted = interrupted or bool(signals)
     host = stops.merged(states)
     if checkpoint is not None:
         save(host)

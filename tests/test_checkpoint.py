@@ -117,11 +117,17 @@ def _start(ck, out, every="0.2"):
     )
 
 
-def _wait_for(path, proc, timeout=120):
+def _wait_for(path, proc, after=0.0, timeout=300):
+    """Until the checkpoint at ``path`` has passed the simulated time ``after`` (it is replaced atomically,
+    so reading it while the run goes on is safe)."""
     end = _time.monotonic() + timeout
-    while not path.exists():
+    while True:
         assert proc.poll() is None, proc.communicate()
         assert _time.monotonic() < end
+        if path.exists():
+            with np.load(path) as z:
+                if json.loads(bytes(z["header"]).decode())["progress"]["time"] > after:
+                    return
         _time.sleep(0.05)
 
 
@@ -151,7 +157,7 @@ def test_sigkill_then_resume_gives_the_same_numbers(tmp_path, cli_reference):
 def test_sigint_gives_the_partial_result_and_a_resumable_checkpoint(tmp_path, cli_reference):
     ck, out = tmp_path / "run.ck", tmp_path / "out.json"
     proc = _start(ck, out)
-    _wait_for(ck, proc)
+    _wait_for(ck, proc, after=50.0)  # past the transient: the partial averages exist
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr

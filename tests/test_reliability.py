@@ -233,3 +233,13 @@ def test_device_count_does_not_change_the_numbers():
         assert int(count) == n
         hashes[n] = digest
     assert len(set(hashes.values())) == 1, hashes
+
+
+def test_an_internal_failure_is_one_line_with_its_own_exit_code(monkeypatch, capsys):
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setitem(cli.COMMANDS, "cool", (broken, cli.report_cool))
+    assert cli.main(["cool", "--alpha", "0.5"]) == cli.INTERNAL == 3
+    err = capsys.readouterr().err
+    assert err == "jaxdsmc: internal error (RuntimeError): a bug\n"
