@@ -16,7 +16,9 @@ import dataclasses
 import functools
 import math
 import os
+import signal
 import sys
+import threading
 import time as _time
 from dataclasses import dataclass
 
@@ -350,8 +352,20 @@ def simulate(
 
     # the first sweep ran with the compilation: a safe first pace (a resumed run: the compilation alone)
     timer, timed, saved_at = start, 0 if resumed_at is None else done, _time.perf_counter()
+    # Ctrl-C sets a flag that the loop reads between chunks: a KeyboardInterrupt raised inside the dispatch
+    # of a chunk could leave ``states`` pointing at donated (deleted) buffers; a second Ctrl-C raises
+    signals = []
+
+    def on_sigint(signum, frame):
+        if signals:
+            raise KeyboardInterrupt
+        signals.append(signum)
+
+    # (one process only: over several, Ctrl-C ends every process at once, see ``jaxdsmc.distributed``)
+    main = threading.current_thread() is threading.main_thread() and distributed.processes() == 1
+    previous = signal.signal(signal.SIGINT, on_sigint) if main else None
     try:
-        while True:
+        while not signals:
             if reached >= target:
                 states = distributed.put(stops.merged(states), sharding)  # every walker at its stop
                 stops = _Stops(walkers)
@@ -384,12 +398,15 @@ def simulate(
             if checkpoint is not None and distributed.agree(_time.perf_counter() - saved_at >= checkpoint_every):
                 save(distributed.put(stops.merged(states), sharding))  # global arrays: each process its shard
                 saved_at = _time.perf_counter()
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # a monitor's, or Ctrl-C outside the main thread
         if distributed.processes() > 1:  # the others may be a chunk ahead or behind: no common state to keep
             raise
         interrupted = True
     finally:
         bar.close()
+        if main:
+            signal.signal(signal.SIGINT, previous)
+    interrupted = interrupted or bool(signals)
     host = stops.merged(states)
     if checkpoint is not None:
         save(distributed.put(host, sharding))
