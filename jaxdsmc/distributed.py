@@ -1,11 +1,12 @@
 """Runs over many processes and hosts, on JAX's own distributed runtime (``jax.distributed``).
 
 Every process runs the same program; the walkers are sharded over the devices of all processes, which
-exchange only what the host loop needs: per chunk of sweeps, the slowest walker's time and process 0's
-chunk length (so that every process calls the same compiled chunks), and at the end (or when a monitor
-looks) the walkers' states, gathered to every process. A walker's randomness is a function of (seed,
-walker, sweep) alone, so the numbers are those of one process with the same walker count. Process 0
-alone prints and writes files.
+exchange only what the host loop needs: per chunk of sweeps, the walkers' times and process 0's chunk
+length (so that every process calls the same compiled chunks), and at the end (or when a monitor looks)
+the walkers' states, gathered to every process. A walker's randomness is a function of (seed, walker,
+its sweep count) alone, so the numbers are those of one process with the same walker count. Process 0
+alone prints and writes result files; checkpoints are written by every process (its shard) and process
+0 (the metadata): ``save_checkpoint``.
 
 On CPUs the cross-process collectives are Gloo's (``jax_cpu_collectives_implementation``, JAX's default).
 A failure in one process ends all of them: a collective with a dead peer raises, and the coordination

@@ -197,7 +197,8 @@ def simulate(
     checkpoint : path, optional
         Save the run there every ``checkpoint_every`` seconds of wall time, on an interrupt and at the
         end (``jaxdsmc.checkpoint``); if the file exists, the run resumes from it (it must come from the
-        same settings) and ends bitwise as the uninterrupted run would.
+        same settings) and ends bitwise as the uninterrupted run would. Over several processes, one shard
+        per process and process 0's metadata (``distributed.save_checkpoint``).
 
     The final state of every walker is its state after its first sweep past ``time``: a function of
     (seed, walker) only, the same for any chunking, number of devices or checkpoint cuts.
