@@ -73,16 +73,14 @@ def _integral(t0, t1, y0, y1, a, b):
 class _Interpolated:
     """Shared part: T and a2 at both ends of each step, a2 from sum |u|^4 kept current in O(K) per step."""
 
-    def step_rows_count(self, scene) -> int:
-        return 1
-
-    def step_rows(self, scene, before, after):
+    def step_rows(self, scene, before, after) -> dict:
+        """The change of sum_i |u_i|^4 per candidate pair (for a2 between folds): {"sum4": (1, K)}."""
         b, a = dynamics.squared_norm(before), dynamics.squared_norm(after)
-        return [a[0] * a[0] + a[1] * a[1] - b[0] * b[0] - b[1] * b[1]]
+        return {"sum4": (a[0] * a[0] + a[1] * a[1] - b[0] * b[0] - b[1] * b[1])[None]}
 
     def _ends(self, scene, carry, before, after, params, pairs):
         omega0 = jnp.asarray(params.omega0, F64)
-        sum4 = carry["sum4"] + pairs.sums[scene.observables.index(self)][0]
+        sum4 = carry["sum4"] + pairs.sums["sum4"][0]
         y0 = jnp.stack(
             [dynamics.temperature(scene, before, omega0), fourth_cumulant(scene, carry["sum4"], before.energy)]
         )

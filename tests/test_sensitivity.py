@@ -73,8 +73,8 @@ def test_stationary_identity_omega0_dT_domega0_equals_2T():
     dzeta0/domega0 = 0 (zeta0 of Eq. 10), within 4 standard errors (alpha = 0.6 here, 0.9 in the slow suite).
     Windows of 8/omega0 leave an expected truncation bias of about -2 exp(-7.5) ~ -0.001 (the relaxation of T
     at the rate omega0, as measured at shorter windows by benchmarks/sensitivity_window.py), far below the
-    errors (about 0.02)."""
-    _check_identity(_identity([0.6], windows=10, replicas=16, seed=3))
+    errors (about 0.03 with 20 windows of 32 replicas)."""
+    _check_identity(_identity([0.6], windows=20, replicas=32, seed=3))
 
 
 @pytest.mark.slow
