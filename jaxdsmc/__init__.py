@@ -6,6 +6,7 @@ _configure()
 
 from jaxdsmc import (  # noqa: E402
     analysis,
+    calibrate,
     correlations,
     dynamics,
     experiments,
@@ -31,6 +32,7 @@ __all__ = [
     "StepInfo",
     "TemperatureTrace",
     "analysis",
+    "calibrate",
     "correlations",
     "dynamics",
     "experiments",

@@ -68,6 +68,14 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, **VISCOSITY)
     p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2 (0 at alpha = 1)")
     p.add_argument("--target-error", default=None, help="stop once the relative error of eta* is at most this")
+    p = sub.add_parser("calibrate", help="fit the restitution law to a measured free-cooling curve T(t)")
+    p.add_argument("--data", required=True, metavar="CSV", help="header t,T or t,T,T_err; t from 0, T(0) initial")
+    p.add_argument("--law", default="constant", help="restitution law: constant (default) or exponential")
+    p.add_argument("--dim", default="2", help="2 (disks) or 3 (spheres); default 2")
+    p.add_argument("--seed", default="0", help="random seed of the descent (the error run uses seed + 1)")
+    p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")
+    p.add_argument("--plot", default=None, metavar="PNG", help="plot data, fit and residuals to PNG")
+    p.add_argument("--quiet", action="store_true", help="no report, only errors")
     p = sub.add_parser("reproduce", help="Figs. 1-3 of the seed paper: eta*, J'(0), J1(0) for alpha = 1 ... 0.2")
     p.add_argument("--out", required=True, help="output folder (created)")
     p.add_argument("--quick", action="store_true", help=f"a smaller run: {QUICK}")
@@ -365,10 +373,43 @@ def reproduce(args) -> int:
     return 0
 
 
+def calibrate(args) -> int:
+    from jaxdsmc import _io
+    from jaxdsmc import calibrate as cal
+
+    try:
+        law = restitution.law(args.law).name
+        dim = _validate.integer("dim", args.dim, 2, 3)
+        seed = _validate.integer("seed", args.seed, 0, 2**63 - 2)
+        for name, path in (("json", args.json), ("plot", args.plot)):
+            if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+                raise ValueError(f"{name}: the folder of {path!r} does not exist")
+        data = cal.read_csv(args.data)
+        result = cal.calibrate(data, law=law, dim=dim, seed=seed)
+    except ValueError as exc:
+        print(f"jaxdsmc: error: {exc}", file=sys.stderr)
+        return 2
+    if not args.quiet:
+        s = result["settings"]
+        print(f"jaxdsmc calibrate: {args.data}  law={law}  d={dim}  N={s['particles']}  replicas={s['replicas']}")
+        for name, p in result["parameters"].items():
+            print(f"  {name:<10s} {_fmt(p['value'], p['err'])}")
+        note = " (data errors estimated from the residuals)" if result["errors_estimated"] else ""
+        print(f"  chi2 / dof = {result['chi2']:.2f} / {result['dof']}{note}")
+        print(f"wall time {result['wall_time_s']:.1f} s")
+    if args.json:
+        _io.write_json(args.json, result)
+    if args.plot:
+        cal.plot(data, result, args.plot)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "reproduce":
         return reproduce(args)
+    if args.command == "calibrate":
+        return calibrate(args)
     try:
         scene = _scene(args)
         settings = _settings(args)

@@ -1,0 +1,77 @@
+"""Calibration of restitution laws from cooling curves: file validation, recovery of known parameters."""
+
+import json
+
+import numpy as np
+import pytest
+
+from jaxdsmc import calibrate, cli
+
+BAD = {
+    "wrong header": ("time,T\n0,0.5\n1,0.3\n2,0.2\n", "header"),
+    "negative T": ("t,T\n0,0.5\n1,-0.3\n2,0.2\n", "T must be finite and > 0"),
+    "non-finite T": ("t,T\n0,0.5\n1,nan\n2,0.2\n", "T must be finite and > 0"),
+    "too few": ("t,T\n0,0.5\n1,0.3\n", "at least 3 points"),
+    "t not from 0": ("t,T\n1,0.5\n2,0.3\n3,0.2\n", "start at 0"),
+    "bad T_err": ("t,T,T_err\n0,0.5,0.01\n1,0.3,0\n2,0.2,0.01\n", "T_err must be finite and > 0"),
+    "not numbers": ("t,T\n0,0.5\n1,x\n2,0.2\n", "not numbers"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_files_one_line_error(case, tmp_path, capsys):
+    text, message = BAD[case]
+    path = tmp_path / "data.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        calibrate.read_csv(path)
+    assert cli.main(["calibrate", "--data", str(path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message.split()[0] in err
+
+
+def test_missing_file(tmp_path, capsys):
+    with pytest.raises(ValueError, match="no such file"):
+        calibrate.read_csv(tmp_path / "none.csv")
+    assert cli.main(["calibrate", "--data", str(tmp_path / "none.csv")]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def _write(data, path):
+    rows = "\n".join(f"{a:.17g},{b:.17g},{c:.17g}" for a, b, c in zip(data.t, data.T, data.T_err, strict=True))
+    path.write_text("t,T,T_err\n" + rows + "\n")
+
+
+def test_recovers_alpha_from_other_seed_and_n(tmp_path):
+    """Data: N = 2000, 8 replicas, seed 11; fit: N = 500 (the default), seeds 0 and 1. Within 3 standard errors."""
+    data = calibrate.synthetic("constant", 0.7, particles=2000, replicas=8, seed=11, time=10.0, points=21)
+    path, out, png = tmp_path / "data.csv", tmp_path / "fit.json", tmp_path / "fit.png"
+    _write(data, path)
+    assert cli.main(["calibrate", "--data", str(path), "--quiet", "--json", str(out), "--plot", str(png)]) == 0
+    r = json.loads(out.read_text())
+    p = r["parameters"]["alpha"]
+    assert abs(p["value"] - 0.7) < 3 * p["err"], p
+    assert r["dof"] == 19 and len(r["temperature"]) == 21
+    assert png.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_recovers_exponential_law():
+    """alpha_inf = 0.6, g_c = 0.8 from N = 2000 data (seed 21); each within 3 standard errors."""
+    data = calibrate.synthetic("exponential", 0.6, g_c=0.8, particles=2000, replicas=8, seed=21, time=10.0)
+    r = calibrate.calibrate(data, law="exponential", seed=5)
+    for name, true in (("alpha_inf", 0.6), ("g_c", 0.8)):
+        p = r["parameters"][name]
+        assert abs(p["value"] - true) < 3 * p["err"], (name, p)
+
+
+@pytest.mark.slow
+def test_coverage_of_the_error_bars():
+    """Over 8 synthetic data sets (seeds 100..107) the 2-sigma interval holds alpha = 0.7 at least 6 times
+    (expected 7.6 for Gaussian errors; P(<= 5 of 8 | p = 0.954) < 0.6%)."""
+    z = []
+    for k in range(8):
+        data = calibrate.synthetic("constant", 0.7, particles=2000, replicas=8, seed=100 + k, time=10.0)
+        p = calibrate.calibrate(data, seed=2 * k)["parameters"]["alpha"]
+        z.append((p["value"] - 0.7) / p["err"])
+    assert np.sum(np.abs(z) < 2) >= 6, z
