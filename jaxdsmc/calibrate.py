@@ -37,6 +37,8 @@ from jaxdsmc.scene import Params, Scene
 NAMES = {"constant": ("alpha",), "exponential": ("alpha_inf", "g_c")}
 #: Start of the descent, in the data's units (g_c in units of sqrt(T(0)/m)).
 START = {"alpha": 0.8, "g_c": 1.0}
+#: Largest step of a descent iteration in the unconstrained coordinates (a factor e^0.5 in g_c).
+MAX_STEP = 0.5
 
 
 @dataclass(frozen=True)
@@ -194,7 +196,10 @@ def calibrate(
         history.append(float(np.sum(w * r * r)))
         jz = jac * _dtheta_dz(theta, names)
         grad = 2 * (w * r) @ jz
-        updates, state = opt.update(np.linalg.solve(2 * jz.T @ (w[:, None] * jz), grad), state, z)
+        step = np.linalg.solve(2 * jz.T @ (w[:, None] * jz), grad)
+        # trust region: at most MAX_STEP in z per iteration (a noisy, ill-conditioned J^T W J can overshoot)
+        step *= min(1.0, MAX_STEP / np.max(np.abs(step)))
+        updates, state = opt.update(step, state, z)
         z = np.asarray(optax.apply_updates(z, updates))
     theta = _to_theta(z, names)
 

@@ -74,4 +74,5 @@ def test_coverage_of_the_error_bars():
         data = calibrate.synthetic("constant", 0.7, particles=2000, replicas=8, seed=100 + k, time=10.0)
         p = calibrate.calibrate(data, seed=2 * k)["parameters"]["alpha"]
         z.append((p["value"] - 0.7) / p["err"])
+    print("coverage z:", np.round(z, 2))
     assert np.sum(np.abs(z) < 2) >= 6, z
