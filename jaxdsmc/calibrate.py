@@ -147,7 +147,7 @@ def calibrate(
     *,
     law: str = "constant",
     dim: int = 2,
-    particles: int = 500,
+    particles: int = 2000,
     replicas: int = 16,
     seed: int = 0,
     steps: int = 15,
@@ -158,7 +158,9 @@ def calibrate(
     "err"}}, "chi2", "dof", the fitted curve ("times", "temperature", "temperature_err" from the
     simulation), the descent's "history" of chi2, "wall_time_s".
 
-    The descent uses ``seed`` at every step; the final run for the errors uses ``seed + 1``.
+    The descent uses ``seed`` at every step; the final run for the errors uses ``seed + 1``. The model's N
+    matters: fitted to N = 2000 data (8 replicas, 4 data sets, alpha = 0.7), N = 500 gave alpha high by
+    0.4 to 1.8 standard errors in each, N = 2000 (the default) by -0.4 to +0.3 (finite-N cooling).
     """
     import optax
 

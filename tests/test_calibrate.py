@@ -43,8 +43,8 @@ def _write(data, path):
 
 
 def test_recovers_alpha_from_other_seed_and_n(tmp_path):
-    """Data: N = 2000, 8 replicas, seed 11; fit: N = 500 (the default), seeds 0 and 1. Within 3 standard errors."""
-    data = calibrate.synthetic("constant", 0.7, particles=2000, replicas=8, seed=11, time=10.0, points=21)
+    """Data: N = 4000, 4 replicas, seed 11; fit: N = 2000 (the default), seeds 0 and 1. Within 3 standard errors."""
+    data = calibrate.synthetic("constant", 0.7, particles=4000, replicas=4, seed=11, time=10.0, points=21)
     path, out, png = tmp_path / "data.csv", tmp_path / "fit.json", tmp_path / "fit.png"
     _write(data, path)
     assert cli.main(["calibrate", "--data", str(path), "--quiet", "--json", str(out), "--plot", str(png)]) == 0
@@ -57,8 +57,8 @@ def test_recovers_alpha_from_other_seed_and_n(tmp_path):
 
 @pytest.mark.slow
 def test_recovers_exponential_law():
-    """alpha_inf = 0.6, g_c = 0.8 from N = 2000 data (seed 21); each within 3 standard errors."""
-    data = calibrate.synthetic("exponential", 0.6, g_c=0.8, particles=2000, replicas=8, seed=21, time=10.0)
+    """alpha_inf = 0.6, g_c = 0.8 from N = 4000 data (seed 21); each within 3 standard errors."""
+    data = calibrate.synthetic("exponential", 0.6, g_c=0.8, particles=4000, replicas=4, seed=21, time=10.0)
     r = calibrate.calibrate(data, law="exponential", seed=5)
     for name, true in (("alpha_inf", 0.6), ("g_c", 0.8)):
         p = r["parameters"][name]
@@ -71,7 +71,7 @@ def test_coverage_of_the_error_bars():
     (expected 7.6 for Gaussian errors; P(<= 5 of 8 | p = 0.954) < 0.6%)."""
     z = []
     for k in range(8):
-        data = calibrate.synthetic("constant", 0.7, particles=2000, replicas=8, seed=100 + k, time=10.0)
+        data = calibrate.synthetic("constant", 0.7, particles=4000, replicas=4, seed=100 + k, time=10.0)
         p = calibrate.calibrate(data, seed=2 * k)["parameters"]["alpha"]
         z.append((p["value"] - 0.7) / p["err"])
     print("coverage z:", np.round(z, 2))
