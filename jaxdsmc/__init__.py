@@ -6,6 +6,7 @@ _configure()
 
 from jaxdsmc import (  # noqa: E402
     analysis,
+    calibrate,
     correlations,
     distributed,
     dynamics,
@@ -33,6 +34,7 @@ __all__ = [
     "StepInfo",
     "TemperatureTrace",
     "analysis",
+    "calibrate",
     "correlations",
     "distributed",
     "dynamics",

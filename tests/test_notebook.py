@@ -9,10 +9,20 @@ from nbclient import NotebookClient
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 
 
-@pytest.mark.parametrize("name,expect", [("viscosity", ("eta*=", "J1(0)")), ("transport", ("kappa*=", "mu*="))])
-def test_notebook_executes(tmp_path, name, expect):
-    nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
+def _execute(name, tmp_path) -> str:
+    nb = nbformat.read(NOTEBOOKS / name, as_version=4)
     assert all(not cell.get("outputs") for cell in nb.cells if cell.cell_type == "code"), "stored with outputs"
     NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
-    text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+    return "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+
+
+@pytest.mark.parametrize("name,expect", [("viscosity", ("eta*=", "J1(0)")), ("transport", ("kappa*=", "mu*="))])
+def test_notebook_executes(tmp_path, name, expect):
+    text = _execute(f"{name}.ipynb", tmp_path)
     assert all(e in text for e in expect)
+
+
+def test_calibrate_notebook_executes(tmp_path):
+    text = _execute("calibrate.ipynb", tmp_path)
+    assert "alpha_inf:" in text and "g_c:" in text and "chi2/dof" in text
+    assert (tmp_path / "calibrate.png").stat().st_size > 10_000
