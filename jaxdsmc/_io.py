@@ -21,19 +21,13 @@ import numpy as np
 
 def write_atomic(path: str | os.PathLike, data: bytes | str) -> None:
     """Write ``data`` to ``path`` atomically (temporary file, fsync, rename)."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data.encode() if isinstance(data, str) else data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    raw = data.encode() if isinstance(data, str) else data
+
+    def write(tmp: str) -> None:
+        with open(tmp, "wb") as fh:
+            fh.write(raw)
+
+    write_with(path, write)
 
 
 def write_with(path: str | os.PathLike, writer: Callable[[str], None]) -> None:
@@ -43,7 +37,10 @@ def write_with(path: str | os.PathLike, writer: Callable[[str], None]) -> None:
     base, ext = os.path.splitext(os.path.basename(path))
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{base}.", suffix=f".tmp{ext}")
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
+        os.chmod(tmp, 0o666 & ~umask)  # the mode of a plain open(), not mkstemp's private 0600
         writer(tmp)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())

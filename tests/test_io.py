@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -17,6 +18,9 @@ def test_strict_json_nulls_non_finite_and_says_where(tmp_path):
     assert json.loads(text) == {"a": 1.5, "b": [1.0, None], "c": {"d": [None, 2.0]}}
     assert "NaN" not in text and "Infinity" not in text
     assert nulled == ["b[1]", "c.d[0]"]
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask
 
 
 def test_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
