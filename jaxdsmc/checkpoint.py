@@ -52,6 +52,8 @@ def describe(x):
         return describe(np.asarray(x).tolist())
     if isinstance(x, float):
         return repr(x)  # exact, and inf / nan stay valid JSON
+    if callable(x):  # the functions of a spec (e.g. a flux of ``FluxCorrelation``), by qualified name
+        return f"{getattr(x, '__module__', '')}.{getattr(x, '__qualname__', type(x).__name__)}"
     return x
 
 

@@ -170,3 +170,18 @@ def test_sigint_gives_the_partial_result_and_a_resumable_checkpoint(tmp_path, cl
     assert not data["interrupted"]
     for key in _MEASURED:
         assert data[key] == cli_reference[key], key
+
+
+def test_transport_checkpoint_resumes_to_the_same_numbers(tmp_path):
+    """The transport scene (a FluxCorrelation with both flux specs) is checkpointed and resumed like the
+    others: a rerun with the finished checkpoint present gives the uninterrupted run's numbers."""
+    common = ["transport", "--alpha", "0.7", "--particles", "200", "--replicas", "2", "--time", "60", "--quiet"]
+    ck = str(tmp_path / "t.ck")
+    plain, first, again = (tmp_path / f"{k}.json" for k in ("plain", "first", "again"))
+    assert cli.main([*common, "--json", str(plain)]) == 0
+    assert cli.main([*common, "--checkpoint", ck, "--json", str(first)]) == 0
+    assert cli.main([*common, "--checkpoint", ck, "--json", str(again)]) == 0
+    p, f, a = (json.loads(x.read_text()) for x in (plain, first, again))
+    assert f["resumed_at"] is None and a["resumed_at"] >= f["time"]  # resumed at the end (the slowest walker)
+    for key in ("eta_star", "kappa_star", "mu_star", "g_kappa_self_0", "temperature"):
+        assert p[key] == f[key] == a[key], key

@@ -4,10 +4,10 @@ energy loss and the Maxwellian cooling rate it implies, and it refuses the stead
 import jax
 import numpy as np
 import pytest
+from test_dynamics import _primitives
 
 import jaxdsmc as jd
 from jaxdsmc import dynamics, restitution
-from tests.test_dynamics import _primitives
 
 
 def _step(law, **params):
