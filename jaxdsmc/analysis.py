@@ -50,9 +50,12 @@ def ratio_stats(num: np.ndarray, den: np.ndarray, superblocks: int = 8) -> tuple
     """
     keep = den.sum(axis=(0, 1)) > 0  # blocks not reached yet (a run stopped early) hold nothing
     num, den = num[..., keep], den[..., keep]
-    per_replica = num.sum(-1) / den.sum(-1)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a replica with nothing measured: NaN (null)
+        per_replica = num.sum(-1) / den.sum(-1)
     if num.shape[1] >= 2:
         return mean_sem(per_replica, axis=1)
+    if num.shape[-1] == 0:  # one replica and no block reached: nothing to group (NaN, reported as null)
+        return per_replica[:, 0], np.full(num.shape[0], np.nan)
     groups = np.array_split(np.arange(num.shape[-1]), min(superblocks, num.shape[-1]))
     per_group = np.stack([num[:, 0, g].sum(-1) / den[:, 0, g].sum(-1) for g in groups], axis=-1)
     return per_replica[:, 0], mean_sem(per_group, axis=1)[1]

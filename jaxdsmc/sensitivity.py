@@ -43,6 +43,7 @@ from jax.sharding import NamedSharding
 from jax.sharding import PartitionSpec as P
 
 from jaxdsmc import _validate, dynamics, runner
+from jaxdsmc.analysis import Unmeasurable
 from jaxdsmc.scene import Params, Scene
 
 F64 = jnp.float64
@@ -389,7 +390,10 @@ def trace_derivative(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, 
     """dE[T(t_g)]/dtheta on the grid of a ``Trace``: times (G,), value and standard error (len(wrt), G)."""
     obs = srun.run.scene.observables[0]
     if np.any(srun.run.states.observables[0]["overflow"] > 0):
-        raise RuntimeError("the trace grid is finer than the collision steps; use fewer trace points")
+        raise Unmeasurable(
+            "particles: the trace grid is finer than the collision steps of so few particles "
+            "(a step crosses several grid points); use more particles or fewer trace points"
+        )
     rec, tan = srun.records, srun.tangents
     terms = score_terms(rec["temperature"][point], tan["temperature"][point], tan["trace_log_prob"][point])
     from jaxdsmc.analysis import mean_sem

@@ -134,7 +134,8 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
     sums = {name: {k: _subsets(v) for k, v in d.items()} for name, d in per_rep.items()}
     temperature = _subsets(stat["temperature"][:, first:].sum(-1)) / _subsets(stat["duration"][:, first:].sum(-1))
     v0 = np.sqrt(2 * temperature)  # (R + 1,)
-    a2 = _subsets(stat["a2"][:, first:].sum(-1)) / _subsets(stat["a2_weight"][:, first:].sum(-1))
+    with np.errstate(invalid="ignore", divide="ignore"):  # no fold in the window yet: NaN (null)
+        a2 = _subsets(stat["a2"][:, first:].sum(-1)) / _subsets(stat["a2_weight"][:, first:].sum(-1))
     hist, hist_rep = next(iter(sums.values())), next(iter(per_rep.values()))
 
     dv = float(np.asarray(carry.dv)[0])
