@@ -23,9 +23,17 @@ K candidates at a time without changing the sequence of collisions:
   and a pair's collision rate is proportional to its |g|, so in the internal time tau = (s - 1)/omega0
   (d tau = s dt) the stored u evolve by plain free cooling, with acceptance |g_u| / g_max,u. The streaming
   costs O(1) per step: s = 1 + omega0 tau and t = t_fold + log(1 + omega0 tau)/omega0.
-- A fold, every ``scene.steps_per_fold`` steps, applies s to the stored velocities, removes the
+- Uniform shear flow (``scene.shear``; docs/shear.md), dV_x/dt = -a_st(t) V_y between collisions, is
+  linear too, and commutes with the streaming scale: since the fold, V = s (I - b E) u with E = e_x e_y^T and
+  the strain b = Integral a_st dt' (``strain``, in closed form for both time dependences). A candidate is
+  judged and collided in the frame w = (I - b E) u with b at the step's midpoint, and its impulse mapped
+  back by (I + b E): the only approximation is that the strain of the step's collisions is the midpoint's,
+  an error of second order in the step's strain increment (measured: tests/test_shear.py, docs/shear.md).
+  The majorant bounds every pair over the step: |(I - b E) g| <= ||I - b E|| |g| with the operator norm
+  (B + sqrt(B^2 + 4)) / 2 at the largest strain B the step can reach.
+- A fold, every ``scene.steps_per_fold`` steps, applies s (and I - b E) to the stored velocities, removes the
   centre-of-mass velocity (collisions conserve momentum but the streaming amplifies its round-off as
-  exp(omega0 t): the momentum hazard of physics.md) and recomputes the energy and the majorant exactly.
+  exp(omega0 t): the momentum hazard of docs/physics.md) and recomputes the energy and the majorant exactly.
 """
 
 from __future__ import annotations
@@ -63,14 +71,59 @@ def elapsed(scene: Scene, tau: jax.Array, omega0: jax.Array) -> jax.Array:
     return tau * jnp.where(big, jnp.log1p(safe) / safe, 1 - x / 2)
 
 
+def internal(scene: Scene, dt: jax.Array, omega0: jax.Array) -> jax.Array:
+    """Internal time after the real time ``dt`` since a fold: expm1(omega0 dt)/omega0 (``elapsed`` inverted)."""
+    if not scene.streaming:
+        return dt
+    x = omega0 * dt
+    big = x > 1e-6
+    safe = jnp.where(big, x, 1.0)
+    return dt * jnp.where(big, jnp.expm1(safe) / safe, 1 + x / 2)
+
+
+def strain(scene: Scene, state: State, tau: jax.Array, params: Params) -> jax.Array:
+    """The shear strain b = Integral a_st dt' from the last fold to the internal time ``tau`` (float64).
+
+    a_st = a for t >= t_on ("constant"), or a exp(omega0 (t - t_on)) ("cooling"), with a = ``params.shear``
+    and t_on = ``params.shear_start``; 0 before t_on. In the cooling frame the second is a constant rate:
+    b = a exp(omega0 (t_fold - t_on)) (tau - tau_on)^+ with tau_on the internal time of t_on.
+    """
+    a = jnp.asarray(params.shear, F64)
+    omega0 = jnp.asarray(params.omega0, F64)
+    wait = jnp.maximum(jnp.asarray(params.shear_start, F64) - state.fold_time, 0)
+    if scene.shear == "constant" or not scene.streaming:
+        return a * jnp.maximum(elapsed(scene, tau, omega0) - wait, 0)
+    growth = jnp.exp(omega0 * (state.fold_time - jnp.asarray(params.shear_start, F64)))
+    return a * growth * jnp.maximum(tau - internal(scene, wait, omega0), 0)
+
+
+def shear_norm2(b: jax.Array) -> jax.Array:
+    """||I - b E||^2, the squared largest singular value of the shear map: ((|b| + sqrt(b^2 + 4)) / 2)^2."""
+    b = jnp.abs(b)
+    return (b * b + 2 + b * jnp.sqrt(b * b + 4)) / 2
+
+
+def sheared(u: jax.Array, b: jax.Array) -> jax.Array:
+    """(I - b E) u: the x components minus b times the y components (rows of velocities, last axis d)."""
+    return jnp.concatenate([u[..., :1] - b * u[..., 1:2], u[..., 1:]], axis=-1)
+
+
 def scale(scene: Scene, state: State, omega0: jax.Array) -> jax.Array:
     """The deferred streaming scale s = 1 + omega0 tau of ``state`` (1 without streaming)."""
     return 1 + omega0 * state.tau if scene.streaming else jnp.ones((), F64)
 
 
-def temperature(scene: Scene, state: State, omega0: jax.Array) -> jax.Array:
-    """Granular temperature T = sum_i |v_i|^2 / (N d) (mass 1, k_B = 1) of the real velocities."""
-    return scale(scene, state, omega0) ** 2 * state.energy / (scene.particles * scene.dim)
+def temperature(scene: Scene, state: State, omega0: jax.Array, params: Params | None = None) -> jax.Array:
+    """Granular temperature T = sum_i |v_i|^2 / (N d) (mass 1, k_B = 1) of the real velocities.
+
+    A shearing scene needs ``params`` (the strain since the fold) and costs a pass over the particles."""
+    energy = state.energy
+    if scene.shear is not None:
+        if params is None:
+            raise ValueError("params: the temperature of a shearing scene needs the Params (its strain)")
+        u = state.velocities.astype(F64)
+        energy = particle_sum(squared_norm(sheared(u, strain(scene, state, state.tau, params))))
+    return scale(scene, state, omega0) ** 2 * energy / (scene.particles * scene.dim)
 
 
 def init(
@@ -230,21 +283,31 @@ def _materialised(token, fn, *args):
     )
 
 
-def _pair_physics(scene: Scene, u, cand, uniforms, chosen, vmax2, alpha, g_c):
+def _pair_physics(scene: Scene, u, cand, uniforms, chosen, vmax2, alpha, g_c, shear=None):
     """Per-candidate results of one step: the pairs' velocities before and after, the accepted mask, the
-    bound of the new speeds and the rows of the per-step sums."""
+    bound of the new speeds and the rows of the per-step sums. ``shear``: (b, ||I - B E||^2) of a shearing
+    scene, the midpoint strain and the norm factor of the majorant (see the module docstring)."""
     dtype = scene.jnp_dtype
     pair = _pairs.take(u, cand)  # (2, K, d)
     eps = jnp.finfo(dtype).eps
     g = pair[0] - pair[1]
-    g2 = squared_norm(g)
     gmax2 = 4 * vmax2 * (1 + 16 * eps)  # margin for the round-off in g2 and vmax2
+    if shear is not None:
+        g_stored, (b, norm2) = g, shear
+        g, gmax2 = sheared(g, b), gmax2 * norm2
+    g2 = squared_norm(g)
     accepted = chosen & (uniforms[0] * uniforms[0] * gmax2 < g2)
     violated = chosen & (g2 > gmax2)
     delta, loss = impulse(g, uniforms[1:], alpha, scene.restitution, g_c)
     delta = jnp.where(accepted[:, None], delta, 0)
+    if shear is not None:  # back to the stored frame: (I - b E)^-1 = I + b E
+        delta = sheared(delta, -b)
     new = pair + jnp.asarray([-1, 1], dtype)[:, None, None] * delta
-    bound = jnp.where(accepted, jnp.maximum(squared_norm(new[0]), squared_norm(new[1])), jnp.where(violated, g2 / 4, 0))
+    # a violation raises the bound to the stored pair's |g|^2 / 4 (which the sheared one exceeds by at most norm2)
+    g2_stored = g2 if shear is None else squared_norm(g_stored)
+    bound = jnp.where(
+        accepted, jnp.maximum(squared_norm(new[0]), squared_norm(new[1])), jnp.where(violated, g2_stored / 4, 0)
+    )
     rows = [chosen.astype(dtype), accepted.astype(dtype), violated.astype(dtype), jnp.where(accepted, loss, 0)]
     if scene.score:
         # |g| / g_max; at g = 0 (a certain reject) the derivative of |g| is undefined: take it as 0 there
@@ -252,6 +315,9 @@ def _pair_physics(scene: Scene, u, cand, uniforms, chosen, vmax2, alpha, g_c):
         ratio = jnp.where(positive, jnp.sqrt(jnp.where(positive, g2, 1) / gmax2), 0)
         logp = jnp.where(accepted, jnp.log(ratio), jnp.log1p(-jnp.minimum(ratio, 1 - eps)))
         rows.append(jnp.where(chosen, logp, 0))
+    if shear is not None:
+        # change of the stored sum of |u|^2: |u0 - D|^2 + |u1 + D|^2 - |u0|^2 - |u1|^2 = 2 |D|^2 - 2 D.g
+        rows.append(2 * squared_norm(delta) - 2 * jnp.sum(delta * g_stored, axis=-1))
     # named rows (m, K) that observables add to the per-step sum, computed here once with the physics
     named = _named_rows(scene, pair, new)
     rows.extend(r for name in sorted(named) for r in named[name])
@@ -281,17 +347,29 @@ def collide(
     eps = jnp.finfo(dtype).eps
     cand, arrival, chosen, owner = select(scene, state, draws)
     u = state.velocities
+    gmax2 = 4 * state.vmax2 * (1 + 16 * eps)
+    shear = None
+    if scene.shear is not None:
+        # the strain of the step is at most its value after the longest possible step (K candidates at the
+        # unsheared majorant), which fixes the majorant; the collisions see the midpoint strain
+        longest = 2 * scene.pairs / (scene.particles * scene.beta * jnp.sqrt(gmax2.astype(F64)))
+        norm2 = shear_norm2(strain(scene, state, state.tau + longest, params))
+        gmax2 = gmax2 * norm2.astype(dtype)
+        half = jnp.sum(chosen, dtype=F64) / (scene.particles * scene.beta * jnp.sqrt(gmax2.astype(F64)))
+        shear = (strain(scene, state, state.tau + half, params).astype(dtype), norm2.astype(dtype))
     pair, new, accepted, bound, rows = _materialised(
-        token, partial(_pair_physics, scene), u, cand, draws.uniforms, chosen, state.vmax2, alpha, g_c
+        token, partial(_pair_physics, scene), u, cand, draws.uniforms, chosen, state.vmax2, alpha, g_c, shear
     )
     # only the accepted pairs change; the others' labels may repeat, so their writes are dropped
     u = _pairs.put(u, jnp.where(accepted, cand, jnp.uint32(scene.particles)), new, True)
     vmax2 = jnp.maximum(state.vmax2, jnp.max(bound))
-    gmax2 = 4 * state.vmax2 * (1 + 16 * eps)
     sums = ordered_sum(rows, axis=-1)
     n_valid, n_accepted, n_violated = (sums[i].astype(jnp.int32) for i in range(3))
     energy_loss = sums[3].astype(F64)
     log_prob = sums[4].astype(F64) if scene.score else jnp.zeros((), F64)
+    first = 4 + scene.score
+    energy_change = -2 * energy_loss if shear is None else sums[first].astype(F64)
+    first += shear is not None
     dtau = 2 * n_valid.astype(F64) / (scene.particles * scene.beta * jnp.sqrt(gmax2.astype(F64)))
     tau = state.tau + dtau
     time = state.fold_time + elapsed(scene, tau, omega0)
@@ -310,7 +388,7 @@ def collide(
         state,
         velocities=u,
         vmax2=vmax2,
-        energy=state.energy - 2 * energy_loss,
+        energy=state.energy + energy_change,
         time=time,
         tau=tau,
         steps=state.steps + 1,
@@ -323,7 +401,7 @@ def collide(
         deferred=~chosen,
         owner=owner,
     )
-    named, first = {}, 5 if scene.score else 4
+    named = {}
     shapes = jax.eval_shape(partial(_named_rows, scene), pair, new)
     for name in sorted(shapes):
         block = shapes[name]
@@ -344,6 +422,8 @@ def fold(scene: Scene, state: State, params: Params) -> State:
     com = particle_sum(u) / n
     s = scale(scene, state, jnp.asarray(params.omega0, F64))
     u = ((u - com.astype(u.dtype)) * s.astype(u.dtype)) if scene.streaming else u - com.astype(u.dtype)
+    if scene.shear is not None:
+        u = sheared(u, strain(scene, state, state.tau, params).astype(u.dtype))
     u2 = squared_norm(u)
     energy = particle_sum(u2)
     # one sqrt of the ratio (a division by a sqrt becomes an rsqrt, rounded by vector width); a gas at rest

@@ -232,6 +232,7 @@ def simulate(
     checkpoint: str | os.PathLike | None = None,
     checkpoint_every: float = 60.0,
     kernel: Sweep = SWEEP,
+    common_random_numbers: bool = False,
 ) -> Run:
     """Run every walker from a Maxwellian at ``temperature`` until real time ``time``.
 
@@ -264,6 +265,10 @@ def simulate(
         per process and process 0's metadata (``distributed.save_checkpoint``).
     kernel : Sweep
         What a walker carries and how a sweep advances it (default: the engine's ``State``, ``dynamics.sweep``).
+    common_random_numbers : bool
+        Replica r of every point gets the same randomness (initial state and draws), so that differences
+        between points (a sheared replica and its unsheared twin, finite differences in a parameter) lose
+        the noise the points share while their trajectories stay close. Default: independent walkers.
 
     The final state of every walker is its state after its first sweep past ``time``: a function of
     (seed, walker) only, the same for any chunking, number of devices or checkpoint cuts.
@@ -292,7 +297,10 @@ def simulate(
     wparams = jax.tree.map(lambda x: np.repeat(x, scene.replicas), pparams)
     mesh = _mesh(walkers)
     sharding = NamedSharding(mesh, P(AXIS))
-    key_data = jax.random.key_data(jax.random.split(jax.random.key(seed), walkers))
+    if common_random_numbers:
+        key_data = np.tile(jax.random.key_data(jax.random.split(jax.random.key(seed), scene.replicas)), (points, 1))
+    else:
+        key_data = jax.random.key_data(jax.random.split(jax.random.key(seed), walkers))
     every = t_end / 20 if monitor_every is None else float(monitor_every)
     target = min(every, t_end) if monitor is not None else t_end
 
@@ -313,6 +321,7 @@ def simulate(
             "monitor_every": every if monitor is not None else None,
             # (the default kernel adds nothing: the checkpoints of plain runs keep their settings)
             **({} if kernel == SWEEP else {"kernel": kernel}),
+            **({"common_random_numbers": True} if common_random_numbers else {}),
         }
     )
     resumed_at = None

@@ -22,6 +22,10 @@ from jaxdsmc.restitution import LAWS, Constant
 #: deferred slots (about 2K/N) against the fixed cost of a step.
 DEFAULT_DRAW_FRACTION = 0.1
 DTYPES = ("float32", "float64")
+#: Time dependences of the uniform shear flow (``Scene.shear``; docs/shear.md): the rate a_st in the steady
+#: representation is constant ("constant": the anti-drag-thermostatted or, without streaming, the plain steady
+#: shear flow), or constant in the cooling frame ("cooling": a_st = a exp(omega0 (t - t_on))).
+SHEAR_MODES = ("constant", "cooling")
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,11 @@ class Scene:
         Observable objects (see ``jaxdsmc.observables``); only these are computed.
     score : bool
         Accumulate the log-probability of the accept/reject decisions (for score-function gradients).
+    shear : {None, "constant", "cooling"}
+        Uniform shear flow u_x = a y (x the flow, y the gradient): between collisions the peculiar velocities
+        stream as dV_x/dt = -a_st(t) V_y, with a_st = ``Params.shear`` from ``Params.shear_start`` on, constant
+        or constant in the cooling frame (a_st = a exp(omega0 (t - t_on))); see ``jaxdsmc.dynamics``. None
+        (default): no shear, and nothing of it is computed.
     restitution : law
         The restitution law (``jaxdsmc.restitution``): ``Constant()`` (default) or ``Exponential()``,
         whose traced parameters are fields of ``Params``. A law without a steady representation refuses
@@ -67,6 +76,7 @@ class Scene:
     steps_per_fold: int | None = None
     observables: tuple = field(default=())
     score: bool = False
+    shear: str | None = None
     restitution: object = Constant()
 
     def __post_init__(self):
@@ -85,6 +95,8 @@ class Scene:
         object.__setattr__(self, "observables", tuple(self.observables))
         object.__setattr__(self, "streaming", bool(self.streaming))
         object.__setattr__(self, "score", bool(self.score))
+        if self.shear is not None:
+            _validate.choice("shear", self.shear, SHEAR_MODES)
         if self.restitution not in LAWS.values():
             raise ValueError(f"restitution must be one of the laws {', '.join(LAWS)}, got {self.restitution!r}")
         if self.streaming and not self.restitution.steady:
@@ -124,9 +136,11 @@ def _checkable(x) -> bool:
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
 class Params:
-    """Continuous parameters, traced: restitution ``alpha`` in [0, 1], streaming rate ``omega0`` >= 0, and
-    the speed scale ``g_c`` > 0 of the exponential restitution law (``jaxdsmc.restitution``; alpha is then
-    alpha_inf; unused by the constant law).
+    """Continuous parameters, traced: restitution ``alpha`` in [0, 1], streaming rate ``omega0`` >= 0, the
+    speed scale ``g_c`` > 0 of the exponential restitution law (``jaxdsmc.restitution``; alpha is then
+    alpha_inf; unused by the constant law), and the shear rate ``shear`` >= 0 that a shearing scene
+    (``Scene.shear``) switches on at the time ``shear_start`` >= 0 (the rate a_st(t_on) of the steady
+    representation; unused without shear).
 
     Each may be an array; walkers of one run may have different values (a sweep).
     """
@@ -134,9 +148,16 @@ class Params:
     alpha: jax.Array | float
     omega0: jax.Array | float = 0.0
     g_c: jax.Array | float = 1.0
+    shear: jax.Array | float = 0.0
+    shear_start: jax.Array | float = 0.0
 
     def __post_init__(self):
-        checks = (("alpha", self.alpha, 0.0, 1.0, False), ("omega0", self.omega0, 0.0, None, False))
+        checks = (
+            ("alpha", self.alpha, 0.0, 1.0, False),
+            ("omega0", self.omega0, 0.0, None, False),
+            ("shear", self.shear, 0.0, None, False),
+            ("shear_start", self.shear_start, 0.0, None, False),
+        )
         for name, value, lo, hi, lo_open in checks + (("g_c", self.g_c, 0.0, None, True),):
             if _checkable(value):
                 for v in np.ravel(np.asarray(value, dtype=object)):

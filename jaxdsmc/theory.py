@@ -115,3 +115,26 @@ def heat_decay_rate(alpha, d: int = 2, kind: str = "standard"):
     nu0 (nu_kappa* - 3 zeta*/2) (units v0_st/l): with it the Green-Kubo integrals of physics.md give
     the kappa* and mu* above (the kappa* integrand, weighted by exp(+omega0 s), decays at nu0 (nu_kappa* - 2 zeta*))."""
     return nu0(d) * (nu_kappa_star(alpha, d, kind) - 1.5 * zeta_star(alpha, d))
+
+
+def usf_grad(alpha, d: int = 2) -> dict:
+    """The steady uniform shear flow in Grad's approximation (a2 neglected), for orientation.
+
+    With the standard closure of the collisional moment, J_ij = -nu0 [beta (P_ij - p delta_ij) + zeta* p
+    delta_ij], beta = (1 + alpha)(2d + 3 - 3 alpha)/(4d) and zeta* = (d + 2)(1 - alpha^2)/(4d): P_yy* = P_zz* =
+    1 - zeta*/beta, P_xx* = 1 + (d - 1) zeta*/beta, a* = beta sqrt(d zeta* / (2 (beta - zeta*))) and
+    eta* = (beta - zeta*)/beta^2 (J. M. Montanero, V. Garzo, A. Santos and J. J. Brey, J. Fluid Mech. 389,
+    391 (1999); A. Santos, V. Garzo and J. W. Dufty, Phys. Rev. E 69, 061303 (2004); docs/shear.md).
+    Returns a dict of arrays: a_star, eta_star, Pxx_star, Pyy_star (= Pzz_star), zeta_star.
+    """
+    d = _dim(d)
+    alpha = jnp.asarray(alpha, jnp.float64)
+    beta = (1 + alpha) * (2 * d + 3 - 3 * alpha) / (4 * d)
+    zs = (d + 2) * (1 - alpha**2) / (4 * d)
+    return {
+        "a_star": beta * jnp.sqrt(d * zs / (2 * (beta - zs))),
+        "eta_star": (beta - zs) / beta**2,
+        "Pxx_star": 1 + (d - 1) * zs / beta,
+        "Pyy_star": 1 - zs / beta,
+        "zeta_star": zs,
+    }
