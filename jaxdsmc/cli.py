@@ -15,7 +15,7 @@ import sys
 
 import numpy as np
 
-from jaxdsmc import _host, _io, _validate, distributed, experiments, restitution
+from jaxdsmc import _host, _io, _validate, distributed, experiments, response, restitution, shear
 from jaxdsmc.runner import SimulationError
 from jaxdsmc.scene import DTYPES, Scene
 
@@ -30,18 +30,25 @@ class _Parser(argparse.ArgumentParser):
 
 #: viscosity defaults: N = 2000 resolves no finite-N change of eta* at 1% (benchmarks/accuracy_cost.py)
 VISCOSITY = {"time": "3000", "particles": "2000", "replicas": "16"}
+#: shear defaults: the steady flow (a 1% a* in about 20 s here, docs/shear.md) and the response route
+SHEAR_STEADY = {"time": "100", "particles": "1000", "replicas": "8"}
+SHEAR_RESPONSE = {"particles": "2000", "replicas": "16"}
+#: The steady shear flow forgets its initial state within about 10-30 time units (docs/shear.md).
+SHEAR_MIN_TIME = 20.0
 #: The paper's run (N = 10^4) and the quick one, for ``reproduce``.
 DEFAULT = {"dim": "2", "particles": "10000", "replicas": "16", "time": "1000", "seed": "0", "dtype": "float32"}
 QUICK = {"dim": "2", "particles": "2000", "replicas": "8", "time": "800", "seed": "0", "dtype": "float32"}
 ALPHAS = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2)
 
 
-def _common(p: argparse.ArgumentParser, *, time: str, particles: str = "10000", replicas: str = "16"):
+def _common(p: argparse.ArgumentParser, *, time: str | None, particles: str | None = "10000", replicas="16"):
+    """The flags of every run; a default of None is the command's own (its help says which)."""
+    own = lambda d: "the command's (see above)" if d is None else d  # noqa: E731
     p.add_argument("--alpha", required=True, help="coefficient of normal restitution, in [0, 1]")
     p.add_argument("--dim", default="2", help="2 (disks) or 3 (spheres); default 2")
-    p.add_argument("--particles", default=particles, help=f"particles per replica, >= 2; default {particles}")
-    p.add_argument("--replicas", default=replicas, help=f"independent replicas, >= 1; default {replicas}")
-    p.add_argument("--time", default=time, help=f"simulated time (units l/v0(T(0))), > 0; default {time}")
+    p.add_argument("--particles", default=particles, help=f"particles per replica, >= 2; default {own(particles)}")
+    p.add_argument("--replicas", default=replicas, help=f"independent replicas, >= 1; default {own(replicas)}")
+    p.add_argument("--time", default=time, help=f"simulated time (units l/v0(T(0))), > 0; default {own(time)}")
     p.add_argument("--seed", default="0", help="random seed, >= 0; default 0")
     p.add_argument("--dtype", default="float32", help=f"velocity precision, one of {', '.join(DTYPES)}")
     p.add_argument("--pairs", default=None, help="candidate pairs per step, in [1, particles // 2]")
@@ -160,6 +167,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--target-error", default=None, help="stop once the relative errors of eta*, kappa*, mu* are at most this"
     )
+    p = sub.add_parser("shear", help="uniform shear flow: the steady flow, or (--navier-stokes) eta* by response")
+    _common(p, time=None, particles=None, replicas=None)
+    p.add_argument("--rate", default=None, help="shear rate a > 0 of the steady flow; default a*_Grad nu0")
+    g = p.add_argument_group("Navier-Stokes viscosity by response (docs/shear.md)")
+    g.add_argument("--navier-stokes", action="store_true", help="eta* of the cooling gas from its response to shear")
+    g.add_argument(
+        "--amplitudes",
+        default=None,
+        help=f"comma-separated nominal a* at the window's end, each in (0, {response.MAX_AMPLITUDE}]; default "
+        + ",".join(f"{a:g}" for a in response.AMPLITUDES),
+    )
+    g.add_argument("--thermostat", action="store_true", help="constant a_st: the thermostatted gas (1/nu_eta*)")
+    g.add_argument("--estimator", default=None, help="subtraction or plain; default " + response.ESTIMATOR)
+    g.add_argument("--target-error", default=None, help="add batches of replicas until the relative error of eta*")
     p = sub.add_parser(
         "reproduce", help="Figs. 1-3 of the seed paper: eta*, J'(0), J1(0) for alpha = 1 ... 0.2 (--heat: kappa*, mu*)"
     )
@@ -189,7 +210,8 @@ def _scene(args) -> Scene:
     pairs = None if args.pairs is None else _validate.integer("pairs", args.pairs, 1, n // 2)
     name = getattr(args, "law", "constant")
     law = restitution.law(name)
-    if args.command != "cool" and not law.steady:
+    steady_shear = args.command == "shear" and not args.navier_stokes  # heated by the shear, not the streaming
+    if args.command != "cool" and not steady_shear and not law.steady:
         raise ValueError(f"law: {name!r} has no steady representation (alpha depends on the impact speed); use cool")
     return Scene(
         restitution=law,
@@ -202,10 +224,9 @@ def _scene(args) -> Scene:
 
 
 def _settings(args) -> dict:
-    out = {
-        "time": _validate.real("time", args.time, 0.0, lo_open=True),
-        "seed": _validate.integer("seed", args.seed, 0, 2**63 - 1),
-    }
+    out = {"seed": _validate.integer("seed", args.seed, 0, 2**63 - 1)}
+    if args.time is not None:  # (shear --navier-stokes sets its own)
+        out["time"] = _validate.real("time", args.time, 0.0, lo_open=True)
     if hasattr(args, "alpha"):
         out["alpha"] = _validate.real("alpha", args.alpha, 0.0, 1.0)
     if getattr(args, "target_error", None) is not None:
@@ -245,6 +266,44 @@ def _check_steady_sensitivity(args, settings: dict) -> None:
     need = transient + Windows.window / omega0
     if time < need:
         raise ValueError(f"time: --sensitivity needs time >= transient + {Windows.window:g}/omega0 = {need:.4g}")
+
+
+def _shear_setup(args) -> tuple:
+    """``shear``: its defaults filled in, its flags checked together; returns the run function and the
+    number of parameter points (1 for the steady flow; the twin and the amplitudes for the response)."""
+    ns = args.navier_stokes
+    for key, value in (SHEAR_RESPONSE if ns else SHEAR_STEADY).items():
+        if getattr(args, key) is None:
+            setattr(args, key, value)
+    if not ns:
+        for name in ("amplitudes", "estimator", "target_error"):
+            if getattr(args, name) is not None:
+                raise ValueError(f"{name}: --{name.replace('_', '-')} needs --navier-stokes")
+        if args.thermostat:
+            raise ValueError("thermostat: --thermostat needs --navier-stokes (the steady flow is heated by the shear)")
+        time = _validate.real("time", args.time, 0.0, lo_open=True)
+        if time < SHEAR_MIN_TIME:
+            need = f"time >= {SHEAR_MIN_TIME:g} (its transient, docs/shear.md)"
+            raise ValueError(f"time: the steady shear flow needs {need}")
+        rate = None if args.rate is None else _validate.real("rate", args.rate, 0.0, lo_open=True)
+        return (lambda scene, **kw: shear.steady(scene, rate=rate, **kw)), 1
+    for name in ("rate", "time", "transient"):
+        if getattr(args, name) is not None:
+            raise ValueError(
+                f"{name}: --navier-stokes sets its shear rates (--amplitudes) and its window itself (docs/shear.md)"
+            )
+    if args.amplitudes is None:
+        amps = response.AMPLITUDES
+    else:
+        amps = tuple(
+            _validate.real("amplitudes", x.strip(), 0.0, response.MAX_AMPLITUDE, lo_open=True)
+            for x in args.amplitudes.split(",")
+        )
+    amps = response.check_amplitudes(amps)
+    estimator = response.ESTIMATOR if args.estimator is None else args.estimator
+    _validate.choice("estimator", estimator, response.ESTIMATORS)
+    options = {"amplitudes": amps, "thermostat": args.thermostat, "estimator": estimator}
+    return (lambda scene, **kw: response.navier_stokes(scene, **options, **kw)), len(amps) + 1
 
 
 def _fmt(value, err=None, digits=5, with_err=True) -> str:
@@ -425,6 +484,48 @@ def report_transport(r: dict) -> str:
         f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s)"
         + ("   INTERRUPTED" if r["interrupted"] else "")
     )
+    return "\n".join(lines)
+
+
+def report_shear(r: dict) -> str:
+    """The steady flow's report, or the response route's (``route``)."""
+    if r.get("route") == "shear_response":
+        w = r["window"]
+        lines = [
+            f"jaxdsmc shear --navier-stokes: {_header(r)}  omega0={r['omega0']:.6g}  {r['gas']} gas",
+            "",
+            f"switch-on t = {w['switch_on']:.3g}, plateau {w['start']:.3g} <= t <= {w['end']:.3g}; "
+            f"{r['batches']} batch(es), {r['replicas_total']} replicas per amplitude, estimator {r['estimator']}",
+            "   a* (nominal)  a* (rms)   eta*(a*)",
+            *(
+                f"   {p['a_star_nominal']:10.3f}  {p['a_star']:8.4f}   {_fmt(p['eta_star'], p['eta_star_err'], 4)}"
+                for p in r["points"]
+            ),
+            f"eta* (a* -> 0, fit eta* + c a*^2)  {_fmt(r['eta_star'], r['eta_star_err'], 4)}   "
+            f"chi2 = {_fmt(r['fit']['chi2'], digits=2, with_err=False)} for {r['fit']['dof']} dof   "
+            f"(first Sonine {r['eta_star_sonine']:.4f})",
+            f"initial slope K(0)/T              {_fmt(r['initial_slope']['value'], r['initial_slope']['err'], 3)}"
+            "   (exact: 1)",
+            *_footer(r),
+        ]
+        return "\n".join(lines)
+    bal = r["energy_balance"]
+    names = [k for k in r if k.startswith("P") and k.endswith("_star")]
+    grad = r["grad"] or {}
+    ref = lambda k: f"   ({grad[k]:.4f})" if k in grad else ""  # noqa: E731
+    lines = [
+        f"jaxdsmc shear: {_header(r)}  shear rate a = {r['shear_rate']:.6g}",
+        "",
+        f"steady uniform shear flow, averages over {_fmt(r['transient'], digits=2, with_err=False)} <= t <= "
+        f"{r['time']:g}                 (Grad)",
+        f"a* = a / nu0(T)                   {_fmt(r['a_star'], r['a_star_err'])}{ref('a_star')}",
+        f"eta* = -P_xy* / a*                {_fmt(r['eta_star'], r['eta_star_err'])}{ref('eta_star')}",
+        *(f"P*_{k[1:3]:<31s}{_fmt(r[k], r[k + '_err'])}{ref(k)}" for k in names),
+        f"zeta*                             {_fmt(r['zeta_star'], r['zeta_star_err'])}{ref('zeta_star')}",
+        f"T                                 {_fmt(r['temperature'], r['temperature_err'])}",
+        f"energy balance zeta* + (2/d) a* P_xy* = {_fmt(bal['value'], bal['err'], 6)}   (exactly 0)",
+        *_footer(r),
+    ]
     return "\n".join(lines)
 
 
@@ -658,16 +759,22 @@ def _command(args, argv: list[str]) -> int:
         return reproduce(args, argv)
     if args.command == "calibrate":
         return calibrate(args)
+    points, run = 1, None
+    if args.command == "shear":
+        run, points = _shear_setup(args)
     scene = _scene(args)
     settings = _settings(args)
     cluster(args)
-    if (code := _join(args, argv, scene.replicas)) is not None:
+    if (code := _join(args, argv, scene.replicas * points)) is not None:
         return code
     if args.json and distributed.is_main():
         _out_folder("json", args.json)
     if args.command == "steady" and args.sensitivity:
         _check_steady_sensitivity(args, settings)
-    run, report = COMMANDS[args.command]
+    if run is None:
+        run, report = COMMANDS[args.command]
+    else:
+        report = report_shear
     result = run(scene, progress=not args.quiet, **settings)
     if getattr(args, "sensitivity", False):
         result["sensitivity"] = _sensitivity(args.command, scene, result, settings, not args.quiet)

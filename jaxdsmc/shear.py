@@ -60,8 +60,10 @@ class StressAverages:
     """Time integrals of the pressure tensor of a shearing scene over its window, in ``blocks`` blocks.
 
     Per block: duration, the integrals of P_ab (each component, per particle), of T, of the viscous heating
-    a_st P_xy, of the response P_xy a_st(t_on) / a_st(t) and of a_st itself, the real collisional energy loss
-    per particle, and the collisions per particle. A step is booked in the block of its collision time.
+    a_st P_xy, of the response P_xy a_st(t_on) / a_st(t), of a_st itself and of the time since the switch-on
+    and its square (0 before it), the real collisional energy loss per particle, and the collisions per
+    particle. A step is booked whole in the block of its collision time: a block shorter than a step may
+    stay empty, and the time moments give each block's actual span.
     """
 
     blocks: int = 100
@@ -74,7 +76,7 @@ class StressAverages:
             raise ValueError("StressAverages: the scene must shear (Scene(shear='constant' or 'cooling'))")
         m = len(components(scene.dim))
         zeros = jnp.zeros((self.blocks,), F64)
-        keys = ("duration", "temperature", "heating", "response", "rate", "loss", "collisions")
+        keys = ("duration", "temperature", "heating", "response", "rate", "lag", "lag2", "loss", "collisions")
         return {
             "start": settings["start"],
             "end": settings["end"],
@@ -88,7 +90,7 @@ class StressAverages:
 
     def _integrands(self, scene, state, q, tau, params):
         """d/dtau of the integrals at internal time ``tau`` (dt = dtau / s, P = s^2 ...): the components, T,
-        heating, response, rate (a_st / s)."""
+        heating, response, rate (a_st / s) and the first two moments of the time since the switch-on."""
         omega0 = jnp.asarray(params.omega0, F64)
         s = 1 + omega0 * tau if scene.streaming else jnp.ones((), F64)
         p = s * _sheared_moments(q, dynamics.strain(scene, state, tau, params), scene.dim) / scene.particles
@@ -99,7 +101,9 @@ class StressAverages:
         a_st = jnp.where(on, jnp.asarray(params.shear, F64) * growth, 0)
         diag = [i for i, (a, b) in enumerate(components(scene.dim)) if a == b]
         pxy = p[1]
-        return p, sum(p[i] for i in diag) / scene.dim, a_st * pxy, jnp.where(on, pxy / growth, 0), a_st / s
+        lag = jnp.where(on, since, 0) / s
+        heating, response = a_st * pxy, jnp.where(on, pxy / growth, 0)
+        return p, sum(p[i] for i in diag) / scene.dim, heating, response, a_st / s, lag, lag * since
 
     def _simpson(self, scene, state, q, tau0, tau1, params):
         ends = [self._integrands(scene, state, q, t, params) for t in (tau0, (tau0 + tau1) / 2, tau1)]
@@ -114,7 +118,7 @@ class StressAverages:
         mid = before.tau + info.dtau / 2
         first = self._simpson(scene, before, carry["moments"], before.tau, mid, params)
         second = self._simpson(scene, before, q_after, mid, after.tau, params)
-        stress, temp, heating, response, rate = (a + b for a, b in zip(first, second, strict=True))
+        stress, temp, heating, response, rate, lag, lag2 = (a + b for a, b in zip(first, second, strict=True))
         s_mid = 1 + jnp.asarray(params.omega0, F64) * mid if scene.streaming else 1.0
         n = scene.particles
         add = lambda key, v: carry[key].at[block].add(jnp.where(inside, v, 0.0))  # noqa: E731
@@ -127,6 +131,8 @@ class StressAverages:
             "heating": add("heating", heating),
             "response": add("response", response),
             "rate": add("rate", rate),
+            "lag": add("lag", lag),
+            "lag2": add("lag2", lag2),
             "loss": add("loss", info.energy_loss * s_mid * s_mid / n),
             "collisions": add("collisions", 2.0 * info.accepted / n),
         }
@@ -257,7 +263,8 @@ def steady(
         "value": None if flow is None else _finite(flow["energy_balance"]),
         "err": None if flow is None else _finite(flow["energy_balance_err"]),
     }
-    out["grad"] = {k: float(v) for k, v in theory.usf_grad(alpha, scene.dim).items()}
+    constant = scene.restitution.name == "constant"  # Grad's values are those of a constant alpha
+    out["grad"] = {k: float(v) for k, v in theory.usf_grad(alpha, scene.dim).items()} if constant else None
     out["warnings"] = warnings
     return out
 

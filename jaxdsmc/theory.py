@@ -125,16 +125,20 @@ def usf_grad(alpha, d: int = 2) -> dict:
     1 - zeta*/beta, P_xx* = 1 + (d - 1) zeta*/beta, a* = beta sqrt(d zeta* / (2 (beta - zeta*))) and
     eta* = (beta - zeta*)/beta^2 (J. M. Montanero, V. Garzo, A. Santos and J. J. Brey, J. Fluid Mech. 389,
     391 (1999); A. Santos, V. Garzo and J. W. Dufty, Phys. Rev. E 69, 061303 (2004); docs/shear.md).
-    Returns a dict of arrays: a_star, eta_star, Pxx_star, Pyy_star (= Pzz_star), zeta_star.
+    Returns a dict of arrays: a_star, eta_star, Pxx_star, Pxy_star = -a* eta*, Pyy_star (and Pzz_star = Pyy_star
+    for d = 3), zeta_star.
     """
     d = _dim(d)
     alpha = jnp.asarray(alpha, jnp.float64)
     beta = (1 + alpha) * (2 * d + 3 - 3 * alpha) / (4 * d)
     zs = (d + 2) * (1 - alpha**2) / (4 * d)
-    return {
-        "a_star": beta * jnp.sqrt(d * zs / (2 * (beta - zs))),
-        "eta_star": (beta - zs) / beta**2,
+    a_star, eta_star = beta * jnp.sqrt(d * zs / (2 * (beta - zs))), (beta - zs) / beta**2
+    out = {
+        "a_star": a_star,
+        "eta_star": eta_star,
         "Pxx_star": 1 + (d - 1) * zs / beta,
+        "Pxy_star": -a_star * eta_star,
         "Pyy_star": 1 - zs / beta,
         "zeta_star": zs,
     }
+    return out | ({"Pzz_star": out["Pyy_star"]} if d == 3 else {})

@@ -110,3 +110,55 @@ def test_bad_shear_input():
         Scene(shear="oscillating")
     with pytest.raises(ValueError, match="StressAverages: the scene must shear"):
         simulate(Scene(particles=10, observables=(StressAverages(),)), Params(alpha=0.5), time=1.0, progress=False)
+
+
+@pytest.mark.parametrize(
+    "args,name",
+    [
+        (["--rate", "-1"], "rate"),
+        (["--rate", "nan"], "rate"),
+        (["--rate", "0"], "rate"),
+        (["--time", "10"], "time"),
+        (["--thermostat"], "thermostat"),
+        (["--amplitudes", "0.1,0.2"], "amplitudes"),
+        (["--target-error", "0.01"], "target_error"),
+        (["--navier-stokes", "--amplitudes", "0.1,0.5"], "amplitudes"),
+        (["--navier-stokes", "--amplitudes", "0.1,-0.2"], "amplitudes"),
+        (["--navier-stokes", "--amplitudes", "0.1"], "amplitudes"),
+        (["--navier-stokes", "--amplitudes", "0.1,0.1"], "amplitudes"),
+        (["--navier-stokes", "--time", "50"], "time"),
+        (["--navier-stokes", "--rate", "0.5"], "rate"),
+        (["--navier-stokes", "--estimator", "tangent"], "estimator"),
+        (["--navier-stokes", "--replicas", "4"], "replicas"),
+        (["--navier-stokes", "--target-error", "0"], "target_error"),
+        (["--navier-stokes", "--law", "exponential", "--g-c", "1"], "law"),
+    ],
+)
+def test_bad_shear_command_is_one_line_exit_2_and_no_file(tmp_path, capsys, args, name):
+    from jaxdsmc import cli
+
+    path = tmp_path / "out.json"
+    code = cli.main(["shear", "--alpha", "0.6", *args, "--json", str(path), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.count("\n") == 1 and name in err and "Traceback" not in err
+    assert not path.exists()
+
+
+def test_shear_command_writes_the_steady_flow(tmp_path, capsys):
+    """The command's JSON is the steady flow of the library call, with its energy balance and Grad's values;
+    the report prints the balance."""
+    import json
+
+    from jaxdsmc import cli
+
+    path = tmp_path / "out.json"
+    args = ["shear", "--alpha", "0.8", "--particles", "200", "--replicas", "4", "--time", "20", "--seed", "3"]
+    assert cli.main([*args, "--quiet", "--json", str(path)]) == 0
+    out = capsys.readouterr().out
+    data = json.loads(path.read_text())
+    assert "energy balance" in out and f"{data['a_star']:.5f}" in out
+    lib = shear.steady(Scene(particles=200, replicas=4), 0.8, time=20.0, seed=3, progress=False)
+    for key in ("a_star", "eta_star", "Pxy_star", "zeta_star", "transient"):
+        assert data[key] == lib[key], key
+    assert data["grad"]["a_star"] == pytest.approx(float(theory.usf_grad(0.8, 2)["a_star"]), rel=1e-12)

@@ -1,0 +1,264 @@
+"""The Navier-Stokes shear viscosity by response: switch on a small shear in a stationary gas and measure
+its stress (docs/shear.md, "Navier-Stokes viscosity by response").
+
+The gas is the steady representation of the homogeneous cooling state (streaming rate omega0, Eq. 14 of the
+seed paper). From the time t_on a shear rate a_st(t) = a0 exp(omega0 (t - t_on)) acts, which is a constant
+shear rate in the cooling frame (``Scene(shear="cooling")``). Linear response gives exactly
+-P_xy(t) / a_st(t) = Integral_0^(t - t_on) K(u) exp(-omega0 u) du, the running integral of Eq. (9) of the
+seed paper with its exp(-omega0 t) weight, K the response function of the N-particle dynamics with
+K(0) = T per particle. So eta*(t) = -P_xy*(t) / a*(t) rises to eta* once the kinetic transient has
+passed (the tail falls as exp(-(lambda_eta + omega0) t)), with corrections c a*^2 from the shear itself:
+several amplitudes and the fit eta*(a*) = eta* + c a*^2 give the a* -> 0 limit. ``thermostat=True`` keeps
+a_st constant instead (``Scene(shear="constant")``): the gas heated by the anti-drag thermostat, whose
+response is the unweighted integral of K (first Sonine 1 / nu_eta*). At alpha = 1 (omega0 = 0) both are
+the Chapman-Enskog viscosity.
+
+Every amplitude runs beside an unsheared twin on common random numbers (``simulate(...,
+common_random_numbers=True)``): the "subtraction" estimator subtracts the twin's P_xy replica by replica,
+which removes the equilibrium stress fluctuations the two trajectories share; "plain" does not use the twin.
+Errors come from the scatter between replicas; the fit is generalised least squares with the covariance of
+the amplitudes' estimates (correlated through the common random numbers).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from jaxdsmc import _validate, experiments, theory
+from jaxdsmc.analysis import mean_sem
+from jaxdsmc.runner import simulate
+from jaxdsmc.scene import Params, Scene
+from jaxdsmc.shear import StressAverages, _finite
+
+#: The nominal a* of the amplitudes (a* at the end of the window at the steady temperature of the Sonine
+#: approximation): small enough that c a*^2 stays a correction.
+AMPLITUDES = (0.1, 0.15, 0.2)
+#: The largest a* at the end of the window that the fit eta* + c a*^2 can use: the steady shear flow at
+#: a* = 0.6 is already shear-thinned by 30% (docs/shear.md), so a fourth-order term would show beyond this.
+MAX_AMPLITUDE = 0.25
+#: The plateau starts where the missing tail of the response, exp(-rate t), is below this fraction.
+TAIL = 1e-3
+ESTIMATORS = ("subtraction", "plain")
+#: The default estimator, chosen by the measured error per cost (docs/shear.md).
+ESTIMATOR = "plain"
+#: Blocks per unit of time of the stress series (the initial slope needs the first fraction of 1/rate; a step
+#: lasts about 0.1 / (beta g_max), so some blocks stay empty).
+BLOCKS_PER_TIME = 100
+
+
+def _settle_time(omega0: float) -> float:
+    """Time before the switch-on: the steady representation relaxes its temperature at the rate omega0
+    (docs/physics.md, "Steady representation"); five relaxation times, at most 50, none at alpha = 1."""
+    return 0.0 if omega0 == 0 else min(5.0 / omega0, 50.0)
+
+
+def protocol(alpha: float, dim: int, *, omega0: float | None = None, thermostat: bool = False) -> dict:
+    """The times of the protocol (the steady temperature is about 1/2 at the default omega0, Eq. 10):
+    switch_on, the plateau start after it (the tail exp(-rate t) below ``TAIL``, rate = lambda_eta + omega0,
+    or lambda_eta with the thermostat; ``theory.shear_decay_rate``) and the window end (a plateau twice as
+    long as the transient)."""
+    omega0 = experiments.default_omega0(alpha, dim) if omega0 is None else omega0
+    rate = float(theory.shear_decay_rate(alpha, dim)) + (0.0 if thermostat else omega0)
+    t_on = _settle_time(omega0)
+    plateau = math.log(1 / TAIL) / rate
+    return {"omega0": omega0, "switch_on": t_on, "plateau": plateau, "end": t_on + 3 * plateau, "rate": rate}
+
+
+def check_amplitudes(amplitudes) -> tuple[float, ...]:
+    values = tuple(_validate.real("amplitudes", a, 0.0, MAX_AMPLITUDE, lo_open=True) for a in np.atleast_1d(amplitudes))
+    if len(values) < 2 or len(set(values)) != len(values):
+        raise ValueError(f"amplitudes: at least 2 different values in (0, {MAX_AMPLITUDE}], got {values}")
+    return tuple(sorted(values))
+
+
+def _gls(x2: np.ndarray, y: np.ndarray) -> dict:
+    """Fit y = eta + c x2 to the replica rows ``y`` (R, k) by generalised least squares with the covariance of
+    the means; chi2 with k - 2 degrees of freedom. Needs R >= k + 3."""
+    r, k = y.shape
+    mean = y.mean(0)
+    cov = np.cov(y, rowvar=False, ddof=1) / r
+    design = np.stack([np.ones(k), x2], axis=1)
+    # the inverse of an estimated covariance is biased high by (r - 1) / (r - k - 2) (Hartlap, Simon and
+    # Schneider, A&A 464, 399 (2007)): unbiased, the error bars cover as they should at few replicas
+    inv = (r - k - 2) / (r - 1) * np.linalg.inv(cov)
+    fisher = design.T @ inv @ design
+    beta_cov = np.linalg.inv(fisher)
+    beta = beta_cov @ design.T @ inv @ mean
+    resid = mean - design @ beta
+    return {
+        "eta_star": float(beta[0]),
+        "eta_star_err": float(math.sqrt(beta_cov[0, 0])),
+        "c": float(beta[1]),
+        "c_err": float(math.sqrt(beta_cov[1, 1])),
+        "chi2": float(resid @ inv @ resid),
+        "dof": k - 2,
+    }
+
+
+def _replica_estimates(run, a0, window, slope_end) -> dict:
+    """Per replica, (R, k) arrays over the sheared points: eta* over the plateau by both estimators, the
+    weighted a*^2 there, and the initial slope of the subtracted response in units of T.
+
+    eta*(t) = R(t) nu0(T) / T with R = -P_xy / a_st; its noise falls as 1 / a_st, so the plateau's blocks are
+    weighted by a_st^2 (inverse variance), and a*^2 is averaged with the same weights for the fit."""
+    from jaxdsmc.analysis import observable
+
+    acc = observable(run, StressAverages)
+    dur = acc["duration"]
+    full = dur > 0  # a block shorter than a step may be empty
+    safe = np.where(full, dur, 1.0)
+    temp = acc["temperature"] / safe
+    nu = theory.nu0(run.scene.dim) * np.sqrt(2 * np.where(full, temp, 1.0))
+    conv = nu / np.where(full, temp, 1.0)  # eta* = R nu0(T) / T, per particle
+    since = acc["lag"] / safe
+    start = float(run.window[0][0])
+    plateau = full & (since + start >= window[0])
+    out = {"plain": [], "subtraction": [], "a2": [], "slope": []}
+    twin = acc["response"][0] / safe[0]
+    for k, amplitude in enumerate(a0, start=1):
+        resp, rate = acc["response"][k] / safe[k] / amplitude, acc["rate"][k] / safe[k]
+        weight = np.where(plateau[k], dur[k] * rate**2, 0.0)
+        total = weight.sum(-1)
+        out["plain"].append((weight * -resp * conv[k]).sum(-1) / total)
+        out["subtraction"].append((weight * -(resp - twin / amplitude) * conv[k]).sum(-1) / total)
+        out["a2"].append((weight * (rate / nu[k]) ** 2).sum(-1) / total)
+        # the initial slope: each block's mean of K0 t + c t^2 over its actual span, in units of T
+        early = full[k] & (since[k] > 0) & (since[k] + start <= slope_end)
+        y = -(resp - twin / amplitude) / np.where(full[k], temp[k], 1.0)
+        slopes = []
+        for i in range(y.shape[0]):
+            sel = early[i]
+            design = np.stack([since[k][i, sel], acc["lag2"][k][i, sel] / dur[k][i, sel]], axis=1)
+            slopes.append(np.linalg.lstsq(design, y[i, sel], rcond=None)[0][0])
+        out["slope"].append(np.array(slopes))
+    return {key: np.stack(v, axis=1) for key, v in out.items()}
+
+
+def navier_stokes(
+    scene: Scene,
+    alpha: float,
+    *,
+    amplitudes=AMPLITUDES,
+    omega0: float | None = None,
+    thermostat: bool = False,
+    estimator: str = ESTIMATOR,
+    target_error: float | None = None,
+    max_batches: int = 64,
+    seed: int = 0,
+    progress: bool = True,
+    **run_options,
+) -> dict:
+    """eta* of the cooling gas (or, ``thermostat=True``, of the thermostatted gas) by shear response.
+
+    Each batch runs ``scene.replicas`` replicas of an unsheared twin and of every amplitude (a* at the end of
+    the window) on common random numbers; with ``target_error`` further batches (seeds seed + 1, ...) run until
+    the relative error of the fitted eta* is at most that, or ``max_batches`` have run. Returns a JSON-ready
+    dict: eta_star, eta_star_err, the points (a_star, eta_star, err each), the fit and its chi2, the window,
+    the initial slope K(0)/T (exactly 1, docs/shear.md) and route = "shear_response". A ``checkpoint`` path
+    P in ``run_options`` checkpoints batch b to P.b.
+    """
+    alpha = _validate.real("alpha", alpha, 0.0, 1.0)
+    amps = check_amplitudes(amplitudes)
+    estimator = _validate.choice("estimator", estimator, ESTIMATORS)
+    if omega0 is not None:
+        omega0 = _validate.real("omega0", omega0, 0.0)
+        experiments._check_elastic_streaming(alpha, omega0)
+    if target_error is not None:
+        target_error = _validate.real("target_error", target_error, 0.0, 1.0, lo_open=True)
+    max_batches = _validate.integer("max_batches", max_batches, 1)
+    if scene.replicas < len(amps) + 3:
+        raise ValueError(
+            f"replicas: the fit's covariance of {len(amps)} amplitudes needs at least {len(amps) + 3} replicas, "
+            f"got {scene.replicas}"
+        )
+    times = protocol(alpha, scene.dim, omega0=omega0, thermostat=thermostat)
+    w, t_on, end = times["omega0"], times["switch_on"], times["end"]
+    window = (t_on + times["plateau"], end)
+    # the default omega0 makes T_st about 1/2, v0_st about 1 (Eq. 10); the growth exp(omega0 (end - t_on))
+    # takes a* to its amplitude at the end of the window
+    t_st = 0.5 if w == 0 else 2 * w * w / float(theory.zeta0(alpha, scene.dim)) ** 2
+    growth = 1.0 if thermostat else math.exp(w * (end - t_on))
+    a0 = [a * theory.nu0(scene.dim) * math.sqrt(2 * t_st) / growth for a in amps]
+    params = Params(alpha=alpha, omega0=w, shear=np.array([0.0, *a0]), shear_start=t_on)
+    blocks = max(int(round(BLOCKS_PER_TIME * (end - t_on))), 10)
+    sheared = scene.replace(
+        streaming=w > 0, shear="constant" if thermostat else "cooling", observables=(StressAverages(blocks),)
+    )
+    slope_end = t_on + 0.3 / times["rate"]
+    rows: dict[str, list] = {}
+    runs, wall, collisions = [], 0.0, 0.0
+    checkpoint = run_options.pop("checkpoint", None)
+    for batch in range(max_batches):
+        # one checkpoint per batch: a resumed command replays the finished batches from theirs
+        here = {} if checkpoint is None else {"checkpoint": f"{checkpoint}.{batch}"}
+        run = simulate(
+            sheared,
+            params,
+            time=end,
+            seed=seed + batch,
+            window=(t_on, end),
+            progress=progress,
+            common_random_numbers=True,
+            **run_options,
+            **here,
+        )
+        runs.append(run)
+        wall += run.wall_time
+        collisions += float(np.sum(run.states.collisions))
+        for key, v in _replica_estimates(run, a0, window, slope_end).items():
+            rows.setdefault(key, []).append(v)
+        y = np.concatenate(rows[estimator])
+        fit = _gls(np.concatenate(rows["a2"]).mean(0), y)
+        if run.interrupted or target_error is None or fit["eta_star_err"] <= target_error * abs(fit["eta_star"]):
+            break
+    data = {k: np.concatenate(v) for k, v in rows.items()}
+    a2 = data["a2"].mean(0)
+    points = []
+    for j, a in enumerate(amps):
+        m, e = mean_sem(data[estimator][:, j])
+        points.append({"a_star_nominal": a, "a_star": math.sqrt(a2[j]), "eta_star": float(m), "eta_star_err": float(e)})
+    other = "plain" if estimator == "subtraction" else "subtraction"
+    slope, slope_err = mean_sem(data["slope"].mean(1))
+    last = runs[-1]
+    out = experiments._common(last)
+    out.update(
+        {
+            "route": "shear_response",
+            "gas": "thermostatted" if thermostat else "cooling",
+            "estimator": estimator,
+            "omega0": w,
+            "batches": len(runs),
+            "replicas_total": int(data[estimator].shape[0]),
+            "seed": seed,
+            "seeds": [seed, seed + len(runs) - 1],
+            "wall_time_s": wall,
+            "compile_time_s": sum(r.compile_time for r in runs),
+            "collisions_total": collisions,
+            "eta_star": _finite(fit["eta_star"]),
+            "eta_star_err": _finite(fit["eta_star_err"]),
+            "fit": {
+                "model": "eta*(a*) = eta_star + c a*^2, a*^2 averaged over the plateau with the weights a_st^2",
+                "c": _finite(fit["c"]),
+                "c_err": _finite(fit["c_err"]),
+                "chi2": _finite(fit["chi2"]),
+                "dof": fit["dof"],
+            },
+            "points": points,
+            f"eta_star_{other}": _finite(_gls(a2, data[other])["eta_star"]),
+            f"eta_star_{other}_err": _finite(_gls(a2, data[other])["eta_star_err"]),
+            "window": {"switch_on": t_on, "start": window[0], "end": window[1]},
+            "initial_slope": {"value": _finite(slope), "err": _finite(slope_err), "exact": 1.0},
+            "eta_star_sonine": float(theory.eta_star(alpha, scene.dim))
+            if not thermostat
+            else float(1 / theory.nu_eta_star(alpha, scene.dim)),
+            "warnings": experiments._run_warnings(last),
+        }
+    )
+    if fit["dof"] > 0 and fit["chi2"] > 3 * fit["dof"] + 3 * math.sqrt(2 * fit["dof"]):
+        out["warnings"].append(
+            f"the fit eta* + c a*^2 has chi2 = {fit['chi2']:.3g} for {fit['dof']} degrees of freedom: "
+            "smaller amplitudes are needed"
+        )
+    return out

@@ -1,0 +1,64 @@
+"""The Navier-Stokes viscosity by shear response (jaxdsmc.response, docs/shear.md): the fit, the protocol, the
+exact initial slope K(0) = T, and (slow) the elastic Chapman-Enskog values."""
+
+import numpy as np
+import pytest
+
+from jaxdsmc import Scene, response, theory
+
+
+def test_gls_recovers_a_line_in_a_squared():
+    """Synthetic replica rows y = 1.1 - 2 x2 + correlated noise, 40 independent data sets: the intercept's
+    error bars cover the truth as often as they should, equal the scatter of the estimates (25%), and chi2 /
+    dof is near 1 on average."""
+    rng = np.random.default_rng(0)
+    x2 = np.array([0.01, 0.0225, 0.04])
+    cov = 0.02**2 * (np.eye(3) + 0.5)
+    fits = [response._gls(x2, 1.1 - 2 * x2 + rng.multivariate_normal(np.zeros(3), cov, size=32)) for _ in range(40)]
+    est = np.array([f["eta_star"] for f in fits])
+    err = np.array([f["eta_star_err"] for f in fits])
+    z = np.abs(est - 1.1) / err
+    # coverage within the binomial scatter of 40 sets (0.68 +- 0.07, 0.95 +- 0.03)
+    assert 0.68 - 0.15 < np.mean(z < 1) < 0.68 + 0.15 and np.mean(z < 2) > 0.95 - 0.1
+    assert np.std(est, ddof=1) == pytest.approx(np.mean(err), rel=0.25)
+    assert np.mean([f["chi2"] for f in fits]) == pytest.approx(1.0, abs=0.5)
+
+
+def test_protocol_window():
+    """The plateau starts where the tail exp(-(lambda_eta + omega0) t) of the response is below 1e-3; the
+    thermostatted gas's tail has no omega0."""
+    p = response.protocol(0.6, 2)
+    rate = float(theory.shear_decay_rate(0.6, 2)) + p["omega0"]
+    assert np.exp(-rate * p["plateau"]) == pytest.approx(response.TAIL, rel=1e-12)
+    assert response.protocol(0.6, 2, thermostat=True)["plateau"] > p["plateau"]
+    assert response.protocol(1.0, 2)["switch_on"] == 0.0
+
+
+@pytest.mark.parametrize("alpha", [0.6, 0.2])
+def test_initial_slope_is_the_temperature(alpha):
+    """For t -> 0 after the switch-on, -P_xy,st / a_st = K(0) t with K(0) = T exactly (docs/shear.md): the
+    measured slope in units of T within 3 standard errors of 1."""
+    r = response.navier_stokes(Scene(particles=500, replicas=8), alpha, progress=False, amplitudes=(0.15, 0.2))
+    s = r["initial_slope"]
+    assert abs(s["value"] - 1) < 3 * s["err"], s
+    assert s["err"] < 0.05
+    assert r["gmax_violations"] == 0
+
+
+def test_bad_navier_stokes_input():
+    with pytest.raises(ValueError, match=r"amplitudes must be in \(0, 0.25\]"):
+        response.navier_stokes(Scene(particles=100, replicas=8), 0.6, amplitudes=(0.1, 0.3))
+    with pytest.raises(ValueError, match="replicas"):
+        response.navier_stokes(Scene(particles=100, replicas=3), 0.6)
+    with pytest.raises(ValueError, match="omega0 must be 0 at alpha = 1"):
+        response.navier_stokes(Scene(particles=100, replicas=8), 1.0, omega0=0.2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("dim,exact", [(2, 1.021971), (3, 1.016034)])
+def test_elastic_response_is_chapman_enskog(dim, exact):
+    """At alpha = 1 the response gives the Chapman-Enskog viscosity (docs/physics.md) within 3 standard
+    errors, at an error of about 1-2%."""
+    r = response.navier_stokes(Scene(particles=2000, replicas=16, dim=dim), 1.0, target_error=0.012, progress=False)
+    assert r["eta_star_err"] < 0.02 * exact
+    assert abs(r["eta_star"] - exact) < 3 * r["eta_star_err"], r["eta_star"]
