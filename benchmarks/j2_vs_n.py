@@ -1,6 +1,6 @@
 """Do the velocity correlations J2(0) of the paper's Fig. 3 survive N -> infinity? J2(0) and eta* against N.
 
-J'(0) exceeds J1(0) = 1/2 at strong dissipation (README, Reproduction): the distinct part J2(0) = J'(0) - J1(0)
+J'(0) exceeds J1(0) = 1/2 at strong dissipation (docs/validation.md): the distinct part J2(0) = J'(0) - J1(0)
 (Eqs. 28-29 of the seed paper) measures equal-time velocity correlations between different particles. This
 benchmark measures J2(0), J'(0), eta* (exponential fit, Eq. 27) and eta* direct (Eq. 24) at several alpha for a
 range of N, all alphas of one N in one batched ``jaxdsmc.experiments.viscosity`` run, and fits
@@ -12,7 +12,7 @@ a = 0 fixed (correlations that vanish like 1/N) is reported beside it, with its 
 
 Equal statistical effort: the same replica-time R (t - t_transient) at every N. J'(t) is a collective correlation
 (a product of two sums over N particles, divided by N), so its noise per replica-time does not shrink with N
-(physics.md): equal replica-time gives comparable error bars at every N, and the cost grows like N.
+(docs/physics.md, "Statistics"): equal replica-time gives comparable error bars at every N, and the cost grows like N.
 The sizes run smallest first and the results are saved after each, so an interrupted sweep keeps what it did.
 
     python benchmarks/j2_vs_n.py                  # the committed result: 39 min on the shared 2-core machine

@@ -4,7 +4,8 @@ Steady representation, alpha = 0.6, omega0 = 0.40397 (d = 2), N = 100 disks. For
 units of 1/omega0, the relaxation time of T) one run of the same length and replicas (so the same cost)
 gives, by ``jaxdsmc.sensitivity`` (pathwise tangent + score, forward mode):
 
-- the exact identity omega0 dT_st/domega0 / T_st = 2 (physics.md): its deviation is the truncation bias;
+- the exact identity omega0 dT_st/domega0 / T_st = 2 (docs/physics.md, "Gradients through DSMC"): its deviation is
+  the truncation bias;
 - dT_st/dalpha, dzeta0/dalpha, da2/dalpha with their errors, against central finite differences of plain
   runs (alpha +- h, same N, replicas and seed) measured in the same script.
 

@@ -74,7 +74,7 @@ def _sensitivity_flag(p: argparse.ArgumentParser) -> None:
 def add_distributed(p: argparse.ArgumentParser) -> None:
     """The flags of a multi-process run (``jaxdsmc.distributed``), for every long-running command; the
     command then calls ``_join`` once it has validated its own flags."""
-    g = p.add_argument_group("many processes (README: Running on many processes)")
+    g = p.add_argument_group("many processes (docs/distributed.md)")
     g.add_argument("--coordinator", default=None, metavar="HOST:PORT", help="address of process 0's coordinator")
     g.add_argument("--num-processes", default=None, help="number of processes, >= 1")
     g.add_argument("--process-id", default=None, help="this process's number, in [0, num-processes - 1]")
@@ -154,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")
     p.add_argument("--plot", default=None, metavar="PNG", help="plot data, fit and residuals to PNG")
     p.add_argument("--quiet", action="store_true", help="no report, only errors")
-    p = sub.add_parser("transport", help="Green-Kubo eta*, kappa* and mu* from one run (physics.md)")
+    p = sub.add_parser("transport", help="Green-Kubo eta*, kappa* and mu* from one run (docs/physics.md, heat flux)")
     _common(p, **VISCOSITY)
     p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2 (0 at alpha = 1)")
     p.add_argument(

@@ -5,7 +5,7 @@ With g = v_i - v_j and the unit vector s from j to i at contact (s.g > 0), Eq. 6
     v_i' = v_i - delta,   v_j' = v_j + delta,   delta = (1 + alpha)/2 (s.g) s.
 
 Momentum is conserved exactly and the kinetic energy drops by (1 - alpha^2)/4 (s.g)^2 (mass 1).
-For a Boltzmann collision the direction s given g has the density Theta(s.g)(s.g) (physics.md):
+For a Boltzmann collision the direction s given g has the density Theta(s.g)(s.g) (docs/physics.md, "Collisions"):
 
 - disks: s = cos(t) g^ + sin(t) g^perp with sin(t) uniform in (-1, 1), so that
   (s.g) s = (1 - w^2) g + w sqrt(1 - w^2) g^perp with w = sin(t): no division by |g|;

@@ -4,7 +4,7 @@ The algorithm is majorant-frequency DSMC (the serial "random pair, accept |g| / 
 K candidates at a time without changing the sequence of collisions:
 
 - Candidates are uniformly random pairs, proposed at the majorant rate: a pair is a candidate at rate
-  beta g_max / (N - 1), so each particle collides at the Boltzmann rate beta <|g|> (physics.md, l = 1),
+  beta g_max / (N - 1), so each particle collides at the Boltzmann rate beta <|g|> (docs/physics.md, "Collisions"),
   and a processed candidate lasts d tau = 2 / (N beta g_max). Each collides with probability |g| / g_max.
 - A step holds K candidate slots: candidates deferred by the previous step first (in their order), then
   fresh ones. It processes, at once, every candidate that shares no particle with an earlier candidate of
@@ -25,7 +25,7 @@ K candidates at a time without changing the sequence of collisions:
   costs O(1) per step: s = 1 + omega0 tau and t = t_fold + log(1 + omega0 tau)/omega0.
 - A fold, every ``scene.steps_per_fold`` steps, applies s to the stored velocities, removes the
   centre-of-mass velocity (collisions conserve momentum but the streaming amplifies its round-off as
-  exp(omega0 t): the momentum hazard of physics.md) and recomputes the energy and the majorant exactly.
+  exp(omega0 t): docs/physics.md, "Steady representation") and recomputes the energy and the majorant exactly.
 """
 
 from __future__ import annotations

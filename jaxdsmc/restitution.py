@@ -5,7 +5,7 @@ compiles. Its parameters are traced fields of ``Params`` (``alpha``, and ``g_c``
 so they can be swept and differentiated without recompiling. With g_n = s.g >= 0 the normal relative speed
 of a collision, the collision rule keeps its form delta = (1 + alpha(g_n))/2 g_n s (Eq. 6 of the seed paper
 with alpha -> alpha(g_n)); momentum is conserved and the energy loss is (1 - alpha(g_n)^2)/4 g_n^2
-(physics.md, "Velocity-dependent restitution"). The majorant and the acceptance do not involve alpha.
+(docs/physics.md, "Velocity-dependent restitution"). The majorant and the acceptance do not involve alpha.
 
 - ``Constant``: alpha(g_n) = alpha, the model of the seed paper; it compiles nothing of g_n.
 - ``Exponential``: alpha(g_n) = alpha_inf + (1 - alpha_inf) exp(-g_n / g_c), elastic for slow impacts and

@@ -21,7 +21,7 @@ A sensitivity run is a run of ``runner.simulate`` whose walkers carry their tang
 
 - Finite horizon (free cooling from a theta-independent Maxwellian): ``Trace`` records the interpolated
   T(t) on a grid with the score up to each grid time, and the integrals of T and a2 in time blocks.
-- Stationary averages (physics.md, "Gradients through DSMC"): d<A>/dtheta is the limit over a window tau
+- Stationary averages (docs/physics.md, "Gradients through DSMC"): d<A>/dtheta is the limit over a window tau
   of (1) for A at the end of the window, with the tangent and the score started at zero at its beginning.
   The truncation bias decays with the relaxation of the gas (rate omega0 for T in the steady
   representation); the variance grows with tau. ``Windows`` runs back-to-back windows (each from a fold;
@@ -156,7 +156,7 @@ class Windows(_Interpolated):
     and a2 over its last ``slice`` / omega0 and the log-probability at the first fold after its end. At most
     ``capacity`` windows.
 
-    1/omega0 is the relaxation time of T in the steady representation (physics.md), which sets the
+    1/omega0 is the relaxation time of T in the steady representation (docs/physics.md), which sets the
     truncation bias of a window: see ``benchmarks/sensitivity_window.py`` for the measurement behind the
     defaults.
     """

@@ -13,7 +13,7 @@ Sources
   336 (2002) for general d.
 - "modified" (HCS-weighted) Sonine approximation: V. Garzo, A. Santos and J. M. Montanero, Physica A
   376, 94 (2007).
-The formulas are those collected in the project's physics.md, which cites the same check values.
+The formulas are those of docs/physics.md, "First Sonine approximations", with the same check values.
 """
 
 from __future__ import annotations
@@ -112,6 +112,6 @@ def shear_decay_rate(alpha, d: int = 2, kind: str = "standard"):
 
 def heat_decay_rate(alpha, d: int = 2, kind: str = "standard"):
     """First-Sonine decay rate of the heat-flux correlations <S_x(s) Phi_x(0)> in the steady dynamics,
-    nu0 (nu_kappa* - 3 zeta*/2) (units v0_st/l): with it the Green-Kubo integrals of physics.md give
+    nu0 (nu_kappa* - 3 zeta*/2) (units v0_st/l): with it the Green-Kubo integrals of docs/physics.md give
     the kappa* and mu* above (the kappa* integrand, weighted by exp(+omega0 s), decays at nu0 (nu_kappa* - 2 zeta*))."""
     return nu0(d) * (nu_kappa_star(alpha, d, kind) - 1.5 * zeta_star(alpha, d))

@@ -69,7 +69,7 @@ def _check_identity(results):
 
 
 def test_stationary_identity_omega0_dT_domega0_equals_2T():
-    """Exact (physics.md): T_st = 2 omega0^2 / zeta0(alpha)^2, so omega0 dT_st/domega0 / T_st = 2 and
+    """Exact (docs/physics.md): T_st = 2 omega0^2 / zeta0(alpha)^2, so omega0 dT_st/domega0 / T_st = 2 and
     dzeta0/domega0 = 0 (zeta0 of Eq. 10), within 4 standard errors (alpha = 0.6 here, 0.9 in the slow suite).
     Windows of 8/omega0 leave an expected truncation bias of about -2 exp(-7.5) ~ -0.001 (the relaxation of T
     at the rate omega0, as measured at shorter windows by benchmarks/sensitivity_window.py), far below the
@@ -95,7 +95,7 @@ class _CountingTrace(sensitivity.Trace):
 
 def test_free_cooling_maxwellian_short_time_slope():
     """From a Maxwellian at T(0) = 1/2, dT/dt(0) = -zeta_M T(0) with zeta_M = nu0 ((d+2)/(4d)) (1 - alpha^2)
-    v0 (physics.md), so dT(t)/dalpha = 2 alpha sqrt(pi) T(0)^(3/2) t + O(t^2) (d = 2). A straight-line fit of
+    v0 (docs/physics.md), so dT(t)/dalpha = 2 alpha sqrt(pi) T(0)^(3/2) t + O(t^2) (d = 2). A straight-line fit of
     dT(t)/dalpha / t over 0 < t <= 0.2 per replica gives the slope, within 4 standard errors (the O(t^2)
     remainder of the fit, with zeta_M t <= 0.16, is about 1%, below the error). Another alpha does not
     recompile."""
@@ -140,7 +140,7 @@ def test_steady_alpha_derivatives_against_finite_differences():
     """dT_st/dalpha, dzeta0/dalpha, da2/dalpha at alpha = 0.6 (N = 100, omega0 = zeta0_Sonine/2) by the
     windowed estimator (default window 6/omega0, truncation bias about 0.5%, below the errors of 5% on T_st)
     against central differences (h = 0.03) of plain runs; within 4 combined standard errors. The pathwise
-    part alone is about 25% off (physics.md)."""
+    part alone is about 25% off (docs/physics.md, "Gradients through DSMC")."""
     omega0 = float(jd.theory.zeta0(0.6, 2)) / 2
     start = 5 / omega0
     d = sensitivity.steady(

@@ -5,7 +5,7 @@ from jaxdsmc import theory
 
 
 def test_check_values_of_physics_md():
-    """The check values of physics.md (d = 2, standard a2) to 1e-5."""
+    """The check values of docs/physics.md, "First Sonine approximations" (d = 2, standard a2), to 1e-5."""
     checks = {
         (0.6, "a2"): 0.03869,
         (0.6, "zeta0"): 0.80794,

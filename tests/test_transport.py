@@ -1,4 +1,4 @@
-"""kappa* and mu* by Green-Kubo (physics.md, heat flux): the estimators on synthetic correlations with known
+"""kappa* and mu* by Green-Kubo (docs/physics.md, heat flux): the estimators on synthetic correlations with known
 answers, and a small DSMC run (fixed seed, tolerances in standard errors)."""
 
 import numpy as np
