@@ -154,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")
     p.add_argument("--plot", default=None, metavar="PNG", help="plot data, fit and residuals to PNG")
     p.add_argument("--quiet", action="store_true", help="no report, only errors")
-    p = sub.add_parser("transport", help="Green-Kubo eta*, kappa* and mu* from one run (docs/physics.md, heat flux)")
+    p = sub.add_parser("transport", help="Green-Kubo eta*, kappa* and mu* from one run (docs/physics.md)")
     _common(p, **VISCOSITY)
     p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2 (0 at alpha = 1)")
     p.add_argument(

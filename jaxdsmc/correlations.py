@@ -10,9 +10,10 @@ psi(c) = (ln chi)'(c) / c, fitted after the run, Fig. 1):
 - ``SHEAR``, the traceless momentum flux (Eq. 1): a = Q(v), the orthonormal traceless quadratic forms
   (2 in 2-D, 5 in 3-D, all giving the same correlation by isotropy); Phi_ab(c) = -Q_ab(c) psi(c), so one
   feature, b = Q(v), with w = -psi / v0^2.
-- ``HEAT``, the heat flux S(c) = (c^2 - (d+2)/2) c (docs/physics.md): a = |v|^2 v (the linear part sums to the
-  total momentum, which is zero), d components; Phi_kappa,x(c) = (1/2)[psi(c) c_x - c_x (d + c^2 psi(c))]
-  and Phi_mu,x(c) = c_x (1 + psi(c)/2) are combinations of b_0 = v and b_1 = |v|^2 v.
+- ``HEAT``, the heat flux S(c) = (c^2 - (d+2)/2) c (docs/physics.md, "Green-Kubo for the heat flux"):
+  a = |v|^2 v (the linear part sums to the total momentum, which is zero), d components;
+  Phi_kappa,x(c) = (1/2)[psi(c) c_x - c_x (d + c^2 psi(c))] and Phi_mu,x(c) = c_x (1 + psi(c)/2) are combinations
+  of b_0 = v and b_1 = |v|^2 v.
 
 Because psi is only known after the run, the time origins are recorded *per speed bin*,
 

@@ -10,8 +10,9 @@ are the paper's circles. The smooth function is
 odd in c like the true log-derivative: -kappa c at small c (kappa = 2 for a Maxwellian; the first Sonine
 HCS has kappa = 2 (1 + (d+2) a2 / 2)), bending either way at intermediate c (the c^3 coefficient
 -(p - 3 kappa q / 4) has either sign, as a2 does), and tending to the constant -A = -p / s^(3/4) at large
-c, the exponential tail chi ~ exp(-A c) (docs/physics.md: A = 2 beta / zeta0 asymptotically). It is fitted to
-ln chi by weighted least squares (optax Adam from a Maxwellian start, then Levenberg-Marquardt).
+c, the exponential tail chi ~ exp(-A c) (docs/physics.md, "Scaled distribution": A = 2 beta / zeta0
+asymptotically). It is fitted to ln chi by weighted least squares (optax Adam from a Maxwellian start, then
+Levenberg-Marquardt).
 """
 
 from __future__ import annotations

@@ -156,9 +156,9 @@ class Windows(_Interpolated):
     and a2 over its last ``slice`` / omega0 and the log-probability at the first fold after its end. At most
     ``capacity`` windows.
 
-    1/omega0 is the relaxation time of T in the steady representation (docs/physics.md), which sets the
-    truncation bias of a window: see ``benchmarks/sensitivity_window.py`` for the measurement behind the
-    defaults.
+    1/omega0 is the relaxation time of T in the steady representation (docs/physics.md, "Steady representation"),
+    which sets the truncation bias of a window: see ``benchmarks/sensitivity_window.py`` for the measurement
+    behind the defaults.
     """
 
     window: float = 6.0

@@ -112,6 +112,7 @@ def shear_decay_rate(alpha, d: int = 2, kind: str = "standard"):
 
 def heat_decay_rate(alpha, d: int = 2, kind: str = "standard"):
     """First-Sonine decay rate of the heat-flux correlations <S_x(s) Phi_x(0)> in the steady dynamics,
-    nu0 (nu_kappa* - 3 zeta*/2) (units v0_st/l): with it the Green-Kubo integrals of docs/physics.md give
-    the kappa* and mu* above (the kappa* integrand, weighted by exp(+omega0 s), decays at nu0 (nu_kappa* - 2 zeta*))."""
+    nu0 (nu_kappa* - 3 zeta*/2) (units v0_st/l): with it the Green-Kubo integrals of docs/physics.md,
+    "Green-Kubo for the heat flux", give the kappa* and mu* above (the kappa* integrand, weighted by exp(+omega0 s),
+    decays at nu0 (nu_kappa* - 2 zeta*))."""
     return nu0(d) * (nu_kappa_star(alpha, d, kind) - 1.5 * zeta_star(alpha, d))

@@ -12,7 +12,7 @@ In reduced velocity c = v / v0_st and time s = v0_st t (units l / v0_st), with o
 with <.> = (1/(N d)) < sum_i S(c_i(s)) . sum_j Phi(c_j(0)) > (the collective correlation, all d components).
 Both modified fluxes are c_x times a function of |c| built from psi(c) = (ln chi)'(c)/c, fitted after the run
 (``jaxdsmc.viscosity.prepare``): Phi_kappa,x = (1/2)[(psi - d) c_x - psi c^2 c_x], Phi_mu,x = (1 + psi/2) c_x.
-Their exact equal-time one-particle values (integration by parts, docs/physics.md) test the fitted psi:
+Their exact equal-time one-particle values (integration by parts, same section) test the fitted psi:
 <S_x Phi_kappa,x> = (d+2)(1 + 2 a2)/4 and <S_x Phi_mu,x> = (d+2) a2 / 4. They hold for the distribution that
 the time origins sample, pooled over time and scaled with the time-averaged v0_st, whose a2 exceeds the
 average of the per-sample a2 (``StationaryAverages``) by about the relative variance of T, O(1/N): so the

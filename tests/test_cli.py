@@ -222,5 +222,6 @@ def test_a_run_too_short_for_the_analysis_gives_nulls_and_warnings(tmp_path, cap
     assert "Traceback" not in err and all(line.startswith("jaxdsmc: warning: ") for line in err.splitlines())
     data = json.loads(out.read_text())
     assert data["eta_star"] is None and data["kappa_star"] is None
-    assert data["kappa_star_sonine"] == pytest.approx(1.51323, abs=1e-5)  # docs/physics.md check value
+    # the check value of docs/physics.md, "First Sonine approximations"
+    assert data["kappa_star_sonine"] == pytest.approx(1.51323, abs=1e-5)
     assert any("eta*" in w for w in data["warnings"])

@@ -1,6 +1,9 @@
 """The README and the docs pages: every relative link and image points to an existing file, and every
-anchor to an existing section (with the slug that both mkdocs and GitHub give the heading)."""
+anchor to an existing section (with the slug that both mkdocs and GitHub give the heading). The code, tests,
+benchmarks and notebooks: every repository path they cite (``docs/physics.md``, ``benchmarks/...``) exists, and
+every cited section (``docs/physics.md, "Collisions"`` or ``docs/physics.md#collisions``) is a heading there."""
 
+import json
 import re
 from pathlib import Path
 
@@ -10,6 +13,10 @@ ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 LINK = re.compile(r"!?\[(?:[^\]\[]|\[[^\]]*\])*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 FENCE = re.compile(r"^\s*(```|~~~)")
+# a repository path: a top-level folder of the project, then a file name with an extension
+PATH = re.compile(r"(?<![\w./-])((?:docs|jaxdsmc|tests|benchmarks|notebooks)/[\w./-]*\w\.(?:md|png|py|json|csv|ipynb))")
+# a cited section of a page: docs/page.md, "Title" (possibly across a line break) or docs/page.md#anchor
+SECTION = re.compile(r'(docs/[\w-]+\.md)(?:,\s+"([^"]{1,80})"|#([\w-]+))')
 
 
 def _prose(text: str) -> str:
@@ -24,14 +31,20 @@ def _prose(text: str) -> str:
     return "\n".join(out)
 
 
+def _titles(path: Path) -> list[str]:
+    """The headings of a Markdown file, without emphasis and code marks."""
+    titles = []
+    for line in _prose(path.read_text()).split("\n"):
+        m = re.match(r"^#{1,6}\s+(.*?)\s*#*\s*$", line)
+        if m:
+            titles.append(re.sub(r"[*_]{1,2}([^*_]+)[*_]{1,2}", r"\1", m.group(1)).replace("`", ""))
+    return titles
+
+
 def _slugs(path: Path) -> set[str]:
     """Anchors of the headings of a Markdown file; only those on which mkdocs' and GitHub's slugs agree."""
     anchors = set()
-    for line in _prose(path.read_text()).split("\n"):
-        m = re.match(r"^#{1,6}\s+(.*?)\s*#*\s*$", line)
-        if not m:
-            continue
-        title = re.sub(r"[*_]{1,2}([^*_]+)[*_]{1,2}", r"\1", m.group(1)).replace("`", "")
+    for title in _titles(path):
         mkdocs = re.sub(r"[-\s]+", "-", re.sub(r"[^\w\s-]", "", title).strip().lower())
         github = re.sub(r"[^\w\- ]", "", title.strip().lower()).replace(" ", "-")
         if mkdocs == github:
@@ -88,3 +101,64 @@ def test_no_citation_of_a_file_users_do_not_have():
                 for line in f.read_text().split("\n"):
                     if "physics.md" in line:
                         assert "docs/physics.md" in line or "physics_md" in line, (f, line)
+
+
+def _sources():
+    """The files that may cite repository paths and sections: pages, code, tests, benchmarks, notebooks, CI."""
+    files = [*PAGES, ROOT / "mkdocs.yml", ROOT / "pyproject.toml", ROOT / ".ci" / "run"]
+    for folder in ("jaxdsmc", "tests", "benchmarks", "notebooks"):
+        files += sorted(f for f in (ROOT / folder).rglob("*") if f.suffix in (".py", ".ipynb", ".md"))
+    return [f for f in files if f.exists() and f.name != "test_docs.py" and ".ipynb_checkpoints" not in f.parts]
+
+
+def _text(f: Path) -> str:
+    """A file's text; a notebook's cell sources (its JSON escapes quotes)."""
+    if f.suffix == ".ipynb":
+        return "\n".join("".join(cell["source"]) for cell in json.loads(f.read_text())["cells"])
+    return f.read_text()
+
+
+def broken_citations(text: str, root: Path = ROOT) -> list[str]:
+    """The repository paths cited in text that do not exist, and the cited sections that are no heading of their
+    page (``docs/page.md, "Title"``, matched case-insensitively, or ``docs/page.md#anchor``)."""
+    broken = [f"{p}: no such file" for p in sorted(set(PATH.findall(text))) if not (root / p).exists()]
+    for page, title, anchor in SECTION.findall(text):
+        path = root / page
+        if not path.exists():
+            continue  # already reported
+        title = " ".join(title.split())
+        if title and title.lower() not in {t.lower() for t in _titles(path)}:
+            broken.append(f'{page}, "{title}": no such section')
+        if anchor and anchor not in _slugs(path):
+            broken.append(f"{page}#{anchor}: no such section")
+    return broken
+
+
+@pytest.mark.parametrize("source", _sources(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_cited_paths_and_sections_exist(source):
+    broken = broken_citations(_text(source))
+    assert not broken, f"{source.relative_to(ROOT)}: broken citations:\n" + "\n".join(broken)
+
+
+def test_the_citation_check_fails_on_a_broken_citation():
+    good = 'see docs/physics.md, "Collisions", docs/physics.md#statistics and `benchmarks/j2_vs_n.py`'
+    assert broken_citations(good) == []
+    bad = 'docs/physics.md, "No such\n    section", docs/physics.md#nowhere, docs/nothing.png, tests/test_none.py'
+    assert broken_citations(bad) == [
+        "docs/nothing.png: no such file",
+        "tests/test_none.py: no such file",
+        'docs/physics.md, "No such section": no such section',
+        "docs/physics.md#nowhere: no such section",
+    ]
+    assert broken_citations('docs/physics.md,\n    "Green-Kubo for the heat flux"') == []  # across a line break
+
+
+def test_the_link_check_fails_on_a_broken_link(tmp_path, monkeypatch):
+    page = tmp_path / "page.md"
+    page.write_text("# Title\n\n[ok](#title), [bad](#nothing), [file](other.md), ![fig](fig.png)\n")
+    (tmp_path / "other.md").write_text("# Other\n")
+    monkeypatch.setattr(__import__(__name__), "ROOT", tmp_path)
+    with pytest.raises(AssertionError) as failure:
+        test_relative_links_resolve(page)
+    assert "#nothing: no section" in str(failure.value) and "fig.png: no file" in str(failure.value)
+    assert "other.md" not in str(failure.value).split("broken links:")[1]

@@ -41,9 +41,9 @@ def test_elastic_free_gas_keeps_its_energy():
 
 def test_two_particles_collide_at_the_exact_pair_rate():
     """N = 2, elastic: v_1 = -v_2 and |g| = 2 stay constant (T = 1/2), so the pair collides at the rate
-    beta |g| / (N - 1) = 4 (docs/physics.md). Here |g| equals the majorant g_max = 2 max|v|, so every candidate
-    is accepted and the majorant clock (2 / (N beta g_max) per candidate) makes the count exact: the rate is
-    4 up to the round-off margin of the acceptance and the run's last partial step."""
+    beta |g| / (N - 1) = 4 (docs/physics.md, "Collisions"). Here |g| equals the majorant g_max = 2 max|v|, so
+    every candidate is accepted and the majorant clock (2 / (N beta g_max) per candidate) makes the count exact: the
+    rate is 4 up to the round-off margin of the acceptance and the run's last partial step."""
     scene = jd.Scene(particles=2, replicas=8, observables=(jd.StationaryAverages(),))
     run = jd.simulate(scene, jd.Params(alpha=1.0), time=50.0, seed=43, progress=False)
     rate = float(np.sum(run.states.collisions)) / (8 * float(np.mean(run.states.time)))

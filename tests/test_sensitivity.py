@@ -69,11 +69,11 @@ def _check_identity(results):
 
 
 def test_stationary_identity_omega0_dT_domega0_equals_2T():
-    """Exact (docs/physics.md): T_st = 2 omega0^2 / zeta0(alpha)^2, so omega0 dT_st/domega0 / T_st = 2 and
-    dzeta0/domega0 = 0 (zeta0 of Eq. 10), within 4 standard errors (alpha = 0.6 here, 0.9 in the slow suite).
-    Windows of 8/omega0 leave an expected truncation bias of about -2 exp(-7.5) ~ -0.001 (the relaxation of T
-    at the rate omega0, as measured at shorter windows by benchmarks/sensitivity_window.py), far below the
-    errors (about 0.03 with 20 windows of 32 replicas)."""
+    """Exact (docs/physics.md, "Steady representation"): T_st = 2 omega0^2 / zeta0(alpha)^2, so
+    omega0 dT_st/domega0 / T_st = 2 and dzeta0/domega0 = 0 (zeta0 of Eq. 10), within 4 standard errors (alpha = 0.6
+    here, 0.9 in the slow suite). Windows of 8/omega0 leave an expected truncation bias of about -2 exp(-7.5) ~ -0.001
+    (the relaxation of T at the rate omega0, as measured at shorter windows by benchmarks/sensitivity_window.py), far
+    below the errors (about 0.03 with 20 windows of 32 replicas)."""
     _check_identity(_identity([0.6], windows=20, replicas=32, seed=3))
 
 
@@ -95,10 +95,10 @@ class _CountingTrace(sensitivity.Trace):
 
 def test_free_cooling_maxwellian_short_time_slope():
     """From a Maxwellian at T(0) = 1/2, dT/dt(0) = -zeta_M T(0) with zeta_M = nu0 ((d+2)/(4d)) (1 - alpha^2)
-    v0 (docs/physics.md), so dT(t)/dalpha = 2 alpha sqrt(pi) T(0)^(3/2) t + O(t^2) (d = 2). A straight-line fit of
-    dT(t)/dalpha / t over 0 < t <= 0.2 per replica gives the slope, within 4 standard errors (the O(t^2)
-    remainder of the fit, with zeta_M t <= 0.16, is about 1%, below the error). Another alpha does not
-    recompile."""
+    v0 (docs/physics.md, "Homogeneous cooling state"), so dT(t)/dalpha = 2 alpha sqrt(pi) T(0)^(3/2) t + O(t^2)
+    (d = 2). A straight-line fit of dT(t)/dalpha / t over 0 < t <= 0.2 per replica gives the slope, within 4 standard
+    errors (the O(t^2) remainder of the fit, with zeta_M t <= 0.16, is about 1%, below the error). Another alpha does
+    not recompile."""
     scene, obs = jd.Scene(particles=200, replicas=64), _CountingTrace(points=11)
     sr = sensitivity.simulate(scene, jd.Params(alpha=0.6), wrt=("alpha",), time=0.2, observable=obs, progress=False)
     traced = len(obs.counter)

@@ -1,5 +1,5 @@
-"""kappa* and mu* by Green-Kubo (docs/physics.md, heat flux): the estimators on synthetic correlations with known
-answers, and a small DSMC run (fixed seed, tolerances in standard errors)."""
+"""kappa* and mu* by Green-Kubo (docs/physics.md, "Green-Kubo for the heat flux"): the estimators on synthetic
+correlations with known answers, and a small DSMC run (fixed seed, tolerances in standard errors)."""
 
 import numpy as np
 import pytest
