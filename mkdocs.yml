@@ -20,6 +20,7 @@ nav:
   - Method and code map: method.md
   - Validation: validation.md
   - Velocity correlations against N: j2.md
+  - Uniform shear flow: shear.md
   - Performance: performance.md
   - Reliability: reliability.md
   - Running on many processes: distributed.md

@@ -197,6 +197,12 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         p.add_argument(flag, default=None, help=f"{help_} (default: the paper's run, see the README)")
     p.add_argument("--heat", action="store_true", help="also kappa* and mu* (Figs. 4, 5; the transport scene)")
+    p.add_argument(
+        "--routes",
+        action="store_true",
+        help="instead: eta* by Green-Kubo (J') and by shear response, d = 2 and 3, to 1%% (--quick: 5%%); "
+        "routes.csv, routes.json, eta_routes.png (docs/shear.md)",
+    )
     p.add_argument("--alphas", default=None, help="comma-separated alphas in [0, 1]; default 1.0,0.9,...,0.2")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     checkpoint_flags(p)
@@ -668,7 +674,44 @@ def _out_folder(name: str, path: str) -> None:
         raise ValueError(f"{name}: {path!r} is a folder, not a file")
 
 
+def _routes(args) -> int:
+    """``reproduce --routes``: the routes table (``jaxdsmc.routes``), N = 2000 and 16 replicas unless given."""
+    from jaxdsmc import routes
+
+    if args.heat or args.alphas is not None or args.dim is not None:
+        own = "has its own alphas and dimensions (docs/shear.md); drop --heat/--alphas/--dim"
+        raise ValueError(f"routes: --routes {own}")
+    size = {
+        "particles": _validate.integer("particles", args.particles or 2000, 2),
+        "replicas": _validate.integer("replicas", args.replicas or 16, response.MIN_REPLICAS),
+        "seed": _validate.integer("seed", args.seed or 0, 0, 2**62),
+    }
+    _make_out(args.out)
+    rows = routes.reproduce(args.out, quick=args.quick, progress=not args.quiet, **size)
+    n, r, seed = size["particles"], size["replicas"], size["seed"]
+    print(f"jaxdsmc reproduce --routes: N={n}  replicas={r} per batch  seed={seed}")
+    print("  d  alpha   response            GK J' direct        GK J' fit           J2(0)")
+    for r in rows:
+        cells = [
+            _fmt(r[k], r[k + "_err"], 4) for k in ("eta_star_response", "eta_star_gk_direct", "eta_star_gk_fit", "j2_0")
+        ]
+        print(f"  {r['dim']}  {r['alpha']:5.2f}   " + "  ".join(f"{c:18s}" for c in cells))
+    print(f"table and figure in {args.out}")
+    return 0
+
+
+def _make_out(out: str) -> None:
+    if distributed.is_main():  # files are process 0's business; the others stop at their first collective
+        if os.path.exists(out) and not os.path.isdir(out):
+            raise ValueError(f"out: {out!r} exists and is not a folder")
+        if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
+            raise ValueError(f"out: the folder above {out!r} does not exist")
+        os.makedirs(out, exist_ok=True)
+
+
 def reproduce(args, argv: list[str]) -> int:
+    if args.routes:
+        return _routes(args)
     base = QUICK if args.quick else DEFAULT
     for key, value in base.items():
         if getattr(args, key) is None:
@@ -679,12 +722,7 @@ def reproduce(args, argv: list[str]) -> int:
     cluster(args)
     if (code := _join(args, argv, scene.replicas * len(alphas))) is not None:
         return code
-    if distributed.is_main():  # files are process 0's business; the others stop at their first collective
-        if os.path.exists(args.out) and not os.path.isdir(args.out):
-            raise ValueError(f"out: {args.out!r} exists and is not a folder")
-        if not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
-            raise ValueError(f"out: the folder above {args.out!r} does not exist")
-        os.makedirs(args.out, exist_ok=True)
+    _make_out(args.out)
     from jaxdsmc import figures
 
     run = experiments.transport if args.heat else experiments.viscosity

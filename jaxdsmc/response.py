@@ -41,8 +41,12 @@ MAX_AMPLITUDE = 0.25
 #: The plateau starts where the missing tail of the response, exp(-rate t), is below this fraction.
 TAIL = 1e-3
 ESTIMATORS = ("subtraction", "plain")
+#: The fewest replicas per batch: the fit's covariance of the default 3 amplitudes needs 6.
+MIN_REPLICAS = 6
 #: The default estimator, chosen by the measured error per cost (docs/shear.md).
 ESTIMATOR = "plain"
+#: Points of the running response eta*(t) in the JSON ("running").
+RUNNING = 60
 #: Blocks per unit of time of the stress series (the initial slope needs the first fraction of 1/rate; a step
 #: lasts about 0.1 / (beta g_max), so some blocks stay empty).
 BLOCKS_PER_TIME = 100
@@ -115,7 +119,8 @@ def _replica_estimates(run, a0, window, slope_end) -> dict:
     since = acc["lag"] / safe
     start = float(run.window[0][0])
     plateau = full & (since + start >= window[0])
-    out = {"plain": [], "subtraction": [], "a2": [], "slope": []}
+    out = {"plain": [], "subtraction": [], "a2": [], "slope": [], "running": []}
+    groups = np.minimum((since * RUNNING / (float(run.window[1][0]) - start)).astype(int), RUNNING - 1)
     twin = acc["response"][0] / safe[0]
     for k, amplitude in enumerate(a0, start=1):
         resp, rate = acc["response"][k] / safe[k] / amplitude, acc["rate"][k] / safe[k]
@@ -133,7 +138,23 @@ def _replica_estimates(run, a0, window, slope_end) -> dict:
             design = np.stack([since[k][i, sel], acc["lag2"][k][i, sel] / dur[k][i, sel]], axis=1)
             slopes.append(np.linalg.lstsq(design, y[i, sel], rcond=None)[0][0])
         out["slope"].append(np.array(slopes))
+        # eta*(t) = R(t) nu0(T) / T in RUNNING groups of blocks since the switch-on (the running response),
+        # twin subtracted: early on, where a_st is small, the twin still shares the sheared gas's noise
+        onehot = groups[k][..., None] == np.arange(RUNNING)  # (R, blocks, RUNNING)
+        g_dur = np.einsum("rbg,rb->rg", onehot, dur[k])
+        g_temp = np.einsum("rbg,rb->rg", onehot, acc["temperature"][k]) / g_dur
+        g_resp = -np.einsum("rbg,rb->rg", onehot, acc["response"][k] - acc["response"][0]) / g_dur / amplitude
+        out["running"].append(g_resp * theory.nu0(run.scene.dim) * np.sqrt(2 * g_temp) / g_temp)
     return {key: np.stack(v, axis=1) for key, v in out.items()}
+
+
+def _running(series: np.ndarray, length: float) -> dict:
+    """The running response eta*(t) = -P_xy* / a* of every amplitude (subtraction estimator), mean and error
+    over the replicas, at the centres of ``RUNNING`` equal intervals of the time since the switch-on."""
+    with np.errstate(invalid="ignore"):
+        m, e = mean_sem(series)
+    t = (np.arange(RUNNING) + 0.5) * length / RUNNING
+    return {"t": t.tolist(), "eta_star": m.tolist(), "eta_star_err": e.tolist()}
 
 
 def navier_stokes(
@@ -168,7 +189,7 @@ def navier_stokes(
     if target_error is not None:
         target_error = _validate.real("target_error", target_error, 0.0, 1.0, lo_open=True)
     max_batches = _validate.integer("max_batches", max_batches, 1)
-    if scene.replicas < len(amps) + 3:
+    if scene.replicas < max(len(amps) + 3, MIN_REPLICAS):
         raise ValueError(
             f"replicas: the fit's covariance of {len(amps)} amplitudes needs at least {len(amps) + 3} replicas, "
             f"got {scene.replicas}"
@@ -250,6 +271,7 @@ def navier_stokes(
             f"eta_star_{other}_err": _finite(_gls(a2, data[other])["eta_star_err"]),
             "window": {"switch_on": t_on, "start": window[0], "end": window[1]},
             "initial_slope": {"value": _finite(slope), "err": _finite(slope_err), "exact": 1.0},
+            "running": _running(data["running"], end - t_on),
             "eta_star_sonine": float(theory.eta_star(alpha, scene.dim))
             if not thermostat
             else float(1 / theory.nu_eta_star(alpha, scene.dim)),

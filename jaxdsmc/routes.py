@@ -1,0 +1,182 @@
+"""Routes to the Navier-Stokes eta* side by side (docs/shear.md, "Routes to eta*"): the paper's Green-Kubo
+integral of the N-particle J'(t) (Eqs. 24 and 27 of the seed paper, ``experiments.viscosity``) and the shear
+response (``response.navier_stokes``), each run to the same relative error, with the standard and modified
+first Sonine values (``theory.eta_star``) and the velocity correlations J2(0) of the same Green-Kubo run.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from jaxdsmc import _io, experiments, response, theory
+from jaxdsmc.scene import Scene
+
+#: The alphas of the table, per dimension.
+ALPHAS = {2: (1.0, 0.9, 0.8, 0.6, 0.4, 0.2), 3: (1.0, 0.8, 0.5)}
+QUICK_ALPHAS = {2: (1.0, 0.6, 0.2), 3: (1.0,)}
+#: The Green-Kubo run's time cap (the viscosity command's default).
+GREEN_KUBO_TIME = 3000.0
+COLUMNS = (
+    "dim",
+    "alpha",
+    "eta_star_response",
+    "eta_star_response_err",
+    "eta_star_gk_direct",
+    "eta_star_gk_direct_err",
+    "eta_star_gk_fit",
+    "eta_star_gk_fit_err",
+    "response_minus_gk_direct",
+    "response_minus_gk_direct_err",
+    "j2_0",
+    "j2_0_err",
+    "initial_slope",
+    "initial_slope_err",
+    "eta_star_sonine",
+    "eta_star_modified_sonine",
+    "wall_time_response_s",
+    "wall_time_gk_s",
+)
+
+
+def _difference(a, ea, b, eb):
+    if None in (a, ea, b, eb):
+        return None, None
+    return a - b, math.sqrt(ea * ea + eb * eb)
+
+
+def point(dim: int, alpha: float, *, target_error: float, particles: int, replicas: int, seed: int, progress: bool):
+    """One row of the table and the two runs' results (for the running-integral figure)."""
+    scene = Scene(dim=dim, particles=particles, replicas=replicas)
+    gk = experiments.viscosity(
+        scene, alpha, time=GREEN_KUBO_TIME, target_error=target_error, seed=seed, progress=progress
+    )[0]
+    ns = response.navier_stokes(scene, alpha, target_error=target_error, seed=seed, progress=progress)
+    diff = _difference(ns["eta_star"], ns["eta_star_err"], gk["eta_star_direct"], gk["eta_star_direct_err"])
+    row = {
+        "dim": dim,
+        "alpha": alpha,
+        "eta_star_response": ns["eta_star"],
+        "eta_star_response_err": ns["eta_star_err"],
+        "eta_star_gk_direct": gk["eta_star_direct"],
+        "eta_star_gk_direct_err": gk["eta_star_direct_err"],
+        "eta_star_gk_fit": gk["eta_star"],
+        "eta_star_gk_fit_err": gk["eta_star_err"],
+        "response_minus_gk_direct": diff[0],
+        "response_minus_gk_direct_err": diff[1],
+        "j2_0": gk["j2_0"],
+        "j2_0_err": gk["j2_0_err"],
+        "initial_slope": ns["initial_slope"]["value"],
+        "initial_slope_err": ns["initial_slope"]["err"],
+        "eta_star_sonine": float(theory.eta_star(alpha, dim)),
+        "eta_star_modified_sonine": float(theory.eta_star(alpha, dim, "modified")),
+        "wall_time_response_s": ns["wall_time_s"],
+        "wall_time_gk_s": gk["wall_time_s"],
+    }
+    return row, gk, ns
+
+
+def running_gk(gk: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The running Green-Kubo integral (2 nu0 / v0_st) Integral_0^t J'(u) exp(-omega0 u) du (Eq. 24) on the
+    lag grid of a viscosity result."""
+    t, j = np.asarray(gk["times"], float), np.asarray(gk["j_prime"], float)
+    f = j * np.exp(-gk["omega0"] * t)
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t))])
+    return t, 2 * theory.nu0(gk["dim"]) * cum / gk["v0"]
+
+
+def write(rows: list[dict], out: str) -> None:
+    """results/routes.json and .csv (atomically)."""
+    _io.write_json(os.path.join(out, "routes.json"), rows)
+    lines = [",".join(COLUMNS)]
+    for r in rows:
+        lines.append(",".join("" if r[k] is None else f"{r[k]:.6g}" for k in COLUMNS))
+    _io.write_atomic(os.path.join(out, "routes.csv"), "\n".join(lines) + "\n")
+
+
+def figure(rows: list[dict], running: tuple[dict, dict] | None, path: str) -> None:
+    """eta* against alpha by both routes with the Sonine curves (one panel per dimension), and, at the
+    strongest dissipation measured, the running response against the running Green-Kubo integral of J'."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    dims = sorted({r["dim"] for r in rows})
+    fig, axes = plt.subplots(1, len(dims) + (running is not None), figsize=(5 * (len(dims) + 1), 4), squeeze=False)
+    curve = np.linspace(0.15, 1.0, 86)
+    for ax, dim in zip(axes[0], dims, strict=False):
+        pts = [r for r in rows if r["dim"] == dim]
+        al = np.array([r["alpha"] for r in pts])
+        for key, label, fmt, shift in (
+            ("eta_star_response", "shear response", "o", -0.006),
+            ("eta_star_gk_direct", "Green-Kubo J', direct (Eq. 24)", "s", 0.0),
+            ("eta_star_gk_fit", "Green-Kubo J', fit (Eq. 27)", "^", 0.006),
+        ):
+            y = np.array([np.nan if r[key] is None else r[key] for r in pts])
+            e = np.array([np.nan if r[key + "_err"] is None else r[key + "_err"] for r in pts])
+            ax.errorbar(al + shift, y, e, fmt=fmt, ms=4, capsize=2, label=label)
+        ax.plot(curve, np.asarray(theory.eta_star(curve, dim)), "k-", lw=0.8, label="first Sonine")
+        ax.plot(curve, np.asarray(theory.eta_star(curve, dim, "modified")), "k--", lw=0.8, label="modified Sonine")
+        ax.set_xlabel("alpha")
+        ax.set_ylabel("eta*")
+        ax.set_title(f"d = {dim}")
+        ax.legend(fontsize=7)
+    if running is not None:
+        gk, ns = running
+        ax = axes[0][-1]
+        t, y = running_gk(gk)
+        ax.plot(t, y, "C1-", label="running Green-Kubo integral of J'")
+        rt = np.asarray(ns["running"]["t"])
+        j = len(ns["points"]) - 1  # the largest amplitude: the smallest noise
+        ax.errorbar(
+            rt,
+            ns["running"]["eta_star"][j],
+            ns["running"]["eta_star_err"][j],
+            fmt=".",
+            ms=3,
+            label=f"running response, a* = {ns['points'][j]['a_star_nominal']:g} (nominal)",
+        )
+        ax.axhline(ns["eta_star"], color="C0", lw=0.8, label="eta* by response (a* -> 0)")
+        ax.axvline(ns["window"]["start"] - ns["window"]["switch_on"], color="grey", lw=0.5, ls=":")
+        ax.set_xlim(0, max(rt[-1], t[-1]))
+        ax.set_ylim(0, 1.6 * max(y[-1], ns["eta_star"]))
+        ax.set_xlabel("t (since the switch-on; lag of J')")
+        ax.set_ylabel("running eta*")
+        ax.set_title(f"d = {gk['dim']}, alpha = {gk['alpha']:g}")
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def reproduce(
+    out: str,
+    *,
+    quick: bool = False,
+    target_error: float | None = None,
+    particles: int = 2000,
+    replicas: int = 16,
+    seed: int = 0,
+    figure_path: str | None = None,
+    progress: bool = True,
+) -> list[dict]:
+    """The table at every alpha of ``ALPHAS`` (``QUICK_ALPHAS`` and a 5% target with ``quick``), saved after
+    each point (an interrupted sweep keeps what it did); the figure (default OUT/eta_routes.png)."""
+    target = (0.05 if quick else 0.01) if target_error is None else target_error
+    rows, strongest = [], None
+    for dim, alphas in (QUICK_ALPHAS if quick else ALPHAS).items():
+        for alpha in alphas:
+            row, gk, ns = point(
+                dim, alpha, target_error=target, particles=particles, replicas=replicas, seed=seed, progress=progress
+            )
+            rows.append(row)
+            if dim == 2 and (strongest is None or alpha < strongest[0]["alpha"]):
+                strongest = (gk, ns)
+            write(rows, out)
+    figure(rows, strongest, figure_path or os.path.join(out, "eta_routes.png"))
+    return rows
