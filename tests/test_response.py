@@ -62,3 +62,25 @@ def test_elastic_response_is_chapman_enskog(dim, exact):
     r = response.navier_stokes(Scene(particles=2000, replicas=16, dim=dim), 1.0, target_error=0.012, progress=False)
     assert r["eta_star_err"] < 0.02 * exact
     assert abs(r["eta_star"] - exact) < 3 * r["eta_star_err"], r["eta_star"]
+
+
+def test_running_green_kubo_integral():
+    """The running Green-Kubo integral of an exponential J'(t) = J0 exp(-lambda t) tends to Eq. (27),
+    2 nu0 J0 / (v0 (lambda + omega0)), to the trapezoid rule's accuracy."""
+    from jaxdsmc import routes
+
+    t = np.linspace(0, 8, 801)
+    gk = {"times": t, "j_prime": 0.5 * np.exp(-1.8 * t), "omega0": 0.4, "dim": 2, "v0": 1.0}
+    _, running = routes.running_gk(gk)
+    assert running[0] == 0
+    assert running[-1] == pytest.approx(2 * theory.nu0(2) * 0.5 / 2.2, rel=1e-4)
+
+
+def test_routes_bad_input(tmp_path, capsys):
+    from jaxdsmc import cli
+
+    for extra, name in ((["--heat"], "routes"), (["--replicas", "3"], "replicas"), (["--alphas", "0.5"], "routes")):
+        code = cli.main(["reproduce", "--routes", "--out", str(tmp_path / "r"), *extra])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and name in err, err
+        assert not (tmp_path / "r").exists()

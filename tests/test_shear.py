@@ -162,3 +162,19 @@ def test_shear_command_writes_the_steady_flow(tmp_path, capsys):
     for key in ("a_star", "eta_star", "Pxy_star", "zeta_star", "transient"):
         assert data[key] == lib[key], key
     assert data["grad"]["a_star"] == pytest.approx(float(theory.usf_grad(0.8, 2)["a_star"]), rel=1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("alpha", [0.9, 0.7, 0.5])
+def test_steady_energy_balance_slow(dim, alpha):
+    """The exact identity zeta* + (2/d) a* P_xy* = 0 within 3 standard errors at the command's defaults,
+    P_xx* and P_xy* within 4% of Grad's (measured deviations up to 2.4% in d = 2 and 0.5% in d = 3; zeta* and
+    so a* deviate more, docs/shear.md)."""
+    r = shear.steady(Scene(particles=1000, replicas=8, dim=dim), alpha, time=100.0, seed=11, progress=False)
+    bal = r["energy_balance"]
+    assert abs(bal["value"]) < 3 * bal["err"], bal
+    grad = theory.usf_grad(alpha, dim)
+    for key in ("Pxx_star", "Pxy_star"):
+        assert r[key] == pytest.approx(float(grad[key]), rel=0.04), key
+    assert sum(r[f"P{c}{c}_star"] for c in "xyz"[:dim]) == pytest.approx(dim, abs=1e-12)
