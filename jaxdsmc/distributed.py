@@ -136,7 +136,11 @@ def save_checkpoint(path, settings: dict, states, progress: dict, generation: in
     """Save a run (``jaxdsmc.checkpoint``). Over several processes each saves its shard of the walkers to
     ``PATH.I-of-P.G`` (two generations G = 0, 1, alternating, so that the previous one survives a crash
     in the middle of a save), and once all have, process 0 saves the metadata to PATH: the settings
-    (with the layout), the progress and the generation."""
+    (with the layout), the progress and the generation.
+
+    ``generation``: a counter of saves whose parity is G; after a resume it must continue from the
+    loaded one (``load_checkpoint`` returns it), so that the next save writes the generation that is
+    not the live one."""
     if jax.process_count() == 1:
         checkpoint.save(path, settings, jax.device_get(states), progress)
         return
@@ -149,7 +153,8 @@ def save_checkpoint(path, settings: dict, states, progress: dict, generation: in
 
 def load_checkpoint(path, settings: dict, states, sharding):
     """The (full, host) ``states`` with this process's rows from the checkpoint at ``path`` and the
-    progress, or None if there is none; see ``save_checkpoint``. Raises ``checkpoint.CheckpointError``."""
+    progress, or None if there is none; see ``save_checkpoint``. Over several processes the progress has
+    the loaded (live) ``generation``. Raises ``checkpoint.CheckpointError``."""
     if jax.process_count() == 1:
         return checkpoint.load(path, settings, states)
     meta = checkpoint.load(path, _layout(settings), {}) if is_main() else None
@@ -171,7 +176,7 @@ def load_checkpoint(path, settings: dict, states, sharding):
         full[rows] = mine
         return full
 
-    return jax.tree.map(merge, states, loaded[0]), loaded[1]
+    return jax.tree.map(merge, states, loaded[0]), loaded[1] | {"generation": g}
 
 
 def _layout(settings: dict) -> dict:

@@ -315,12 +315,14 @@ def simulate(
             **({} if kernel == SWEEP else {"kernel": kernel}),
         }
     )
-    resumed_at = None
+    resumed_at, generation = None, 0
     if checkpoint is not None:
         loaded = distributed.load_checkpoint(checkpoint, run_settings, jax.device_get(states), sharding)
         if loaded is not None:
             states, saved = loaded
             target, resumed_at = float(saved["target"]), float(saved["time"])
+            # the next save writes the other generation: a kill during it leaves the loaded one whole
+            generation = int(saved.get("generation", -1)) + 1
     states, wp, kd = distributed.put((states, wparams, key_data), sharding)
     chunk = _chunk_fn(scene, mesh, _host.cpu_kernels(), kernel)
     stops = _Stops(walkers)
@@ -380,14 +382,12 @@ def simulate(
             resumed_at=resumed_at,
         )
 
-    saves = 0
-
     def save(states_now) -> None:
-        nonlocal saves
+        nonlocal generation
         reached_now = float(np.min(distributed.gather(kernel.state(states_now).time)))
         progress_now = {"sweeps": done, "target": target, "time": reached_now}
-        distributed.save_checkpoint(checkpoint, run_settings, states_now, progress_now, saves)
-        saves += 1
+        distributed.save_checkpoint(checkpoint, run_settings, states_now, progress_now, generation)
+        generation += 1
 
     # the first sweep ran with the compilation: a safe first pace (a resumed run: the compilation alone)
     timer, timed, saved_at = start, 0 if resumed_at is None else done, _time.perf_counter()

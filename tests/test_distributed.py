@@ -10,6 +10,7 @@ import sys
 import threading
 import time
 
+import numpy as np
 import pytest
 
 from jaxdsmc import cli, distributed
@@ -234,3 +235,31 @@ def test_two_processes_checkpoint_and_resume(tmp_path, capsys):
     }
     assert cli.main(saving) == 2  # one process (this one): another layout
     assert "other settings" in _one_error_line(capsys.readouterr().err)
+
+
+def _generation(path) -> int:
+    """The live generation that process 0's metadata at ``path`` names."""
+    with np.load(path, allow_pickle=False) as z:
+        return json.loads(bytes(z["header"]).decode())["progress"]["generation"]
+
+
+def test_resumed_run_saves_the_other_generation(tmp_path):
+    """A resumed two-process run writes its next save to the generation that it did not load, so that a
+    kill in the middle of that save leaves the loaded one whole: run to the end (one save, at the end:
+    generation 0), then the same command again (it resumes at the end and saves once more)."""
+    ck = tmp_path / "run.ck"
+    args = ["steady", *SMALL, "--time", "20", "--checkpoint", str(ck), "--checkpoint-every", "1e6"]
+    shards = [tmp_path / f"run.ck.{i}-of-2.{g}" for g in (0, 1) for i in (0, 1)]
+    for live in (0, 1):
+        port = _port()
+        pair = [_start([*args, "--json", str(tmp_path / f"{live}.json")], devices=1, port=port, pid=i) for i in (0, 1)]
+        for code, _, err in (_finish(p) for p in pair):
+            assert code == 0, err
+        assert _generation(ck) == live
+        if live == 0:
+            assert [f.exists() for f in shards] == [True, True, False, False]
+            loaded = [f.read_bytes() for f in shards[:2]]
+    assert all(f.exists() for f in shards) and [f.read_bytes() for f in shards[:2]] == loaded
+    first, again = ({k: v for k, v in _numbers(tmp_path / f"{g}.json").items() if k != "warnings"} for g in (0, 1))
+    assert again.pop("resumed_at") >= first["time"] and first.pop("resumed_at") is None  # resumed at the end
+    assert first == again
