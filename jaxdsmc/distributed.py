@@ -12,7 +12,9 @@ On CPUs the cross-process collectives are Gloo's (``jax_cpu_collectives_implemen
 A failure in one process ends all of them: a collective with a dead peer raises, and the coordination
 service's heartbeats (``HEARTBEAT_S``) catch a process that stops answering; the runtime then aborts the
 others itself. ``supervise`` runs the command in a child process (``as_worker``) so that such an abort, like any other
-failure, ends in one line on stderr and a non-zero exit code rather than the runtime's log.
+failure, ends in one line on stderr and a non-zero exit code rather than the runtime's log. The child hands its
+error line to the supervisor (``fail``), which prints it or, if the child died first, its own: exactly one line
+even when the runtime's abort races the child's own report of the same failure.
 """
 
 from __future__ import annotations
@@ -34,10 +36,10 @@ from jaxdsmc import checkpoint
 HEARTBEAT_S = 10
 #: Seconds that processes wait for each other at start-up (a batch scheduler may start them apart).
 STARTUP_S = 300
-#: In the child that ``supervise`` starts: the file descriptors of its Python stdout and stderr.
-#: ``JAXDSMC_RUNTIME_LOG=1`` shows the runtime's own log.
+#: In the child that ``supervise`` starts: the file descriptors of its Python stdout and stderr and of the
+#: pipe that takes its error line to the supervisor. ``JAXDSMC_RUNTIME_LOG=1`` shows the runtime's own log.
 WORKER_ENV, LOG_ENV = "JAXDSMC_WORKER", "JAXDSMC_RUNTIME_LOG"
-_label, _joined = "this process", False
+_label, _joined, _report = "this process", False, None
 
 
 def initialize(coordinator: str | None = None, num_processes: int | None = None, process_id: int | None = None) -> None:
@@ -197,7 +199,8 @@ def as_worker() -> bool:
     fds = os.environ.get(WORKER_ENV)
     if fds is None:
         return False
-    out, err = (int(f) for f in fds.split(","))
+    global _report
+    out, err, _report = (int(f) for f in fds.split(","))
     sys.stdout = open(out, "w", buffering=1, closefd=False)  # noqa: SIM115 (the process's stdout)
     sys.stderr = open(err, "w", buffering=1, closefd=False)  # noqa: SIM115
     parent = os.getppid()
@@ -213,9 +216,19 @@ def as_worker() -> bool:
 
 def fail(message: str, code: int = 1) -> None:
     """End this process at once with one line on stderr, skipping the runtime's shutdown barrier (which
-    would wait for, and then report on, the processes that are gone)."""
-    print(f"\rjaxdsmc: error: {_label}: {message}", file=sys.stderr)  # \r: over a progress bar
+    would wait for, and then report on, the processes that are gone). In the child of ``supervise`` the line
+    goes to the supervisor in one write (atomic on a pipe): if the runtime aborts this process a moment
+    later for the same lost peer, the supervisor still prints this line alone, not a second one."""
+    line = f"\rjaxdsmc: error: {_label}: {message}\n"  # \r: over a progress bar
     sys.stdout.flush()
+    sys.stderr.flush()
+    if _report is not None:
+        try:
+            os.write(_report, line.encode())
+            os._exit(code)
+        except OSError:  # the supervisor is gone
+            pass
+    sys.stderr.write(line)
     sys.stderr.flush()
     os._exit(code)
 
@@ -225,10 +238,12 @@ def supervise(argv: list[str], label: str) -> int:
     signal (the runtime aborts a process whose peers or coordinator are gone), say so in one line.
 
     The child's Python output goes to our stdout and stderr; its file descriptors 1 and 2, where the
-    runtime writes its log, are discarded (``JAXDSMC_RUNTIME_LOG=1``: shown).
+    runtime writes its log, are discarded (``JAXDSMC_RUNTIME_LOG=1``: shown). Its error line (``fail``)
+    comes through a pipe and is printed here, whatever killed the child afterwards.
     """
     show = os.environ.get(LOG_ENV) == "1"
-    ours = (os.dup(sys.stdout.fileno()), os.dup(sys.stderr.fileno()))  # the child's Python stdout, stderr
+    report, theirs = os.pipe()
+    ours = (os.dup(sys.stdout.fileno()), os.dup(sys.stderr.fileno()), theirs)  # stdout, stderr, report
     quiet = None if show else subprocess.DEVNULL
     child = subprocess.Popen(
         [sys.executable, "-m", "jaxdsmc.cli", *argv],
@@ -243,6 +258,16 @@ def supervise(argv: list[str], label: str) -> int:
     signal.signal(signal.SIGTERM, forward)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a terminal's Ctrl-C reaches the child directly
     code = child.wait()
+    os.set_blocking(report, False)  # the child is gone: what it reported is in the pipe
+    try:
+        said = os.read(report, 65536).decode(errors="replace")
+    except BlockingIOError:
+        said = ""
+    os.close(report)
+    if said:
+        sys.stderr.write(said)
+        sys.stderr.flush()
+        return code if code > 0 else 1
     if code < 0:
         name = signal.Signals(-code).name
         print(

@@ -3,6 +3,7 @@ numbers as one process with two devices, process 0 alone writes, and a killed pr
 
 import json
 import os
+import random
 import signal
 import socket
 import subprocess
@@ -20,10 +21,28 @@ TIMING = {"wall_time_s", "compile_time_s", "collisions_per_s", "convergence"}
 LIMIT = 240  # seconds: no subprocess of these tests may run longer
 
 
+_ports: set[int] = set()
+
+
 def _port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    """A free port for a coordinator, a new one each call, below the kernel's ephemeral range: a port that
+    bind(0) hands out could be taken (by a Gloo listener, by any outgoing connection) between this check and
+    the coordinator's bind."""
+    try:
+        with open("/proc/sys/net/ipv4/ip_local_port_range") as fh:
+            low = int(fh.read().split()[0])
+    except OSError:
+        low = 32768
+    for port in random.Random().sample(range(max(low - 8192, 1024), low), 200):
+        with socket.socket() as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+        if port not in _ports:
+            _ports.add(port)
+            return port
+    raise RuntimeError("no free port below the ephemeral range")
 
 
 def _start(args, *, devices: int, port: int | None = None, pid: int | None = None, stderr=subprocess.PIPE):
@@ -113,16 +132,18 @@ def _one_error_line(err: str) -> str:
     return lines[0]
 
 
-def _collect(proc) -> list[bytes]:
-    """Read ``proc``'s stderr as it comes (a progress bar ends its lines with a carriage return)."""
+def _collect(proc) -> tuple[list[bytes], threading.Thread]:
+    """Read ``proc``'s stderr as it comes (a progress bar ends its lines with a carriage return), in a
+    thread that ends at the end of the stream."""
     chunks = []
 
     def read():
         while chunk := os.read(proc.stderr.fileno(), 4096):
             chunks.append(chunk)
 
-    threading.Thread(target=read, daemon=True).start()
-    return chunks
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    return chunks, reader
 
 
 LONG = ["steady", "--alpha", "0.8", "--particles", "2000", "--replicas", "2", "--time", "100000"]
@@ -132,26 +153,40 @@ def _stop_mid_run(sig, victims) -> tuple[list, list[str], float]:
     """Start one pair of processes per victim (0 or 1), wait until each run is under way, send ``sig`` to
     the victim's process group (it and its supervisor), then wait for the other process of each pair.
     Returns the survivors' exit codes, their stderr and the seconds from the signal to the last exit."""
-    pairs = [[_start(LONG, devices=1, port=port, pid=i) for i in (0, 1)] for port in (_port() for _ in victims)]
-    err = [[_collect(p) for p in pair] for pair in pairs]
+    pairs = [[_start(LONG, devices=1, port=port, pid=i) for i in (0, 1)] for port in [_port() for _ in victims]]
+    readers = [[_collect(p) for p in pair] for pair in pairs]
+    err = [[chunks for chunks, _ in pair] for pair in readers]
     survivors = [pair[1 - v] for pair, v in zip(pairs, victims, strict=True)]
+    # a survivor ends at its next collective with the dead peer, or by the runtime's abort (coordinator
+    # lost) or the coordinator's missed heartbeats: seconds, but a loaded machine may take a few timeouts
+    patience = 6 * distributed.HEARTBEAT_S
     try:
         deadline = time.monotonic() + LIMIT
         for pair, e in zip(pairs, err, strict=True):
-            while b" t = " not in b"".join(e[0]):  # process 0's progress bar: the run is under way
-                assert time.monotonic() < deadline and pair[0].poll() is None, b"".join(e[0])
+            # process 0's progress bar: it runs chunks, each after a collective with process 1 (both run)
+            while b" t = " not in b"".join(e[0]):
+                alive = all(p.poll() is None for p in pair)
+                assert time.monotonic() < deadline and alive, b"".join(e[0]) + b"".join(e[1])
                 time.sleep(0.2)
         for pair, v in zip(pairs, victims, strict=True):
             os.killpg(pair[v].pid, sig)
         sent = time.monotonic()
-        codes = [p.wait(timeout=3 * distributed.HEARTBEAT_S) for p in survivors]
+        codes = []
+        for p in survivors:
+            try:
+                codes.append(p.wait(timeout=max(sent + patience - time.monotonic(), 0.1)))
+            except subprocess.TimeoutExpired:
+                pytest.fail(f"a survivor still ran {patience} s after the signal")
         took = time.monotonic() - sent
     finally:
         for p in (p for pair in pairs for p in pair):
             if p.poll() is None:
                 os.killpg(p.pid, signal.SIGKILL)
             p.wait(timeout=30)
-    time.sleep(0.2)  # the reader threads' last bytes
+    for pair in readers:  # every process has ended: each stream is at its end
+        for _, reader in pair:
+            reader.join(timeout=30)
+            assert not reader.is_alive()
     assert all(p.stdout.read() == "" for p in survivors)
     return codes, [b"".join(e[1 - v]).decode() for e, v in zip(err, victims, strict=True)], took
 
@@ -165,6 +200,28 @@ def test_killed_process_ends_the_run():
         line = _one_error_line(err)
         assert code == 1 and line.startswith("jaxdsmc: error:"), line
         print(f"the other had ended {took:.1f} s later at most: {line}")
+
+
+def test_one_line_when_the_runtime_aborts_after_the_report(tmp_path):
+    """The race behind a lost peer: the child reports the failed collective (``fail``) and the runtime aborts
+    it a moment later for the same loss. The supervisor prints the child's line alone and exits with 1."""
+    child = tmp_path / "child"
+    child.write_text(
+        f"#!{sys.executable}\n"
+        "import os, signal\n"
+        "from jaxdsmc import distributed\n"
+        "distributed.as_worker()\n"
+        "os._exit = lambda code: os.kill(os.getpid(), signal.SIGABRT)  # the abort, after the report\n"
+        "distributed.fail('Gloo AllGather failed: connection closed by peer')\n"
+    )
+    child.chmod(0o755)
+    supervisor = f"import sys; from jaxdsmc import distributed; sys.executable = {str(child)!r}; "
+    supervisor += "sys.exit(distributed.supervise([], 'process 1'))"
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    done = subprocess.run([sys.executable, "-c", supervisor], env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1 and done.stdout == ""
+    line = "jaxdsmc: error: this process: Gloo AllGather failed: connection closed by peer"
+    assert _one_error_line(done.stderr) == line
 
 
 @pytest.mark.slow
