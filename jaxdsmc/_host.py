@@ -13,6 +13,8 @@ from __future__ import annotations
 import os
 import sys
 
+from jaxdsmc._validate import BadInput
+
 #: Values of JAXDSMC_KERNELS (see ``cpu_kernels``).
 KERNELS = ("auto", "cpu", "accelerator")
 
@@ -35,7 +37,7 @@ def kernels() -> str:
     """The validated value of JAXDSMC_KERNELS (default ``auto``)."""
     choice = os.environ.get("JAXDSMC_KERNELS", "auto")
     if choice not in KERNELS:
-        raise ValueError(f"JAXDSMC_KERNELS must be one of {', '.join(KERNELS)}, got {choice!r}")
+        raise BadInput(f"JAXDSMC_KERNELS must be one of {', '.join(KERNELS)}, got {choice!r}")
     return choice
 
 

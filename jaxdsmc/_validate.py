@@ -1,4 +1,10 @@
-"""Input validation: every bad value gets a ValueError that names the parameter and its allowed range."""
+"""Input validation: every bad value gets a ``BadInput`` (a ValueError) that names the parameter and its
+allowed range.
+
+``BadInput`` is the user's error, told apart from a numerical or internal failure (for example NumPy's
+``LinAlgError``, also a ValueError): the command line ends the first with exit code 2 and the second with
+3 (``jaxdsmc.cli``). Every check of an argument, a setting or an input file raises it.
+"""
 
 from __future__ import annotations
 
@@ -6,15 +12,19 @@ import math
 import numbers
 
 
+class BadInput(ValueError):
+    """A value that the caller gave and must change: the message names it and what is allowed."""
+
+
 def _number(name: str, value, allowed: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         try:
             value = float(value)
         except (TypeError, ValueError):
-            raise ValueError(f"{name} must be a number {allowed}, got {value!r}") from None
+            raise BadInput(f"{name} must be a number {allowed}, got {value!r}") from None
     value = float(value)
     if math.isnan(value):
-        raise ValueError(f"{name} must be a number {allowed}, got nan")
+        raise BadInput(f"{name} must be a number {allowed}, got nan")
     return value
 
 
@@ -39,7 +49,7 @@ def real(
     bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
     bad_hi = (hi is not None and (v >= hi if hi_open else v > hi)) or math.isinf(v)
     if bad_lo or bad_hi:
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+        raise BadInput(f"{name} must be {allowed}, got {value!r}")
     return v
 
 
@@ -47,19 +57,19 @@ def integer(name: str, value, lo: int, hi: int | None = None) -> int:
     """Return ``value`` as an int after checking that it is an integer in [lo, hi]."""
     allowed = f"an integer in [{lo}, {'inf' if hi is None else hi}]"
     if isinstance(value, bool):
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+        raise BadInput(f"{name} must be {allowed}, got {value!r}")
     try:
         v = int(value)
         exact = v == float(value)
     except (TypeError, ValueError, OverflowError):
-        raise ValueError(f"{name} must be {allowed}, got {value!r}") from None
+        raise BadInput(f"{name} must be {allowed}, got {value!r}") from None
     if not exact or v < lo or (hi is not None and v > hi):
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+        raise BadInput(f"{name} must be {allowed}, got {value!r}")
     return v
 
 
 def choice(name: str, value, options: tuple) -> object:
     """Return ``value`` after checking that it is one of ``options``."""
     if value not in options:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, options))}, got {value!r}")
+        raise BadInput(f"{name} must be one of {', '.join(map(repr, options))}, got {value!r}")
     return value

@@ -12,14 +12,16 @@ import math
 import jax
 import numpy as np
 
+from jaxdsmc._validate import BadInput
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace
 from jaxdsmc.runner import Run
 
 
-class Unmeasurable(ValueError):
+class Unmeasurable(BadInput):
     """A quantity that the data of a run cannot give (too short a run, too few points, a fit that fails).
 
-    The experiments report such a quantity as null with this message in their "warnings".
+    The experiments report such a quantity as null with this message in their "warnings"; one that ends a
+    command is bad input (a longer run or more particles give it), not a numerical failure.
     """
 
 
@@ -72,7 +74,7 @@ def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarr
     acc = observable(run, StationaryAverages)
     lo, hi = float(run.window[0][0]), float(run.window[1][0])
     if not (np.all(run.window[0] == lo) and np.all(run.window[1] == hi)):
-        raise ValueError("stationary() needs the same window for every point")
+        raise BadInput("stationary() needs the same window for every point")
     edges = lo + (hi - lo) * np.arange(obs.blocks) / obs.blocks
     first = int(np.searchsorted(edges, lo if start is None else start - 1e-12 * (hi - lo)))
     if first >= obs.blocks:

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from jaxdsmc import _validate, restitution, sensitivity
+from jaxdsmc._validate import BadInput
 from jaxdsmc.scene import Params, Scene
 
 #: Names of the fitted parameters per law (JSON keys) and the ``Params`` field each one is.
@@ -56,22 +57,22 @@ class CoolingData:
     def __post_init__(self):
         t, T = np.asarray(self.t, np.float64), np.asarray(self.T, np.float64)
         if t.ndim != 1 or t.shape != T.shape:
-            raise ValueError("data: t and T must be 1-D arrays of one length")
+            raise BadInput("data: t and T must be 1-D arrays of one length")
         if t.size < 3:
-            raise ValueError(f"data: at least 3 points are needed, got {t.size}")
+            raise BadInput(f"data: at least 3 points are needed, got {t.size}")
         if not np.all(np.isfinite(t)) or t[0] != 0 or np.any(np.diff(t) <= 0):
-            raise ValueError("data: t must be finite, start at 0 and increase strictly")
+            raise BadInput("data: t must be finite, start at 0 and increase strictly")
         bad = np.flatnonzero(~(np.isfinite(T) & (T > 0)))
         if bad.size:
-            raise ValueError(f"data: T must be finite and > 0, got {T[bad[0]]!r} at t = {t[bad[0]]:g}")
+            raise BadInput(f"data: T must be finite and > 0, got {T[bad[0]]!r} at t = {t[bad[0]]:g}")
         err = None
         if self.T_err is not None:
             err = np.asarray(self.T_err, np.float64)
             if err.shape != t.shape:
-                raise ValueError("data: T_err must have the length of T")
+                raise BadInput("data: T_err must have the length of T")
             bad = np.flatnonzero(~(np.isfinite(err) & (err > 0)))
             if bad.size:
-                raise ValueError(f"data: T_err must be finite and > 0, got {err[bad[0]]!r} at t = {t[bad[0]]:g}")
+                raise BadInput(f"data: T_err must be finite and > 0, got {err[bad[0]]!r} at t = {t[bad[0]]:g}")
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "T", T)
         object.__setattr__(self, "T_err", err)
@@ -81,24 +82,24 @@ def read_csv(path: str | os.PathLike) -> CoolingData:
     """Read a cooling curve from a CSV file with the header ``t,T`` or ``t,T,T_err``; ValueError on a bad file."""
     path = os.fspath(path)
     if not os.path.isfile(path):
-        raise ValueError(f"data: no such file {path!r}")
+        raise BadInput(f"data: no such file {path!r}")
     with open(path, newline="") as fh:
         rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
     if not rows:
-        raise ValueError(f"data: {path!r} is empty (expected the header t,T or t,T,T_err)")
+        raise BadInput(f"data: {path!r} is empty (expected the header t,T or t,T,T_err)")
     header = [c.strip() for c in rows[0]]
     if header not in (["t", "T"], ["t", "T", "T_err"]):
-        raise ValueError(f"data: the header must be t,T or t,T,T_err, got {','.join(header)!r}")
+        raise BadInput(f"data: the header must be t,T or t,T,T_err, got {','.join(header)!r}")
     values = []
     for line, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):
-            raise ValueError(f"data: line {line} has {len(row)} fields, expected {len(header)}")
+            raise BadInput(f"data: line {line} has {len(row)} fields, expected {len(header)}")
         try:
             values.append([float(c) for c in row])
         except ValueError:
-            raise ValueError(f"data: line {line} is not numbers: {','.join(row)!r}") from None
+            raise BadInput(f"data: line {line} is not numbers: {','.join(row)!r}") from None
     if len(values) < 3:
-        raise ValueError(f"data: at least 3 points are needed, got {len(values)}")
+        raise BadInput(f"data: at least 3 points are needed, got {len(values)}")
     v = np.array(values)
     return CoolingData(v[:, 0], v[:, 1], v[:, 2] if v.shape[1] == 3 else None)
 
@@ -196,7 +197,7 @@ def calibrate(
     _validate.real("learning_rate", learning_rate, 0.0, lo_open=True)
     seed = _validate.integer("seed", seed, 0, 2**63 - 2)
     if data.t.size - 1 <= len(names):
-        raise ValueError(f"data: {len(names)} parameters need more than {len(names) + 1} points")
+        raise BadInput(f"data: {len(names)} parameters need more than {len(names) + 1} points")
     scene = Scene(dim=dim, particles=particles, replicas=replicas, dtype="float64", restitution=rlaw)
     model = _Model(scene, data, trace_points)
     y = data.T[1:]

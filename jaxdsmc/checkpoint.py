@@ -10,9 +10,9 @@ which the state holds. The file is written atomically (``jaxdsmc._io.write_atomi
 fsync, rename), so a kill leaves the previous checkpoint or the new one, never a partial one; the zip's
 CRC-32 of every member catches a damaged file.
 
-``load`` refuses, with a one-line ``CheckpointError`` (a ValueError) that says which, a checkpoint made
-with other settings (naming the settings that differ), one with another layout version, and a corrupt
-or foreign file.
+``load`` refuses, with a one-line ``CheckpointError`` (bad input: a ``_validate.BadInput``) that says which,
+a checkpoint made with other settings (naming the settings that differ), one with another layout version,
+and a corrupt or foreign file.
 """
 
 from __future__ import annotations
@@ -28,14 +28,16 @@ import jax
 import numpy as np
 
 from jaxdsmc import _io
+from jaxdsmc._validate import BadInput
 
 #: Version of the stored layout; bump it whenever ``State``, an observable's carry or the progress changes.
 LAYOUT = 1
 FORMAT = "jaxdsmc-checkpoint"
 
 
-class CheckpointError(ValueError):
-    """A checkpoint that cannot be used for this run (other settings, other layout, corrupt)."""
+class CheckpointError(BadInput):
+    """A checkpoint that cannot be used for this run (other settings, other layout, corrupt): the user
+    chooses another path or removes it."""
 
 
 def describe(x):

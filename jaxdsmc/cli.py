@@ -1,7 +1,11 @@
 """The ``jaxdsmc`` command line.
 
-Bad input ends the program with one line on stderr and exit code 2, before anything is run or written;
-an internal failure ends it with one line and exit code 3 (``INTERNAL``). Output files are strict JSON,
+Every failure is one line on stderr; the exit code tells whose it is (``EXIT_CODES``, also in ``--help``):
+bad input (``BadInput``: a flag out of its range, an unusable file or checkpoint) ends the program with
+exit code 2 before anything is run or written, and the line names the flag and what it allows; a
+numerical or internal failure (anything else, NumPy's ``LinAlgError`` included although it is a
+ValueError) with exit code 3 and a line that says what failed and what to try; a checkpoint stays where
+it is, so that the same command resumes from it. Output files are strict JSON,
 CSV and PNG written atomically (``jaxdsmc._io``); a quantity that cannot be measured is null in the JSON,
 with the reason in its "warnings" and on stderr.
 """
@@ -16,11 +20,19 @@ import sys
 import numpy as np
 
 from jaxdsmc import _host, _io, _validate, distributed, experiments, restitution
+from jaxdsmc._validate import BadInput
 from jaxdsmc.runner import SimulationError
 from jaxdsmc.scene import DTYPES, Scene
 
-#: Exit codes: bad input (argparse's convention), an internal failure, an interrupt outside the run loop.
-BAD_INPUT, INTERNAL, INTERRUPTED = 2, 3, 130
+#: Exit codes: bad input (argparse's convention), a numerical or internal failure, an interrupt outside the
+#: run loop; a multi-process run that lost a peer ends with 1.
+BAD_INPUT, INTERNAL, INTERRUPTED, LOST = 2, 3, 130, 1
+EXIT_CODES = (
+    f"exit codes: 0 done; {BAD_INPUT} bad input (the line names the flag and what it allows; nothing was run "
+    f"or written); {INTERNAL} a numerical or internal failure (the line says what failed and what to try; a "
+    f"--checkpoint file is kept: the same command resumes from it); {LOST} a multi-process run that lost a "
+    f"process; {INTERRUPTED} interrupted."
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -90,12 +102,12 @@ def cluster(args) -> dict | None:
     if not args.distributed and all(v is None for v in given.values()):
         return None
     if not args.distributed and any(v is None for v in given.values()):
-        raise ValueError("--coordinator, --num-processes and --process-id go together (or use --distributed)")
+        raise BadInput("--coordinator, --num-processes and --process-id go together (or use --distributed)")
     out = {"coordinator": None, "num_processes": None, "process_id": None}
     if args.coordinator is not None:
         host, _, port = args.coordinator.rpartition(":")
         if not host:
-            raise ValueError(f"coordinator must be HOST:PORT, got {args.coordinator!r}")
+            raise BadInput(f"coordinator must be HOST:PORT, got {args.coordinator!r}")
         out["coordinator"] = f"{host}:{_validate.integer('coordinator port', port, 1, 65535)}"
     if args.num_processes is not None:
         out["num_processes"] = _validate.integer("num_processes", args.num_processes, 1)
@@ -114,18 +126,20 @@ def _join(args, argv: list[str], walkers: int) -> int | None:
         return None
     uneven = "replicas x points = {} must be a multiple of the {} processes"
     if where["num_processes"] is not None and walkers % where["num_processes"]:  # known: before anyone waits
-        raise ValueError(uneven.format(walkers, where["num_processes"]))
+        raise BadInput(uneven.format(walkers, where["num_processes"]))
     if not distributed.as_worker():
         label = "this process" if where["process_id"] is None else f"process {where['process_id']}"
         return distributed.supervise(argv, label)
     distributed.initialize(**where)
     if walkers % distributed.processes():  # detected: every process fails alike, or by the runtime's abort
-        raise ValueError(uneven.format(walkers, distributed.processes()))
+        raise BadInput(uneven.format(walkers, distributed.processes()))
     return None
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="jaxdsmc", description="DSMC of granular gases (inelastic hard disks and spheres).")
+    parser = _Parser(
+        prog="jaxdsmc", description="DSMC of granular gases (inelastic hard disks and spheres).", epilog=EXIT_CODES
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("cool", help="free cooling from a Maxwellian at T(0) = 1/2 (Haff's law)")
     _common(p, time="50")
@@ -190,7 +204,7 @@ def _scene(args) -> Scene:
     name = getattr(args, "law", "constant")
     law = restitution.law(name)
     if args.command != "cool" and not law.steady:
-        raise ValueError(f"law: {name!r} has no steady representation (alpha depends on the impact speed); use cool")
+        raise BadInput(f"law: {name!r} has no steady representation (alpha depends on the impact speed); use cool")
     return Scene(
         restitution=law,
         dim=dim,
@@ -220,12 +234,12 @@ def _settings(args) -> dict:
         out |= {"checkpoint": args.checkpoint, "checkpoint_every": every}
     if getattr(args, "law", "constant") == "exponential":
         if args.g_c is None:
-            raise ValueError("g_c: the exponential law needs --g-c, a number in (0, inf)")
+            raise BadInput("g_c: the exponential law needs --g-c, a number in (0, inf)")
         out["g_c"] = _validate.real("g_c", args.g_c, 0.0, lo_open=True)
     elif getattr(args, "g_c", None) is not None:
-        raise ValueError("g_c: only the exponential law (--law exponential) has a speed scale")
+        raise BadInput("g_c: only the exponential law (--law exponential) has a speed scale")
     if getattr(args, "sensitivity", False) and _validate.integer("replicas", args.replicas, 1) < 2:
-        raise ValueError("replicas: --sensitivity needs at least 2 replicas (baseline and error bars)")
+        raise BadInput("replicas: --sensitivity needs at least 2 replicas (baseline and error bars)")
     return out
 
 
@@ -239,12 +253,12 @@ def _check_steady_sensitivity(args, settings: dict) -> None:
         settings["omega0"] if "omega0" in settings else experiments.default_omega0(settings["alpha"], int(args.dim))
     )
     if omega0 <= 0:
-        raise ValueError("omega0: --sensitivity needs omega0 > 0 (its windows last a multiple of 1/omega0)")
+        raise BadInput("omega0: --sensitivity needs omega0 > 0 (its windows last a multiple of 1/omega0)")
     time = settings["time"]
     transient = settings.get("transient", min(max(10.0, 5.0 / omega0), time / 2))
     need = transient + Windows.window / omega0
     if time < need:
-        raise ValueError(f"time: --sensitivity needs time >= transient + {Windows.window:g}/omega0 = {need:.4g}")
+        raise BadInput(f"time: --sensitivity needs time >= transient + {Windows.window:g}/omega0 = {need:.4g}")
 
 
 def _fmt(value, err=None, digits=5, with_err=True) -> str:
@@ -534,7 +548,7 @@ def _alphas(text: str | None) -> np.ndarray:
         return np.array(ALPHAS)
     values = [_validate.real("alphas", x.strip(), 0.0, 1.0) for x in text.split(",")]
     if len(set(values)) != len(values):
-        raise ValueError(f"alphas must not repeat a value, got {text!r}")
+        raise BadInput(f"alphas must not repeat a value, got {text!r}")
     return np.array(values)
 
 
@@ -562,9 +576,9 @@ def _strict(result: dict):
 def _out_folder(name: str, path: str) -> None:
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
-        raise ValueError(f"{name}: the folder of {path!r} does not exist")
+        raise BadInput(f"{name}: the folder of {path!r} does not exist")
     if os.path.isdir(path):
-        raise ValueError(f"{name}: {path!r} is a folder, not a file")
+        raise BadInput(f"{name}: {path!r} is a folder, not a file")
 
 
 def reproduce(args, argv: list[str]) -> int:
@@ -580,9 +594,9 @@ def reproduce(args, argv: list[str]) -> int:
         return code
     if distributed.is_main():  # files are process 0's business; the others stop at their first collective
         if os.path.exists(args.out) and not os.path.isdir(args.out):
-            raise ValueError(f"out: {args.out!r} exists and is not a folder")
+            raise BadInput(f"out: {args.out!r} exists and is not a folder")
         if not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
-            raise ValueError(f"out: the folder above {args.out!r} does not exist")
+            raise BadInput(f"out: the folder above {args.out!r} does not exist")
         os.makedirs(args.out, exist_ok=True)
     from jaxdsmc import figures
 
@@ -629,13 +643,13 @@ def calibrate(args) -> int:
         seed = _validate.integer("seed", args.seed, 0, 2**63 - 2)
         for name, path in (("json", args.json), ("plot", args.plot)):
             if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
-                raise ValueError(f"{name}: the folder of {path!r} does not exist")
+                raise BadInput(f"{name}: the folder of {path!r} does not exist")
         data = cal.read_csv(args.data)
         size = {k: getattr(args, k) for k in ("particles", "replicas", "iterations", "data_correlation")}
         result = cal.calibrate(data, law=law, dim=dim, seed=seed, **size)  # validates the size
-    except ValueError as exc:
+    except BadInput as exc:  # not any ValueError: a failed fit (LinAlgError) is no fault of the input
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
-        return 2
+        return BAD_INPUT
     if not args.quiet:
         s = result["settings"]
         print(f"jaxdsmc calibrate: {args.data}  law={law}  d={dim}  N={s['particles']}  replicas={s['replicas']}")
@@ -684,15 +698,15 @@ def _command(args, argv: list[str]) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command line; every failure is one line on stderr: exit 2 for bad input (ValueError, an
-    unusable output path), 3 for an internal failure, 130 for an interrupt outside the run loop. In a
-    multi-process run the process ends at once (``distributed.fail``), and any other failure is most likely
-    a lost peer: exit 1."""
+    """The command line; every failure is one line on stderr (``EXIT_CODES``): exit 2 for bad input
+    (``BadInput``, an unusable output path), 3 for a numerical or internal failure (``_failure``), 130 for
+    an interrupt outside the run loop. In a multi-process run the process ends at once (``distributed.fail``),
+    and a failure that is neither bad input nor numerical is most likely a lost peer: exit 1."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     try:
         return _command(args, argv)
-    except (ValueError, SimulationError) as exc:  # SimulationError: a run too extreme for its dtype
+    except BadInput as exc:
         return _end(f"jaxdsmc: error: {exc}", BAD_INPUT)
     except OSError as exc:
         return _end(f"jaxdsmc: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), BAD_INPUT)
@@ -700,11 +714,33 @@ def main(argv: list[str] | None = None) -> int:
         if distributed.joined():
             distributed.fail("interrupted (a multi-process run keeps no partial result)", INTERRUPTED)
         return _end("jaxdsmc: interrupted", INTERRUPTED)
-    except Exception as exc:  # a bug: one line instead of a traceback, with a distinct exit code
-        if distributed.joined():
-            first = (str(exc).strip().splitlines() or [""])[0]
-            distributed.fail(f"{type(exc).__name__}: {first[:300]} (another process may have failed)", 1)
-        return _end(f"jaxdsmc: internal error ({type(exc).__name__}): {exc}", INTERNAL)
+    except Exception as exc:  # not the input's fault: one line instead of a traceback, with its own exit code
+        return _failure(exc, args)
+
+
+#: Failures of the arithmetic rather than of the code (NumPy's LinAlgError is a ValueError, not one of these).
+NUMERICAL = (SimulationError, ArithmeticError, np.linalg.LinAlgError)
+
+
+def _failure(exc: Exception, args) -> int:
+    """End a numerical or internal failure ``exc``: one line with what failed and what to try, exit 3.
+    A checkpoint is left as the run last saved it."""
+    first = (str(exc).strip().splitlines() or [""])[0][:300]
+    what = f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+    numerical = isinstance(exc, NUMERICAL)
+    if distributed.joined() and not numerical:
+        distributed.fail(f"{what} (another process may have failed)", LOST)
+    if isinstance(exc, SimulationError):  # its message says what to try
+        kind, hint = "numerical failure", ""
+    elif numerical:
+        other = "--dtype float64, " if getattr(args, "dtype", "float64") != "float64" else ""
+        kind, hint = "numerical failure", f"; try other settings ({other}more particles or replicas, a longer run)"
+    else:
+        kind, hint = "internal failure", "; please report it with the command line"
+    checkpoint = getattr(args, "checkpoint", None)
+    if checkpoint is not None and os.path.exists(checkpoint):
+        hint += f"; the checkpoint {checkpoint!r} is kept: the same command resumes from it"
+    return _end(f"jaxdsmc: error: {kind}: {what}{hint}", INTERNAL)
 
 
 def _end(line: str, code: int) -> int:

@@ -45,6 +45,7 @@ import jax
 import jax.numpy as jnp
 
 from jaxdsmc import _pairs, _validate, dynamics
+from jaxdsmc._validate import BadInput
 
 F64 = jnp.float64
 
@@ -233,7 +234,7 @@ class FluxCorrelation:
 
     def __post_init__(self):
         if not self.fluxes or not all(isinstance(f, Flux) for f in self.fluxes):
-            raise ValueError(f"FluxCorrelation.fluxes must be a non-empty tuple of Flux specs, got {self.fluxes!r}")
+            raise BadInput(f"FluxCorrelation.fluxes must be a non-empty tuple of Flux specs, got {self.fluxes!r}")
         for name, lo in (("lags", 2), ("bins", 4), ("origins", 1), ("per_fold", 1), ("self_every", 0)):
             _validate.integer(f"FluxCorrelation.{name}", getattr(self, name), lo, 10**7)
         for name in ("self_origins", "self_lags", "self_particles"):

@@ -31,6 +31,7 @@ import numpy as np
 from jax.experimental import multihost_utils
 
 from jaxdsmc import checkpoint
+from jaxdsmc._validate import BadInput
 
 #: Seconds without a heartbeat after which the coordination service declares a process dead.
 HEARTBEAT_S = 10
@@ -79,7 +80,7 @@ def mesh_devices(walkers: int) -> list:
     process holds one contiguous block of walkers."""
     p = jax.process_count()
     if walkers % p:
-        raise ValueError(f"walkers (points x replicas = {walkers}) must be a multiple of the {p} processes")
+        raise BadInput(f"walkers (points x replicas = {walkers}) must be a multiple of the {p} processes")
     m = max(k for k in range(1, jax.local_device_count() + 1) if walkers % (k * p) == 0)
     by_process = sorted(jax.devices(), key=lambda d: (d.process_index, d.id))
     return [d for i in range(p) for d in [e for e in by_process if e.process_index == i][:m]]

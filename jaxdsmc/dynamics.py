@@ -38,6 +38,7 @@ import jax.numpy as jnp
 from jax import lax
 
 from jaxdsmc import _host, _pairs, _validate
+from jaxdsmc._validate import BadInput
 from jaxdsmc.collision import impulse
 from jaxdsmc.rng import random_pair, threefry2x32, uniform_open
 from jaxdsmc.scene import Params, Scene
@@ -96,7 +97,7 @@ def init(
         t_dir = (temperature,) * d
     else:
         if len(directional) != d:
-            raise ValueError(f"directional must have dim = {d} temperatures, got {len(directional)}")
+            raise BadInput(f"directional must have dim = {d} temperatures, got {len(directional)}")
         t_dir = tuple(_validate.real("directional", t, 0.0, lo_open=True) for t in directional)
     v = jax.random.normal(key, (n, d), F64)
     v = v - jnp.mean(v, axis=0)

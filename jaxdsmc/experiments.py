@@ -13,6 +13,7 @@ import numpy as np
 
 from jaxdsmc import _validate, analysis, theory
 from jaxdsmc import transport as heat_transport
+from jaxdsmc._validate import BadInput
 from jaxdsmc.correlations import HEAT, SHEAR, FluxCorrelation
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace
 from jaxdsmc.runner import Run, simulate
@@ -43,7 +44,7 @@ def _check_elastic_streaming(alpha, omega0) -> None:
     exp(2 omega0 t)), so there is no steady state to measure."""
     alpha, omega0 = np.broadcast_arrays(np.asarray(alpha, float), np.asarray(omega0, float))
     if np.any((alpha == 1.0) & (omega0 > 0)):
-        raise ValueError(
+        raise BadInput(
             "omega0 must be 0 at alpha = 1: an elastic gas heated by the streaming never becomes stationary "
             f"(its temperature grows as exp(2 omega0 t)); got omega0 = {np.max(omega0[alpha == 1.0]):g}"
         )
@@ -142,7 +143,7 @@ def cool(
     zeta = float(theory.zeta0(alpha, scene.dim))
     if 0.5 / (1 + zeta * time / 2) ** 2 < floor:
         longest = 2 * (math.sqrt(0.5 / floor) - 1) / zeta
-        raise ValueError(
+        raise BadInput(
             f"time must be at most {longest:.3g} for free cooling at alpha = {alpha:g} in {scene.dtype}: by Haff's law "
             f"T would fall below {floor:g} (underflow); got {time:g} (use float64 for longer runs)"
         )

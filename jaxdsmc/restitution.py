@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
+from jaxdsmc._validate import BadInput
+
 
 @dataclass(frozen=True)
 class Constant:
@@ -58,5 +60,5 @@ LAWS = {law.name: law for law in (Constant(), Exponential())}
 def law(name: str):
     """The law called ``name`` (one of ``LAWS``)."""
     if name not in LAWS:
-        raise ValueError(f"law must be one of {', '.join(map(repr, LAWS))}, got {name!r}")
+        raise BadInput(f"law must be one of {', '.join(map(repr, LAWS))}, got {name!r}")
     return LAWS[name]

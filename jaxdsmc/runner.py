@@ -35,6 +35,7 @@ from jax.sharding import PartitionSpec as P
 
 from jaxdsmc import _host, _validate, distributed, dynamics
 from jaxdsmc import checkpoint as _checkpoint
+from jaxdsmc._validate import BadInput
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.state import State
 
@@ -99,7 +100,7 @@ def _walker_params(params: Params) -> tuple[Params, int]:
     names = [f.name for f in dataclasses.fields(Params)]
     arrays = np.broadcast_arrays(*(np.atleast_1d(np.asarray(getattr(params, k), np.float64)) for k in names))
     if arrays[0].ndim != 1:
-        raise ValueError(f"{', '.join(names)} must be scalars or 1-D arrays, got shape {arrays[0].shape}")
+        raise BadInput(f"{', '.join(names)} must be scalars or 1-D arrays, got shape {arrays[0].shape}")
     return Params(**{k: a.copy() for k, a in zip(names, arrays, strict=True)}), arrays[0].size
 
 
@@ -185,24 +186,24 @@ class SimulationError(RuntimeError):
 
 def _check_inputs(scene, params, *, chunks, monitor, monitor_every, checkpoint, checkpoint_every, kernel) -> None:
     if not isinstance(kernel, Sweep):
-        raise ValueError(f"kernel must be a jaxdsmc.runner.Sweep, got {type(kernel).__name__}")
+        raise BadInput(f"kernel must be a jaxdsmc.runner.Sweep, got {type(kernel).__name__}")
     if not isinstance(scene, Scene):
-        raise ValueError(f"scene must be a jaxdsmc.Scene, got {type(scene).__name__}")
+        raise BadInput(f"scene must be a jaxdsmc.Scene, got {type(scene).__name__}")
     if not isinstance(params, Params):
-        raise ValueError(f"params must be a jaxdsmc.Params, got {type(params).__name__}")
+        raise BadInput(f"params must be a jaxdsmc.Params, got {type(params).__name__}")
     _validate.integer("chunks", chunks, 1)
     if monitor is not None and not callable(monitor):
-        raise ValueError(f"monitor must be a callable monitor(run) -> bool or None, got {monitor!r}")
+        raise BadInput(f"monitor must be a callable monitor(run) -> bool or None, got {monitor!r}")
     if monitor_every is not None:
         _validate.real("monitor_every", monitor_every, 0.0, lo_open=True)
     if checkpoint is not None:
         if not isinstance(checkpoint, (str, os.PathLike)) or not os.fspath(checkpoint):
-            raise ValueError(f"checkpoint must be a file path or None, got {checkpoint!r}")
+            raise BadInput(f"checkpoint must be a file path or None, got {checkpoint!r}")
         folder = os.path.dirname(os.path.abspath(checkpoint))
         if not os.path.isdir(folder):
-            raise ValueError(f"checkpoint: the folder of {os.fspath(checkpoint)!r} does not exist")
+            raise BadInput(f"checkpoint: the folder of {os.fspath(checkpoint)!r} does not exist")
         if os.path.isdir(checkpoint):
-            raise ValueError(f"checkpoint: {os.fspath(checkpoint)!r} is a folder, not a file")
+            raise BadInput(f"checkpoint: {os.fspath(checkpoint)!r} is a folder, not a file")
     _validate.real("checkpoint_every", checkpoint_every, 0.0, lo_open=True)
 
 
@@ -210,7 +211,7 @@ def _per_point(name: str, value, points: int, lo: float, lo_open: bool) -> np.nd
     """A scalar or one value per point, each a finite number >= lo (> lo if lo_open)."""
     x = np.asarray(value, dtype=object) if not isinstance(value, (np.ndarray, jax.Array)) else np.asarray(value)
     if x.ndim > 1 or (x.ndim == 1 and x.size not in (1, points)):
-        raise ValueError(f"{name} must be a scalar or have one value per point ({points}), got shape {x.shape}")
+        raise BadInput(f"{name} must be a scalar or have one value per point ({points}), got shape {x.shape}")
     vals = [_validate.real(name, v, lo, lo_open=lo_open) for v in np.ravel(x)]
     return np.broadcast_to(np.asarray(vals, np.float64), (points,)).copy()
 
@@ -286,7 +287,7 @@ def simulate(
     lo, hi = (0.0, t_end) if window is None else window
     window = (_per_point("window start", lo, points, 0.0, False), _per_point("window end", hi, points, 0.0, True))
     if not np.all(window[0] < window[1]):
-        raise ValueError(f"window must satisfy 0 <= start < end, got {window}")
+        raise BadInput(f"window must satisfy 0 <= start < end, got {window}")
     speed = _per_point("speed", math.sqrt(2 * temperature) if speed is None else speed, points, 0.0, True)
     walkers = points * scene.replicas
     wparams = jax.tree.map(lambda x: np.repeat(x, scene.replicas), pparams)

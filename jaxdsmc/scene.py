@@ -15,6 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxdsmc import _validate
+from jaxdsmc._validate import BadInput
 from jaxdsmc.restitution import LAWS, Constant
 
 #: Default candidate slots per step as a fraction of the particles drawn (2K/N). The steps are exact
@@ -86,9 +87,9 @@ class Scene:
         object.__setattr__(self, "streaming", bool(self.streaming))
         object.__setattr__(self, "score", bool(self.score))
         if self.restitution not in LAWS.values():
-            raise ValueError(f"restitution must be one of the laws {', '.join(LAWS)}, got {self.restitution!r}")
+            raise BadInput(f"restitution must be one of the laws {', '.join(LAWS)}, got {self.restitution!r}")
         if self.streaming and not self.restitution.steady:
-            raise ValueError(
+            raise BadInput(
                 f"restitution: the {self.restitution.name} law has no steady representation (alpha depends on "
                 "the impact speed, so the cooling state does not scale); use it without streaming"
             )

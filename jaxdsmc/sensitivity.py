@@ -42,6 +42,7 @@ import numpy as np
 from jax import lax
 
 from jaxdsmc import _validate, dynamics, runner
+from jaxdsmc._validate import BadInput
 from jaxdsmc.analysis import Unmeasurable
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.state import State
@@ -324,7 +325,7 @@ def simulate(
     hi = np.minimum(np.asarray(hi, np.float64), t_end)  # (nan stays nan: refused by the runner)
     if isinstance(observable, Windows):  # room for every window the run can complete
         if np.any(pparams.omega0 <= 0):
-            raise ValueError("omega0 must be > 0 for stationary windows (they last window / omega0)")
+            raise BadInput("omega0 must be > 0 for stationary windows (they last window / omega0)")
         most = np.max((hi - lo) * pparams.omega0 / observable.window)
         observable = dataclasses.replace(observable, capacity=max(int(most), 0) + 1)
     run = runner.simulate(
@@ -364,7 +365,7 @@ def score_terms(value: np.ndarray, tangent: np.ndarray, score: np.ndarray) -> np
     ``value``: (R, ...); ``tangent``, ``score``: (R, len(wrt), ...). Needs R >= 2.
     """
     if value.shape[0] < 2:
-        raise ValueError("replicas must be at least 2 for a sensitivity (the baseline and the error bars)")
+        raise BadInput("replicas must be at least 2 for a sensitivity (the baseline and the error bars)")
     return tangent + (value - _leave_one_out(value))[:, None] * score
 
 
@@ -398,7 +399,7 @@ def window_terms(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, np.n
     over the windows of the terms of Eq. (1) (R, len(wrt), 2), and the windows completed (R,)."""
     count = srun.run.per_point(srun.run.states.observables[0]["count"])[point]
     if np.any(count < 1):
-        raise ValueError("a replica completed no window: run longer than the transient plus one window")
+        raise BadInput("a replica completed no window: run longer than the transient plus one window")
     value, tangent = srun.records["values"][point], srun.tangents["values"][point]  # (R, 2, W), (R, P, 2, W)
     score = srun.tangents["window_log_prob"][point]  # (R, P, W)
     valid = np.arange(value.shape[-1])[None, :] < count[:, None]  # (R, W)

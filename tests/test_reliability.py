@@ -242,7 +242,67 @@ def test_an_internal_failure_is_one_line_with_its_own_exit_code(monkeypatch, cap
     monkeypatch.setitem(cli.COMMANDS, "cool", (broken, cli.report_cool))
     assert cli.main(["cool", "--alpha", "0.5"]) == cli.INTERNAL == 3
     err = capsys.readouterr().err
-    assert err == "jaxdsmc: internal error (RuntimeError): a bug\n"
+    assert err == "jaxdsmc: error: internal failure: RuntimeError: a bug; please report it with the command line\n"
+
+
+@pytest.mark.parametrize(
+    "error,kind",
+    [
+        (np.linalg.LinAlgError("Singular matrix"), "numerical failure: LinAlgError: Singular matrix; try other"),
+        (ValueError("operands could not be broadcast together"), "internal failure: ValueError: operands"),
+    ],
+    ids=["LinAlgError", "ValueError"],
+)
+def test_a_failure_after_the_run_is_not_bad_input(tmp_path, monkeypatch, capsys, error, kind):
+    """A ValueError that no input check raised (NumPy's LinAlgError is one) in the analysis after a
+    checkpointed run: exit 3, not 2, one line that says what failed and that the checkpoint is kept, which
+    it is; no result file."""
+    ck, out = tmp_path / "run.ck", tmp_path / "r.json"
+
+    def fails_after_the_run(*args, **kwargs):
+        experiments.cool(*args, **kwargs)
+        raise error
+
+    monkeypatch.setitem(cli.COMMANDS, "cool", (fails_after_the_run, cli.report_cool))
+    args = ["cool", "--alpha", "0.5", "--particles", "20", "--replicas", "2", "--time", "1", "--quiet"]
+    assert cli.main([*args, "--checkpoint", str(ck), "--json", str(out)]) == cli.INTERNAL
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"jaxdsmc: error: {kind}"), err
+    assert err.rstrip().endswith(f"the checkpoint {str(ck)!r} is kept: the same command resumes from it"), err
+    assert ck.exists() and not out.exists()
+
+
+def test_a_failed_calibration_fit_is_not_bad_input(tmp_path, monkeypatch, capsys):
+    """calibrate told any ValueError from its fit as bad input: a LinAlgError there is exit 3."""
+    from jaxdsmc import calibrate
+
+    def singular(*args, **kwargs):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    path = tmp_path / "data.csv"
+    path.write_text("t,T\n0,0.5\n1,0.3\n2,0.2\n3,0.15\n")
+    monkeypatch.setattr(calibrate, "calibrate", singular)
+    assert cli.main(["calibrate", "--data", str(path), "--quiet"]) == cli.INTERNAL
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("jaxdsmc: error: numerical failure: LinAlgError"), err
+
+
+@pytest.mark.parametrize(
+    "check",
+    [
+        lambda: jd._validate.real("alpha", 2, 0, 1),
+        lambda: jd._validate.real("alpha", "x", 0, 1),
+        lambda: jd._validate.integer("particles", 1.5, 2),
+        lambda: jd._validate.choice("dtype", "int8", ("float32",)),
+        lambda: jd.Scene(particles=1),
+        lambda: jd.restitution.law("linear"),
+    ],
+)
+def test_input_checks_raise_bad_input(check):
+    """The input checks raise ``BadInput`` (still a ValueError for callers of the Python API)."""
+    with pytest.raises(jd._validate.BadInput) as caught:
+        check()
+    assert isinstance(caught.value, ValueError)
 
 
 def test_extreme_transport_and_cool_sensitivity_end_cleanly(tmp_path, capsys):
