@@ -26,6 +26,8 @@ def main() -> None:
     args = ap.parse_args()
     out = calibrate.coverage(args.law, sets=args.sets, data_correlation=args.data_correlation)
     out["data_correlation"] = args.data_correlation
+    if args.json:  # written before the summary is printed
+        _io.write_json(args.json, out)
     for name, c in out["parameters"].items():
         r = c["scatter_over_error"]
         print(
@@ -34,8 +36,6 @@ def main() -> None:
             f"bias = {c['bias']['value']:.2g} +- {c['bias']['err']:.2g}"
         )
     print(f"{out['sets']} sets in {out['wall_time_s']:.0f} s")
-    if args.json:
-        _io.write_json(args.json, out)
 
 
 if __name__ == "__main__":

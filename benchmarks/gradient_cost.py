@@ -73,9 +73,9 @@ def main():
             "rel_err_sqrt_s": d2[1] / abs(d2[0]) * math.sqrt(wall_2),
             "fd_rel_err_sqrt_s": float(fd_e / abs(fd_d)) * math.sqrt(fd_wall),
         }  # fmt: skip
-        print(row, flush=True)
         rows.append(row)
-        _io.write_json(args.json, {"alpha": ALPHA, "omega0": omega0, "rows": rows})
+        _io.write_json(args.json, {"alpha": ALPHA, "omega0": omega0, "rows": rows})  # before the row is printed
+        print(row, flush=True)
 
 
 if __name__ == "__main__":

@@ -66,11 +66,11 @@ def main() -> None:
                 "state_mib": state,
             }
         )
-        print(f"{cmd:9s} N = {n:>9,d}  R = {r:2d}  peak RSS {rss:8.0f} MiB  (velocities + table {state:7.1f} MiB)")
-    if args.json:
-        from jaxdsmc import _io
+        if args.json:  # the rows so far, before this one is printed
+            from jaxdsmc import _io
 
-        _io.write_json(args.json, rows)
+            _io.write_json(args.json, rows)
+        print(f"{cmd:9s} N = {n:>9,d}  R = {r:2d}  peak RSS {rss:8.0f} MiB  (velocities + table {state:7.1f} MiB)")
 
 
 if __name__ == "__main__":

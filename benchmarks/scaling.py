@@ -90,14 +90,14 @@ def main() -> None:
         for kind, procs, devs, reps in layouts:
             row = run([*common, "--replicas", str(reps)], procs, devs, timeout=1200) | {"kind": kind, "repeat": rep}
             rows.append(row)
+            if a.json:  # the rows so far, before this one is printed
+                _io.write_json(a.json, {"machine": machine(), "settings": vars(a), "rows": rows})
             print(
                 f"{kind:6s} {procs} process(es) x {devs} device(s), {reps:3d} walkers: "
                 f"{row['collisions_per_s']:.3e} collisions/s  (wall {row['wall_time_s']:.1f} s, "
                 f"compile {row['compile_time_s']:.1f} s)",
                 flush=True,
             )
-    if a.json:
-        _io.write_json(a.json, {"machine": machine(), "settings": vars(a), "rows": rows})
 
 
 if __name__ == "__main__":

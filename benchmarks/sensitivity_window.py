@@ -112,10 +112,10 @@ def main():
     results = []
     for w in (float(x) for x in args.windows.split(",")):
         r = windowed(args.particles, args.replicas, args.time, w, min(1.0, w / 2), seed=11)
-        print(r, flush=True)
         results.append(r)
         meta = {"alpha": ALPHA, "omega0": OMEGA0, "particles": args.particles, "replicas": args.replicas}
         _io.write_json(os.path.join(args.out, "sensitivity_window.json"), meta | {"fd": fd, "windows": results})
+        print(r, flush=True)  # once it is on disk
     plot(results, fd, args.figure)
 
 

@@ -13,7 +13,6 @@ The baselines are serial: they run one replica; their rates do not depend on the
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import sys
@@ -26,6 +25,8 @@ import jaxdsmc as jd  # noqa: E402  (first: it configures one XLA device per cor
 import baselines  # noqa: E402
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
+
+from jaxdsmc import _io  # noqa: E402
 
 # isort: on
 
@@ -136,6 +137,8 @@ def main(argv=None) -> int:
         ref = numba.get((r["dim"], r["particles"]))
         if ref:
             r["collisions_vs_numba"] = r["collisions_per_s"] / ref["collisions_per_s"]
+    if args.json:  # written before the table is printed: what it shows is on disk
+        _io.write_json(args.json, {"machine": info, "alpha": ALPHA, "rows": rows})
     print("\nimplementation  d      N   R  dtype    proposals/s  collisions/s  vs numba  compile s")
     for r in rows:
         print(
@@ -144,9 +147,6 @@ def main(argv=None) -> int:
             f"{r.get('collisions_vs_numba', float('nan')):8.2f}"
             f"  {r['compile_s']:8.2f}"
         )
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"machine": info, "alpha": ALPHA, "rows": rows}, fh, indent=1)
     return 0
 
 

@@ -1,8 +1,10 @@
 """Output files written whole or not at all, and strict JSON.
 
-Every file the tool writes goes through ``write_atomic``: the bytes go to a temporary file in the target's
-folder, are flushed and fsynced, and the temporary file is renamed over the target (``os.replace`` is
-atomic on POSIX), so an interrupted write leaves the old file or none, never a partial one.
+Every file the tool writes (results, tables, figures, checkpoints, benchmark outputs) goes through
+``write_atomic`` or ``write_with``: the bytes go to a temporary file in the target's folder, are flushed and
+fsynced, the temporary file is renamed over the target (``os.replace`` is atomic on POSIX) and the folder is
+fsynced (the rename itself survives a crash), so an interrupted write leaves the old file or none, never a
+partial one. A command prints its report only once its files are written: what it says is on disk.
 
 JSON is strict (RFC 8259 has no NaN or Infinity): ``to_strict`` replaces every non-finite float by null
 and records where, so that the caller can say why in its "warnings".
@@ -31,7 +33,15 @@ def write_atomic(path: str | os.PathLike, data: bytes | str) -> None:
 
 
 def write_with(path: str | os.PathLike, writer: Callable[[str], None]) -> None:
-    """Atomic write for libraries that want a file name (``writer(tmp_path)``, e.g. ``fig.savefig``)."""
+    """Atomic, durable write for libraries that want a file name (``writer(tmp_path)``, e.g. ``fig.savefig``).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file to write; its folder must exist.
+    writer : callable
+        ``writer(tmp)`` writes the whole file to the path ``tmp`` (in the same folder).
+    """
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     base, ext = os.path.splitext(os.path.basename(path))
@@ -49,6 +59,21 @@ def write_with(path: str | os.PathLike, writer: Callable[[str], None]) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+    _fsync_folder(folder)
+
+
+def _fsync_folder(folder: str) -> None:
+    """fsync a folder: its entry for a renamed file reaches the disk (else a crash can undo the rename)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:  # a platform without folder descriptors (Windows)
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # a file system that cannot fsync a folder: the rename is all it offers
+        pass
+    finally:
+        os.close(fd)
 
 
 def to_strict(obj, path: str = "", nulled: list[str] | None = None):

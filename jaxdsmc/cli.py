@@ -650,6 +650,10 @@ def calibrate(args) -> int:
     except BadInput as exc:  # not any ValueError: a failed fit (LinAlgError) is no fault of the input
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
         return BAD_INPUT
+    if args.json:  # the files first: what the report says is on disk when it is printed
+        _io.write_json(args.json, result)
+    if args.plot:
+        cal.plot(data, result, args.plot)
     if not args.quiet:
         s = result["settings"]
         print(f"jaxdsmc calibrate: {args.data}  law={law}  d={dim}  N={s['particles']}  replicas={s['replicas']}")
@@ -660,10 +664,6 @@ def calibrate(args) -> int:
         step = ", ".join(f"{k} {v:.2g}" for k, v in result["last_step"].items())
         print(f"  last descent step: {step} ({s['iterations']} iterations)")
         print(f"wall time {result['wall_time_s']:.1f} s")
-    if args.json:
-        _io.write_json(args.json, result)
-    if args.plot:
-        cal.plot(data, result, args.plot)
     return 0
 
 
@@ -688,12 +688,12 @@ def _command(args, argv: list[str]) -> int:
     if not distributed.is_main():
         return 0
     data = _strict(result)
+    if args.json:  # first: what the report says is on disk when it is printed
+        _io.write_json(args.json, data)
     print(report(result))
     if result.get("sensitivity") is not None:
         print(report_sensitivity(result["sensitivity"]))
     _warn([result])
-    if args.json:
-        _io.write_json(args.json, data)
     return 0
 
 

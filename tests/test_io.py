@@ -1,13 +1,15 @@
 """Strict, atomic output files."""
 
+import ast
 import json
 import math
 import os
+import stat
 
 import numpy as np
 import pytest
 
-from jaxdsmc import _io
+from jaxdsmc import _io, cli
 
 
 def test_strict_json_nulls_non_finite_and_says_where(tmp_path):
@@ -36,3 +38,85 @@ def test_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
         _io.write_with(path, failing)
     assert path.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["out.json"]
+
+
+def test_write_fsyncs_the_file_then_renames_then_fsyncs_the_folder(tmp_path, monkeypatch):
+    """Durable as well as atomic: the data reach the disk before the rename, and the rename (the folder's
+    entry) after it, so that a crash cannot leave the new name pointing at nothing."""
+    events = []
+    fsync, replace = os.fsync, os.replace
+
+    def spy_fsync(fd):
+        st = os.fstat(fd)
+        events.append(("fsync folder" if stat.S_ISDIR(st.st_mode) else "fsync file", st.st_ino))
+        fsync(fd)
+
+    def spy_replace(src, dst):
+        events.append(("replace", None))
+        replace(src, dst)
+
+    monkeypatch.setattr(os, "fsync", spy_fsync)
+    monkeypatch.setattr(os, "replace", spy_replace)
+    path = tmp_path / "r.json"
+    _io.write_json(path, {"a": 1})
+    monkeypatch.undo()
+    assert [e for e, _ in events] == ["fsync file", "replace", "fsync folder"]
+    assert events[0][1] == path.stat().st_ino and events[2][1] == tmp_path.stat().st_ino
+    assert json.loads(path.read_text()) == {"a": 1} and [p.name for p in tmp_path.iterdir()] == ["r.json"]
+
+
+def _written_when_printed(monkeypatch, path) -> list:
+    """Make ``cli``'s print record, at each call to stdout, the file at ``path`` (None where absent)."""
+    seen = []
+
+    def spy(*args, **kwargs):
+        if kwargs.get("file") is None:
+            seen.append(path.read_text() if path.exists() else None)
+        print(*args, **kwargs)
+
+    monkeypatch.setattr(cli, "print", spy, raising=False)
+    return seen
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["steady", "--alpha", "0.5", "--particles", "20", "--replicas", "2", "--time", "2", "--quiet"],
+        ["calibrate", "--data", "DATA", "--particles", "20", "--replicas", "2", "--iterations", "1"],
+    ],
+    ids=["steady", "calibrate"],
+)
+def test_the_report_is_printed_once_its_json_is_written(tmp_path, monkeypatch, args):
+    """When the command prints its report, its JSON is on disk, whole (the final file), and no temporary
+    file is left beside it."""
+    data, out = tmp_path / "data.csv", tmp_path / "r.json"
+    data.write_text("t,T\n0,0.5\n1,0.3\n2,0.2\n3,0.15\n")
+    seen = _written_when_printed(monkeypatch, out)
+    assert cli.main([str(data) if a == "DATA" else a for a in args] + ["--json", str(out)]) == 0
+    assert seen and all(text == out.read_text() for text in seen), seen
+    assert json.loads(out.read_text())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data.csv", "r.json"]
+
+
+def test_output_goes_through_the_atomic_writer():
+    """No module of the package or of the benchmarks writes a file itself (``open`` for writing,
+    ``json.dump`` to a file, ``Path.write_text``): all go through ``jaxdsmc._io``."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    found = []
+    for folder in ("jaxdsmc", "benchmarks"):
+        for name in sorted(os.listdir(os.path.join(root, folder))):
+            if not name.endswith(".py") or (folder, name) == ("jaxdsmc", "_io.py"):
+                continue
+            tree = ast.parse(open(os.path.join(root, folder, name)).read())
+            for node in ast.walk(tree):
+                if not isinstance(node, ast.Call):
+                    continue
+                fn = ast.unparse(node.func)
+                mode = node.args[1] if fn == "open" and len(node.args) > 1 else None
+                mode = next((k.value for k in node.keywords if k.arg == "mode"), mode)
+                writes = isinstance(mode, ast.Constant) and any(c in str(mode.value) for c in "wax+")
+                stream = any(k.arg == "closefd" for k in node.keywords)  # a process's stdout or stderr
+                dumps = fn == "json.dump" and not (len(node.args) > 1 and ast.unparse(node.args[1]) == "sys.stdout")
+                if (writes and not stream) or dumps or fn.endswith((".write_text", ".write_bytes")):
+                    found.append(f"{folder}/{name}:{node.lineno}: {ast.unparse(node)[:60]}")
+    assert found == [], found
