@@ -46,6 +46,7 @@ import jax.numpy as jnp
 from jax import lax
 
 from jaxdsmc import _host, _pairs, _validate
+from jaxdsmc._validate import BadInput
 from jaxdsmc.collision import impulse
 from jaxdsmc.rng import random_pair, threefry2x32, uniform_open
 from jaxdsmc.scene import Params, Scene
@@ -120,7 +121,7 @@ def temperature(scene: Scene, state: State, omega0: jax.Array, params: Params | 
     energy = state.energy
     if scene.shear is not None:
         if params is None:
-            raise ValueError("params: the temperature of a shearing scene needs the Params (its strain)")
+            raise _validate.BadInput("params: the temperature of a shearing scene needs the Params (its strain)")
         u = state.velocities.astype(F64)
         energy = particle_sum(squared_norm(sheared(u, strain(scene, state, state.tau, params))))
     return scale(scene, state, omega0) ** 2 * energy / (scene.particles * scene.dim)
@@ -149,7 +150,7 @@ def init(
         t_dir = (temperature,) * d
     else:
         if len(directional) != d:
-            raise ValueError(f"directional must have dim = {d} temperatures, got {len(directional)}")
+            raise BadInput(f"directional must have dim = {d} temperatures, got {len(directional)}")
         t_dir = tuple(_validate.real("directional", t, 0.0, lo_open=True) for t in directional)
     v = jax.random.normal(key, (n, d), F64)
     v = v - jnp.mean(v, axis=0)

@@ -73,7 +73,7 @@ def protocol(alpha: float, dim: int, *, omega0: float | None = None, thermostat:
 def check_amplitudes(amplitudes) -> tuple[float, ...]:
     values = tuple(_validate.real("amplitudes", a, 0.0, MAX_AMPLITUDE, lo_open=True) for a in np.atleast_1d(amplitudes))
     if len(values) < 2 or len(set(values)) != len(values):
-        raise ValueError(f"amplitudes: at least 2 different values in (0, {MAX_AMPLITUDE}], got {values}")
+        raise _validate.BadInput(f"amplitudes: at least 2 different values in (0, {MAX_AMPLITUDE}], got {values}")
     return tuple(sorted(values))
 
 
@@ -190,7 +190,7 @@ def navier_stokes(
         target_error = _validate.real("target_error", target_error, 0.0, 1.0, lo_open=True)
     max_batches = _validate.integer("max_batches", max_batches, 1)
     if scene.replicas < max(len(amps) + 3, MIN_REPLICAS):
-        raise ValueError(
+        raise _validate.BadInput(
             f"replicas: the fit's covariance of {len(amps)} amplitudes needs at least {len(amps) + 3} replicas, "
             f"got {scene.replicas}"
         )

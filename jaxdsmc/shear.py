@@ -73,7 +73,7 @@ class StressAverages:
 
     def init(self, scene, state, settings):
         if scene.shear is None:
-            raise ValueError("StressAverages: the scene must shear (Scene(shear='constant' or 'cooling'))")
+            raise _validate.BadInput("StressAverages: the scene must shear (Scene(shear='constant' or 'cooling'))")
         m = len(components(scene.dim))
         zeros = jnp.zeros((self.blocks,), F64)
         keys = ("duration", "temperature", "heating", "response", "rate", "lag", "lag2", "loss", "collisions")
