@@ -192,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"comma-separated nominal a* at the window's end, each in (0, {response.MAX_AMPLITUDE}]; default "
         + ",".join(f"{a:g}" for a in response.AMPLITUDES),
     )
-    g.add_argument("--thermostat", action="store_true", help="constant a_st: the thermostatted gas (1/nu_eta*)")
+    g.add_argument("--thermostat", action="store_true", help="constant a_st: the thermostatted gas")
     g.add_argument("--estimator", default=None, help="subtraction or plain; default " + response.ESTIMATOR)
     g.add_argument("--target-error", default=None, help="add batches of replicas until the relative error of eta*")
     p = sub.add_parser(

@@ -10,7 +10,8 @@ K(0) = T per particle. So eta*(t) = -P_xy*(t) / a*(t) rises to eta* once the kin
 passed (the tail falls as exp(-(lambda_eta + omega0) t)), with corrections c a*^2 from the shear itself:
 several amplitudes and the fit eta*(a*) = eta* + c a*^2 give the a* -> 0 limit. ``thermostat=True`` keeps
 a_st constant instead (``Scene(shear="constant")``): the gas heated by the anti-drag thermostat, whose
-response is the unweighted integral of K (first Sonine 1 / nu_eta*). At alpha = 1 (omega0 = 0) both are
+response is the unweighted integral of K (first Sonine 1 / (nu_eta* - zeta*), with the decay rate
+lambda_eta = nu0 (nu_eta* - zeta*) of ``theory.shear_decay_rate``). At alpha = 1 (omega0 = 0) both are
 the Chapman-Enskog viscosity.
 
 Every amplitude runs beside an unsheared twin on common random numbers (``simulate(...,
@@ -45,6 +46,8 @@ ESTIMATORS = ("subtraction", "plain")
 MIN_REPLICAS = 6
 #: The default estimator, chosen by the measured error per cost (docs/shear.md).
 ESTIMATOR = "plain"
+#: The initial slope is fitted over this many decay times 1 / (lambda_eta + omega0) after the switch-on.
+SLOPE_WINDOW = 0.3
 #: Points of the running response eta*(t) in the JSON ("running").
 RUNNING = 60
 #: Blocks per unit of time of the stress series (the initial slope needs the first fraction of 1/rate; a step
@@ -207,7 +210,7 @@ def navier_stokes(
     sheared = scene.replace(
         streaming=w > 0, shear="constant" if thermostat else "cooling", observables=(StressAverages(blocks),)
     )
-    slope_end = t_on + 0.3 / times["rate"]
+    slope_end = t_on + SLOPE_WINDOW / times["rate"]
     rows: dict[str, list] = {}
     runs, wall, collisions = [], 0.0, 0.0
     checkpoint = run_options.pop("checkpoint", None)
@@ -272,9 +275,10 @@ def navier_stokes(
             "window": {"switch_on": t_on, "start": window[0], "end": window[1]},
             "initial_slope": {"value": _finite(slope), "err": _finite(slope_err), "exact": 1.0},
             "running": _running(data["running"], end - t_on),
+            # the thermostatted gas: the unweighted integral of an exponential at lambda_eta = nu0 (nu_eta* - zeta*)
             "eta_star_sonine": float(theory.eta_star(alpha, scene.dim))
             if not thermostat
-            else float(1 / theory.nu_eta_star(alpha, scene.dim)),
+            else float(1 / (theory.nu_eta_star(alpha, scene.dim) - theory.zeta_star(alpha, scene.dim))),
             "warnings": experiments._run_warnings(last),
         }
     )

@@ -243,6 +243,12 @@ def steady(
     """
     from jaxdsmc import experiments
 
+    alpha = _validate.real("alpha", alpha, 0.0, 1.0)
+    if alpha == 1.0:
+        raise _validate.BadInput(
+            "alpha: the steady shear flow needs alpha < 1 (an elastic gas heated by the shear never becomes "
+            "steady); the elastic viscosity is measured by the response (--navier-stokes)"
+        )
     rate = default_rate(alpha, scene.dim) if rate is None else _validate.real("shear_rate", rate, 0.0, lo_open=True)
     params = Params(alpha=alpha, g_c=g_c, shear=rate)
     time = _validate.real("time", time, 0.0, lo_open=True)

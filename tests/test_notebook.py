@@ -22,6 +22,12 @@ def test_notebook_executes(tmp_path, name, expect):
     assert all(e in text for e in expect)
 
 
+def test_shear_notebook_executes(tmp_path):
+    text = _execute("shear.ipynb", tmp_path)
+    assert "energy balance" in text and "response eta*=" in text and "Green-Kubo J' eta*=" in text
+    assert (tmp_path / "shear_routes.png").stat().st_size > 10_000
+
+
 def test_calibrate_notebook_executes(tmp_path):
     text = _execute("calibrate.ipynb", tmp_path)
     assert "alpha_inf:" in text and "g_c:" in text and "chi2/dof" in text

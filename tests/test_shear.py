@@ -116,6 +116,8 @@ def test_bad_shear_input():
     "args,name",
     [
         (["--rate", "-1"], "rate"),
+        (["--alpha", "1.0"], "alpha"),
+        (["--alpha", "1.0", "--rate", "0.5"], "alpha"),
         (["--rate", "nan"], "rate"),
         (["--rate", "0"], "rate"),
         (["--time", "10"], "time"),
