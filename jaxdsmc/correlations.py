@@ -43,6 +43,7 @@ from dataclasses import replace as _replace
 
 import jax
 import jax.numpy as jnp
+from jax import lax
 
 from jaxdsmc import _pairs, _validate, dynamics
 from jaxdsmc._validate import BadInput
@@ -353,7 +354,10 @@ class FluxCorrelation:
         weights W[k] of the lags reached and SA[k] = sum_o w_o A_o(k). Leading axes of the inputs are origins."""
         reached = (jnp.arange(lags)[None, :] < o_k[:, None]) * o_w[:, None]  # (L, lags)
         wa = o_a * reached[..., None]
-        return jnp.einsum("lkc,lbfc->kbf", wa, o_b), jnp.sum(reached, axis=0), jnp.sum(wa, axis=0)
+        # origin by origin and component by component, in a fixed order (``dynamics.dot_last``)
+        term = lambda i: dynamics.dot_last(wa[i][:, None, None, :], o_b[i][None])  # noqa: E731
+        c = lax.fori_loop(1, wa.shape[0], lambda i, acc: acc + term(i), term(0))
+        return c, jnp.sum(reached, axis=0), jnp.sum(wa, axis=0)
 
     def _self_part(self, scene, carry, state, own_v, origin_v, inside, weight, t_origin, bins):
         m, nb, own = self.self_origins, self.bins, carry.own
@@ -371,7 +375,7 @@ class FluxCorrelation:
         put = lambda old, val: old.at[slot].set(jnp.where(new, val, old[slot]))  # noqa: E731
         parts = []
         for part, g, b in zip(carry.own_fluxes, own_v, origin_v, strict=True):
-            x = jnp.einsum("nhc,mnfc->mnhf", g[:ns], part.b)  # scene dtype
+            x = dynamics.dot_last(g[:ns][None, :, :, None], part.b[:, :, None])  # (m, ns, h, f), scene dtype
             nh, nf = x.shape[-2:]
             per_bin = _pairs.segment_sum(x.reshape(m * ns, nh * nf), flat, m * nb).reshape(m, nb, nh, nf).astype(F64)
             c1 = part.C1.at[rows].add(per_bin * w[:, None, None, None], mode="drop")
@@ -413,7 +417,10 @@ class FluxCorrelation:
         own_v = [fl.own(v) for fl in self.fluxes]
         n = v.shape[0]
         stats = [b.reshape(n, -1) for b in origin_v] + [jnp.ones((n, 1), v.dtype)]
-        stats += [jnp.einsum("nhc,nfc->nhf", g, b).reshape(n, -1) for g, b in zip(own_v, origin_v, strict=True)]
+        # (the products written out, ``dynamics.dot_last``: the same rounding for any walkers per device)
+        stats += [
+            dynamics.dot_last(g[:, :, None], b[:, None]).reshape(n, -1) for g, b in zip(own_v, origin_v, strict=True)
+        ]
         per_bin = _pairs.segment_sum(jnp.concatenate(stats, axis=1), bins, self.bins).astype(F64)
         sizes = [s.shape[1] for s in stats]
         cuts = [sum(sizes[: i + 1]) for i in range(len(sizes) - 1)]

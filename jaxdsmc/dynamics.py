@@ -217,6 +217,14 @@ def squared_norm(x: jax.Array) -> jax.Array:
     return sum(x[..., a] * x[..., a] for a in range(x.shape[-1]))
 
 
+def dot_last(x: jax.Array, y: jax.Array) -> jax.Array:
+    """sum_c x[..., c] y[..., c] over the last axis (x and y broadcast), written out term by term in the
+    order c = 0, 1, ... Not an einsum: XLA:CPU lowers a small dot_general by the size of its batch, which
+    for a vmapped walker is the number of walkers per device, each lowering with its own rounding; a
+    walker's numbers would then depend on the device count."""
+    return sum(x[..., c] * y[..., c] for c in range(x.shape[-1]))
+
+
 def _materialised(token, fn, *args):
     """fn(*args) behind a conditional that is always taken: XLA:CPU does not fuse across it, so the
     outputs are computed once instead of once per consumer. ``token``: an unbatched uint32 below 2^32 - 1.

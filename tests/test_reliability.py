@@ -207,32 +207,46 @@ def test_sigint_like_interrupt_before_any_average_gives_a_result(capsys):
 # --- device-count independence ---------------------------------------------------------------------------
 
 _DEVICE_SCRIPT = """
-import hashlib, json, sys
+import json, sys
 import jaxdsmc as jd, jax
 from jaxdsmc import experiments
-s = experiments.steady(jd.Scene(particles=200, replicas=4), 0.7, time=15.0, seed=4, progress=False)
-v = experiments.viscosity(jd.Scene(particles=200, replicas=4), 0.7, time=20.0, seed=5, progress=False)[0]
+s = experiments.steady(jd.Scene(particles=200, replicas=16), 0.7, time=15.0, seed=4, progress=False)
+v = experiments.viscosity(jd.Scene(particles=200, replicas=16), 0.7, time=20.0, seed=5, progress=False)[0]
 drop = {"wall_time_s", "compile_time_s", "collisions_per_s", "convergence"}
 out = {k: x for k, x in s.items() if k not in drop} | {"v_" + k: x for k, x in v.items() if k not in drop}
-print(jax.device_count(), hashlib.sha256(json.dumps(out, sort_keys=True, default=str).encode()).hexdigest())
+print(json.dumps([jax.device_count(), out], default=repr))
 """
 
 
 def test_device_count_does_not_change_the_numbers():
-    """JAXDSMC_HOST_DEVICES = 1, 2, 4 (walkers sharded over 1, 2, 4 XLA devices): bitwise the same results
-    of steady and viscosity (hash of every number in their JSON but the wall times)."""
-    hashes = {}
-    for n in (1, 2, 4):
-        env = dict(os.environ, JAXDSMC_HOST_DEVICES=str(n))
-        env.pop("XLA_FLAGS", None)
-        proc = subprocess.run(
-            [sys.executable, "-c", _DEVICE_SCRIPT], capture_output=True, text=True, timeout=300, env=env
+    """1, 2 and 4 XLA host devices (the walkers sharded over them, 16, 8 and 4 per device): bitwise the same
+    steady and viscosity results, every number of their JSON but the wall times (J1(0), J2(0), eta*, ...).
+    The equal-time self sums behind J1(0) once came from an einsum that XLA:CPU lowers by its batch size,
+    the walkers per device, and they differed in the 11th digit between 1 and 2 devices."""
+    procs = {}
+    for n in (1, 2, 4):  # at once: each is mostly compilation, on one core
+        env = dict(os.environ, XLA_FLAGS=f"--xla_force_host_platform_device_count={n}")
+        env.pop("JAXDSMC_HOST_DEVICES", None)
+        procs[n] = subprocess.Popen(
+            [sys.executable, "-c", _DEVICE_SCRIPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
         )
-        assert proc.returncode == 0, proc.stderr
-        count, digest = proc.stdout.split()
-        assert int(count) == n
-        hashes[n] = digest
-    assert len(set(hashes.values())) == 1, hashes
+    results = {}
+    try:
+        for n, proc in procs.items():
+            out, err = proc.communicate(timeout=300)
+            assert proc.returncode == 0, err
+            count, result = json.loads(out)
+            assert count == n
+            results[n] = {k: json.dumps(x) for k, x in result.items()}  # exact: repr of every float, NaN too
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    assert json.loads(results[1]["v_j1_0"]) > 0 and json.loads(results[1]["v_eta_star"]) > 0
+    for n in (2, 4):
+        differ = sorted(k for k in results[1] if results[n][k] != results[1][k])
+        assert differ == [], (n, {k: (results[1][k][:60], results[n][k][:60]) for k in differ[:4]})
 
 
 def test_an_internal_failure_is_one_line_with_its_own_exit_code(monkeypatch, capsys):
