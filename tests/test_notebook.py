@@ -1,4 +1,5 @@
-"""The notebook runs end to end (its own small size)."""
+"""The notebooks run end to end (their own small sizes). In the slow suite (`pytest -m slow`): together they
+take about two minutes, and what they compute is tested in the default suite."""
 
 from pathlib import Path
 
@@ -16,18 +17,21 @@ def _execute(name, tmp_path) -> str:
     return "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,expect", [("viscosity", ("eta*=", "J1(0)")), ("transport", ("kappa*=", "mu*="))])
 def test_notebook_executes(tmp_path, name, expect):
     text = _execute(f"{name}.ipynb", tmp_path)
     assert all(e in text for e in expect)
 
 
+@pytest.mark.slow
 def test_shear_notebook_executes(tmp_path):
     text = _execute("shear.ipynb", tmp_path)
     assert "energy balance" in text and "response eta*=" in text and "Green-Kubo J' eta*=" in text
     assert (tmp_path / "shear_routes.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_calibrate_notebook_executes(tmp_path):
     text = _execute("calibrate.ipynb", tmp_path)
     assert "alpha_inf:" in text and "g_c:" in text and "chi2/dof" in text

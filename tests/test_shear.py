@@ -71,8 +71,9 @@ def test_stored_energy_follows_the_sheared_collisions():
     scene = Scene(particles=400, streaming=True, shear="constant", dtype="float64")
     params = Params(alpha=0.5, omega0=0.2, shear=2.0)
     state = dynamics.init(scene, jax.random.key(1))
+    step = jax.jit(lambda key, st: dynamics.step(scene, key, st, params)[0])
     for i in range(30):
-        state, _ = dynamics.step(scene, jax.random.key(100 + i), state, params)
+        state = step(jax.random.key(100 + i), state)
     assert int(state.collisions) > 100
     stored = float(jnp.sum(state.velocities**2))
     assert float(state.energy) == pytest.approx(stored, rel=1e-12)
