@@ -16,6 +16,12 @@ Three measurements, all written to --out (PNG plots, results.json, and CSV table
     python benchmarks/accuracy_cost.py --out accuracy           # about 20 minutes on 2 cores
     python benchmarks/accuracy_cost.py --out accuracy --quick   # a few minutes
     python benchmarks/accuracy_cost.py --out accuracy --sections heat   # kappa* only, about 10 minutes
+    python benchmarks/accuracy_cost.py --out benchmarks/results/route_cost --sections routes   # about 6 minutes
+
+5. Routes (section "routes", not in the default set): the wall time to a 1% eta* at alpha = 0.6 and 0.2
+   (d = 2, N = 2000, 16 replicas per batch) by the shear response (jaxdsmc.response, its default estimator)
+   and by Green-Kubo with J' (jaxdsmc viscosity --target-error 0.01), one after the other on the same
+   machine (jaxdsmc.routes.point); docs/route_cost.png.
 """
 
 from __future__ import annotations
@@ -230,6 +236,21 @@ def plot_dependence(rows: list[dict], x: str, path: str, xlabel: str, logx: bool
     plt.close(fig)
 
 
+def plot_route_cost(rows: list[dict], path: str) -> None:
+    """Wall time to a 1% eta* by each route, per alpha (bars), with the errors reached."""
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    x = np.arange(len(rows))
+    for k, (key, label) in enumerate((("response", "shear response"), ("gk", "Green-Kubo J'"))):
+        ax.bar(x + (k - 0.5) * 0.38, [r[f"wall_time_{key}_s"] for r in rows], 0.38, label=label)
+    ax.set_xticks(x, [f"alpha = {r['alpha']:g}" for r in rows])
+    ax.set_ylabel("wall time to 1% eta* (s)")
+    ax.set_title("d = 2, N = 2000, 16 replicas per batch, 2 cores")
+    ax.legend()
+    fig.tight_layout()
+    _io.write_with(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+
+
 def _load(path: str) -> dict:
     try:
         with open(path) as fh:
@@ -322,6 +343,22 @@ def main(argv=None) -> int:
     if "finite_n" in results:
         rows = [r | {"inverse_n": 1.0 / r["particles"]} for r in results["finite_n"]]
         plot_dependence(rows, "inverse_n", os.path.join(args.out, "accuracy_cost_N.png"), "1 / N (particles)")
+    if "routes" in sections:
+        from jaxdsmc import routes
+
+        rows = []
+        for alpha in (0.6, 0.2):
+            row, _, _ = routes.point(2, alpha, target_error=0.01, particles=2000, replicas=16, seed=0, progress=False)
+            rows.append(row)
+            print(
+                f"# alpha={alpha}: 1% by response in {row['wall_time_response_s']:.0f} s, "
+                f"by Green-Kubo in {row['wall_time_gk_s']:.0f} s",
+                flush=True,
+            )
+        results["routes"] = rows
+        save()
+    if "routes" in results:
+        plot_route_cost(results["routes"], os.path.join(os.path.dirname(__file__), "..", "docs", "route_cost.png"))
     if "heat" in sections:
         cap = 40.0 if quick else 240.0
         curves = [

@@ -81,8 +81,7 @@ def plot(rows: list[dict]) -> None:
         ax.legend(fontsize=7)
     fig.suptitle("steady uniform shear flow: DSMC (N = 1000, 8 replicas) and Grad's approximation (dashed)")
     fig.tight_layout()
-    fig.savefig(FIGURE + ".tmp.png", dpi=110)
-    os.replace(FIGURE + ".tmp.png", FIGURE)
+    _io.write_with(FIGURE, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
 
 
 def main() -> None:

@@ -148,10 +148,8 @@ def figure(rows: list[dict], running: tuple[dict, dict] | None, path: str) -> No
         ax.set_title(f"d = {gk['dim']}, alpha = {gk['alpha']:g}")
         ax.legend(fontsize=6)
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
+    _io.write_with(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def reproduce(
