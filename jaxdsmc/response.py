@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from jaxdsmc import _validate, experiments, theory
-from jaxdsmc.analysis import mean_sem
+from jaxdsmc.analysis import mean_sem, observable
 from jaxdsmc.runner import simulate
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.shear import StressAverages, _finite
@@ -74,6 +74,7 @@ def protocol(alpha: float, dim: int, *, omega0: float | None = None, thermostat:
 
 
 def check_amplitudes(amplitudes) -> tuple[float, ...]:
+    """The amplitudes (nominal a*), sorted: at least two different values, each in (0, ``MAX_AMPLITUDE``]."""
     values = tuple(_validate.real("amplitudes", a, 0.0, MAX_AMPLITUDE, lo_open=True) for a in np.atleast_1d(amplitudes))
     if len(values) < 2 or len(set(values)) != len(values):
         raise _validate.BadInput(f"amplitudes: at least 2 different values in (0, {MAX_AMPLITUDE}], got {values}")
@@ -110,8 +111,6 @@ def _replica_estimates(run, a0, window, slope_end) -> dict:
 
     eta*(t) = R(t) nu0(T) / T with R = -P_xy / a_st; its noise falls as 1 / a_st, so the plateau's blocks are
     weighted by a_st^2 (inverse variance), and a*^2 is averaged with the same weights for the fit."""
-    from jaxdsmc.analysis import observable
-
     acc = observable(run, StressAverages)
     dur = acc["duration"]
     full = dur > 0  # a block shorter than a step may be empty
