@@ -312,14 +312,8 @@ def _shear_setup(args) -> tuple:
             raise BadInput(
                 f"{name}: --navier-stokes sets its shear rates (--amplitudes) and its window itself (docs/shear.md)"
             )
-    if args.amplitudes is None:
-        amps = response.AMPLITUDES
-    else:
-        amps = tuple(
-            _validate.real("amplitudes", x.strip(), 0.0, response.MAX_AMPLITUDE, lo_open=True)
-            for x in args.amplitudes.split(",")
-        )
-    amps = response.check_amplitudes(amps)
+    given = response.AMPLITUDES if args.amplitudes is None else [x.strip() for x in args.amplitudes.split(",")]
+    amps = response.check_amplitudes(given)
     estimator = response.ESTIMATOR if args.estimator is None else args.estimator
     _validate.choice("estimator", estimator, response.ESTIMATORS)
     options = {"amplitudes": amps, "thermostat": args.thermostat, "estimator": estimator}

@@ -75,7 +75,9 @@ def protocol(alpha: float, dim: int, *, omega0: float | None = None, thermostat:
 
 def check_amplitudes(amplitudes) -> tuple[float, ...]:
     """The amplitudes (nominal a*), sorted: at least two different values, each in (0, ``MAX_AMPLITUDE``]."""
-    values = tuple(_validate.real("amplitudes", a, 0.0, MAX_AMPLITUDE, lo_open=True) for a in np.atleast_1d(amplitudes))
+    values = tuple(
+        _validate.real("amplitudes", a, 0.0, MAX_AMPLITUDE, lo_open=True) for a in np.atleast_1d(amplitudes).tolist()
+    )
     if len(values) < 2 or len(set(values)) != len(values):
         raise _validate.BadInput(f"amplitudes: at least 2 different values in (0, {MAX_AMPLITUDE}], got {values}")
     return tuple(sorted(values))
@@ -112,6 +114,11 @@ def _replica_estimates(run, a0, window, slope_end) -> dict:
     eta*(t) = R(t) nu0(T) / T with R = -P_xy / a_st; its noise falls as 1 / a_st, so the plateau's blocks are
     weighted by a_st^2 (inverse variance), and a*^2 is averaged with the same weights for the fit."""
     acc = observable(run, StressAverages)
+    with np.errstate(invalid="ignore", divide="ignore"):  # empty blocks and groups give NaN, reported as null
+        return _estimates(run, acc, a0, window, slope_end)
+
+
+def _estimates(run, acc, a0, window, slope_end) -> dict:
     dur = acc["duration"]
     full = dur > 0  # a block shorter than a step may be empty
     safe = np.where(full, dur, 1.0)
@@ -138,7 +145,8 @@ def _replica_estimates(run, a0, window, slope_end) -> dict:
         for i in range(y.shape[0]):
             sel = early[i]
             design = np.stack([since[k][i, sel], acc["lag2"][k][i, sel] / dur[k][i, sel]], axis=1)
-            slopes.append(np.linalg.lstsq(design, y[i, sel], rcond=None)[0][0])
+            # fewer than two early blocks (a run too small to resolve the start): no slope, null in the JSON
+            slopes.append(np.linalg.lstsq(design, y[i, sel], rcond=None)[0][0] if sel.sum() >= 2 else np.nan)
         out["slope"].append(np.array(slopes))
         # eta*(t) = R(t) nu0(T) / T in RUNNING groups of blocks since the switch-on (the running response),
         # twin subtracted: early on, where a_st is small, the twin still shares the sheared gas's noise
@@ -211,7 +219,7 @@ def navier_stokes(
     )
     slope_end = t_on + SLOPE_WINDOW / times["rate"]
     rows: dict[str, list] = {}
-    runs, wall, collisions = [], 0.0, 0.0
+    batches, wall, compile_time, collisions = 0, 0.0, 0.0, 0.0
     checkpoint = run_options.pop("checkpoint", None)
     for batch in range(max_batches):
         # one checkpoint per batch: a resumed command replays the finished batches from theirs
@@ -227,8 +235,8 @@ def navier_stokes(
             **run_options,
             **here,
         )
-        runs.append(run)
-        wall += run.wall_time
+        batches += 1
+        wall, compile_time = wall + run.wall_time, compile_time + run.compile_time
         collisions += float(np.sum(run.states.collisions))
         for key, v in _replica_estimates(run, a0, window, slope_end).items():
             rows.setdefault(key, []).append(v)
@@ -243,8 +251,9 @@ def navier_stokes(
         m, e = mean_sem(data[estimator][:, j])
         points.append({"a_star_nominal": a, "a_star": math.sqrt(a2[j]), "eta_star": float(m), "eta_star_err": float(e)})
     other = "plain" if estimator == "subtraction" else "subtraction"
+    other_fit = _gls(a2, data[other])
     slope, slope_err = mean_sem(data["slope"].mean(1))
-    last = runs[-1]
+    last = run
     out = experiments._common(last)
     out.update(
         {
@@ -252,12 +261,12 @@ def navier_stokes(
             "gas": "thermostatted" if thermostat else "cooling",
             "estimator": estimator,
             "omega0": w,
-            "batches": len(runs),
+            "batches": batches,
             "replicas_total": int(data[estimator].shape[0]),
             "seed": seed,
-            "seeds": [seed, seed + len(runs) - 1],
+            "seeds": [seed, seed + batches - 1],
             "wall_time_s": wall,
-            "compile_time_s": sum(r.compile_time for r in runs),
+            "compile_time_s": compile_time,
             "collisions_total": collisions,
             "eta_star": _finite(fit["eta_star"]),
             "eta_star_err": _finite(fit["eta_star_err"]),
@@ -269,8 +278,8 @@ def navier_stokes(
                 "dof": fit["dof"],
             },
             "points": points,
-            f"eta_star_{other}": _finite(_gls(a2, data[other])["eta_star"]),
-            f"eta_star_{other}_err": _finite(_gls(a2, data[other])["eta_star_err"]),
+            f"eta_star_{other}": _finite(other_fit["eta_star"]),
+            f"eta_star_{other}_err": _finite(other_fit["eta_star_err"]),
             "window": {"switch_on": t_on, "start": window[0], "end": window[1]},
             "initial_slope": {"value": _finite(slope), "err": _finite(slope_err), "exact": 1.0},
             "running": _running(data["running"], end - t_on),

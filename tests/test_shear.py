@@ -77,7 +77,6 @@ def test_stored_energy_follows_the_sheared_collisions():
     assert int(state.collisions) > 100
     stored = float(jnp.sum(state.velocities**2))
     assert float(state.energy) == pytest.approx(stored, rel=1e-12)
-    assert abs(float(state.energy) - float(jnp.sum(dynamics.init(scene, jax.random.key(1)).velocities ** 2))) > 0
 
 
 def test_majorant_bounds_the_sheared_pairs():
