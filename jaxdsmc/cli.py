@@ -90,6 +90,15 @@ def _sensitivity_flag(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _origins_flag(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--origins",
+        default="natural",
+        help="time origins of the correlations: natural (the run's states: J', Eq. 26; default) or decorrelated "
+        "(no velocity correlations: the one-particle J, Eq. 25; needs >= 2 replicas; docs/shear.md)",
+    )
+
+
 def add_distributed(p: argparse.ArgumentParser) -> None:
     """The flags of a multi-process run (``jaxdsmc.distributed``), for every long-running command; the
     command then calls ``_join`` once it has validated its own flags."""
@@ -159,6 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, **VISCOSITY)
     p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2 (0 at alpha = 1)")
     p.add_argument("--target-error", default=None, help="stop once the relative error of eta* is at most this")
+    _origins_flag(p)
     p = sub.add_parser("calibrate", help="fit the restitution law to a measured free-cooling curve T(t)")
     p.add_argument("--data", required=True, metavar="CSV", help="header t,T or t,T,T_err; t from 0, T(0) initial")
     p.add_argument("--law", default="constant", help="restitution law: constant (default) or exponential")
@@ -181,6 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--target-error", default=None, help="stop once the relative errors of eta*, kappa*, mu* are at most this"
     )
+    _origins_flag(p)
     p = sub.add_parser("shear", help="uniform shear flow: the steady flow, or (--navier-stokes) eta* by response")
     _common(p, time=None, particles=None, replicas=None)
     p.add_argument("--rate", default=None, help="shear rate a > 0 of the steady flow; default a*_Grad nu0")
@@ -214,8 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--routes",
         action="store_true",
-        help="instead: eta* by Green-Kubo (J') and by shear response, d = 2 and 3, to 1%% (--quick: 5%%); "
-        "routes.csv, routes.json, eta_routes.png (docs/shear.md)",
+        help="instead: eta* by Green-Kubo (J' and J) and by shear response, d = 2 and 3, to 1%% (J: 2%%; --quick: "
+        "5%%, 10%%); routes.csv, routes.json, eta_routes.png, points/ (docs/shear.md)",
     )
     p.add_argument("--alphas", default=None, help="comma-separated alphas in [0, 1]; default 1.0,0.9,...,0.2")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -253,6 +264,13 @@ def _settings(args) -> dict:
         out["target_error"] = _validate.real("target_error", args.target_error, 0.0, 1.0, lo_open=True)
     if getattr(args, "transient", None) is not None:
         out["transient"] = _validate.real("transient", args.transient, 0.0, out["time"], hi_open=True)
+    if getattr(args, "origins", "natural") != "natural":
+        out["origins"] = _validate.choice("origins", args.origins, experiments.ORIGINS)
+        if _validate.integer("replicas", args.replicas, 1) < 2:
+            raise BadInput(
+                "replicas: --origins decorrelated needs at least 2 replicas (each particle of an origin comes "
+                "from another replica)"
+            )
     if getattr(args, "omega0", None) is not None:
         out["omega0"] = _validate.real("omega0", args.omega0, 0.0)
     every = _validate.real("checkpoint_every", args.checkpoint_every, 0.0, lo_open=True)
@@ -445,7 +463,10 @@ def report_sensitivity(s: dict) -> str:
 
 
 def _viscosity_lines(r: dict) -> list[str]:
-    return [
+    origins = []
+    if r.get("origins") == "decorrelated":
+        origins = ["time origins decorrelated: the one-particle J(t) of Eq. 25 (its J2(0) vanishes up to 1/replicas)"]
+    return origins + [
         f"T_st {_fmt(r['temperature'], r['temperature_err'])}   v0_st {_fmt(r['v0'], r['v0_err'])}   "
         f"zeta0 {_fmt(r['zeta0'], r['zeta0_err'])}   a2 {_fmt(r['a2'], r['a2_err'])}",
         f"J'(0)  = {_fmt(r['j_prime_0'], r['j_prime_0_err'])}    J1(0) = {_fmt(r['j1_0'], r['j1_0_err'])} "
@@ -698,11 +719,10 @@ def _routes(args) -> int:
     rows = routes.reproduce(args.out, quick=args.quick, progress=not args.quiet, **size)
     n, r, seed = size["particles"], size["replicas"], size["seed"]
     print(f"jaxdsmc reproduce --routes: N={n}  replicas={r} per batch  seed={seed}")
-    print("  d  alpha   response            GK J' direct        GK J' fit           J2(0)")
+    keys = ("eta_star_response", "eta_star_gk_direct", "eta_star_gk1_direct", "j2_0", "j2_0_decorrelated")
+    print("  d  alpha   response            GK J' direct        GK J direct         J2(0)               J2(0) decorr.")
     for r in rows:
-        cells = [
-            _fmt(r[k], r[k + "_err"], 4) for k in ("eta_star_response", "eta_star_gk_direct", "eta_star_gk_fit", "j2_0")
-        ]
+        cells = [_fmt(r[k], r[k + "_err"], 4) for k in keys]
         print(f"  {r['dim']}  {r['alpha']:5.2f}   " + "  ".join(f"{c:18s}" for c in cells))
     print(f"table and figure in {args.out}")
     return 0

@@ -220,6 +220,8 @@ class FluxCorrelation:
         (0: only its equal-time value), a ring of ``self_origins`` of them, in ``self_lags`` lag bins over
         the same window, followed on the first ``self_particles`` particles (labels are exchangeable; the
         equal-time value uses all).
+    renewed : time origins only at the renewals of the run (``renew``), not at every fold: the decorrelated
+        origins of ``jaxdsmc.origins``, one per walker per renewal, each closed at the next.
     """
 
     fluxes: tuple = (SHEAR,)
@@ -233,6 +235,7 @@ class FluxCorrelation:
     self_origins: int = 2
     self_lags: int = 24
     self_particles: int = 2048
+    renewed: bool = False
 
     def __post_init__(self):
         if not self.fluxes or not all(isinstance(f, Flux) for f in self.fluxes):
@@ -392,6 +395,22 @@ class FluxCorrelation:
         return _replace(carry, own=own, own_fluxes=tuple(parts))
 
     def on_fold(self, scene, carry, state, params):
+        return self._fold(scene, carry, state, params, take=not self.renewed)
+
+    def renew(self, scene, carry, state, params):
+        """A time origin at ``state``, whose velocities were just renewed (``jaxdsmc.origins``): the origins
+        still open are closed first (their lags not reached are not counted; the pending ones are
+        ``overflow``), so that no correlation spans the renewal."""
+        o = carry.origins
+        pending = o.on & (o.k < self.lags)
+        carry = _replace(
+            carry, origins=_replace(o, on=jnp.zeros_like(o.on), overflow=o.overflow + jnp.sum(pending, dtype=jnp.int32))
+        )
+        if self.self_every:
+            carry = _replace(carry, own=_replace(carry.own, on=jnp.zeros_like(carry.own.on)))
+        return self._fold(scene, carry, state, params, take=True)
+
+    def _fold(self, scene, carry, state, params, take: bool):
         omega0 = jnp.asarray(params.omega0, F64)
         carry = self._lag_points(scene, carry, state.time, omega0)
         v = state.velocities
@@ -403,7 +422,7 @@ class FluxCorrelation:
         k_eff = state.candidates.astype(F64) / jnp.maximum(state.steps, 1)
         dtau = 2 * k_eff / (scene.particles * scene.beta * 2 * jnp.sqrt(state.vmax2.astype(F64)))
         hold = dynamics.elapsed(scene, dtau / 2, omega0)
-        inside = state.time >= carry.start
+        inside = (state.time >= carry.start) & take
         w = jnp.where(inside, hold, 0.0)
         t_origin = state.time + hold / 2
         o = carry.origins

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from jaxdsmc import _validate, analysis, theory
+from jaxdsmc import origins as _origins
 from jaxdsmc import transport as heat_transport
 from jaxdsmc._validate import BadInput
 from jaxdsmc.correlations import HEAT, SHEAR, FluxCorrelation
@@ -335,7 +336,7 @@ def viscosity(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation 
     stops once the relative standard error of eta* (Eq. 27) is at most that at every point, with
     ``time`` as the cap (the error is checked every 5% of ``time``, so the stopping point is a function of
     the seed). Returns one JSON-ready dict per point (see ``jaxdsmc.viscosity.measure``); a quantity the
-    run cannot give is None, with the reason in "warnings". Keyword arguments: ``omega0``, ``seed``,
+    run cannot give is None, with the reason in "warnings". Keyword arguments: ``omega0``, ``seed``, ``origins``,
     ``transient``, ``target_error``, ``progress``, and ``simulate``'s ``checkpoint``, ``checkpoint_every``.
     """
     return _green_kubo(
@@ -357,6 +358,28 @@ def transport(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation 
         time=time,
         **kwargs,
     )
+
+
+#: The time origins of the Green-Kubo correlations: the run's own states (J'(t), Eq. 26 of the seed paper) or
+#: states without velocity correlations (J(t), Eq. 25; ``jaxdsmc.origins``).
+ORIGINS = ("natural", "decorrelated")
+
+
+def _time_origins(vscene: Scene, origins: str, speed: np.ndarray) -> tuple[Scene, dict]:
+    """The scene and the runner's renewal options for ``origins`` (``ORIGINS``): decorrelated origins are
+    taken at a renewal of every walker, each followed by its self part. A walker is renewed at its first
+    sweep past each renewal time, so the renewals are a correlation window apart plus a bound of a sweep's
+    duration (every origin reaches its last lag before the next renewal): K steps_per_fold candidates of
+    real duration at most 1 / (N beta v0 sqrt(d / 2)) each, since g_max >= 2 v_rms = 2 v0 sqrt(d / 2), with
+    v0 at least 0.8 of the expected thermal speed ``speed`` (the first Sonine T_st; measured within 2%)."""
+    if _validate.choice("origins", origins, ORIGINS) == "natural":
+        return vscene, {}
+    stat, corr = vscene.observables
+    corr = dataclasses.replace(corr, renewed=True, origins=2, self_every=1)
+    vscene = vscene.replace(observables=(stat, corr))
+    v_rms = 0.8 * float(np.min(speed)) * math.sqrt(vscene.dim / 2)
+    sweep = vscene.steps_per_fold * vscene.pairs / (vscene.particles * vscene.beta * v_rms)
+    return vscene, {"renew": _origins.renewal(vscene), "renew_every": corr.window + corr.lag_time + sweep}
 
 
 def _relative_errors(m: dict, keys) -> list[float]:
@@ -386,9 +409,11 @@ def _green_kubo(
     transient=None,
     target_error: float | None = None,
     progress: bool = True,
+    origins: str = "natural",
     **run_options,
 ) -> list[dict]:
     time = _validate.real("time", time, 0.0, lo_open=True)
+    _validate.choice("origins", origins, ORIGINS)
     if target_error is not None:
         target_error = _validate.real("target_error", target_error, 0.0, 1.0, lo_open=True)
     Params(alpha=alpha, omega0=0.0 if omega0 is None else omega0)  # validates alpha and omega0
@@ -397,6 +422,7 @@ def _green_kubo(
     for t0 in start:
         _validate.real("transient", t0, 0.0, time, hi_open=True)
     params = Params(alpha=alpha, omega0=om)
+    vscene, renewal = _time_origins(vscene, origins, speed)
     history = []
 
     def converged(partial: Run) -> bool:
@@ -421,6 +447,7 @@ def _green_kubo(
         speed=speed,
         progress=progress,
         monitor=converged if target_error else None,
+        **renewal,
         **run_options,
     )
     out = []
@@ -463,6 +490,7 @@ def _green_kubo(
             "wall_time_s": run.wall_time,
             "compile_time_s": run.compile_time,
             "omega0": float(om[p]),
+            "origins": origins,
             **formulas(float(alpha[p]), vscene.dim),  # formula values: there even when nothing was measurable
             "warnings": warnings,
         }

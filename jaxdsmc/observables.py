@@ -9,7 +9,9 @@ Each observable is a static (hashable) object with three pure hooks, called by `
 - ``on_fold(scene, carry, state, params) -> carry``: after every fold;
 - optionally ``step_rows(scene, before, after) -> {name: (m, K)}``: per-candidate rows computed with the
   collision physics, whose sums over the step's pairs ``on_step`` reads as ``pairs.sums[name]``
-  (observables that ask for the same name share the rows).
+  (observables that ask for the same name share the rows);
+- optionally ``renew(scene, carry, state, params) -> carry``: after the velocities of a folded state were
+  replaced (the decorrelated time origins of ``jaxdsmc.origins``); without it the carry is kept.
 
 The stored state between two steps holds on [before.time, after.time): time averages weight it by that
 holding time, so sampling at step counts (whose real duration depends on the majorant) biases nothing.

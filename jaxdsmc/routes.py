@@ -1,11 +1,15 @@
 """Routes to the Navier-Stokes eta* side by side (docs/shear.md, "Routes to eta*"): the paper's Green-Kubo
-integral of the N-particle J'(t) (Eqs. 24 and 27 of the seed paper, ``experiments.viscosity``) and the shear
-response (``response.navier_stokes``), each run to the same relative error, with the standard and modified
-first Sonine values (``theory.eta_star``) and the velocity correlations J2(0) of the same Green-Kubo run.
+integral of the N-particle J'(t) (Eqs. 24 and 27 of the seed paper, ``experiments.viscosity``), the same
+integral of the one-particle J(t) (Eq. 25, from decorrelated time origins, ``jaxdsmc.origins``) and the shear
+response (``response.navier_stokes``), with the standard and modified first Sonine values
+(``theory.eta_star``) and the velocity correlations J2(0) of both Green-Kubo runs. Every run of a point is
+saved in OUT/points/ as it finishes and reused by a later call with the same settings, so an interrupted
+table loses no finished run.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
 
@@ -28,17 +32,29 @@ COLUMNS = (
     "eta_star_gk_direct_err",
     "eta_star_gk_fit",
     "eta_star_gk_fit_err",
+    "eta_star_gk1_direct",
+    "eta_star_gk1_direct_err",
+    "eta_star_gk1_fit",
+    "eta_star_gk1_fit_err",
     "response_minus_gk_direct",
     "response_minus_gk_direct_err",
+    "response_minus_gk1_direct",
+    "response_minus_gk1_direct_err",
     "j2_0",
     "j2_0_err",
+    "j2_0_decorrelated",
+    "j2_0_decorrelated_err",
     "initial_slope",
     "initial_slope_err",
     "eta_star_sonine",
     "eta_star_modified_sonine",
     "wall_time_response_s",
     "wall_time_gk_s",
+    "wall_time_gk1_s",
 )
+#: The one-particle route's error relative to the others': its decorrelated origins come once per correlation
+#: window and replica instead of at every fold, so a given error costs it about ten times the J' route's time.
+ONE_PARTICLE_ERROR = 2.0
 
 
 def _difference(a, ea, b, eb):
@@ -47,35 +63,95 @@ def _difference(a, ea, b, eb):
     return a - b, math.sqrt(ea * ea + eb * eb)
 
 
-def point(dim: int, alpha: float, *, target_error: float, particles: int, replicas: int, seed: int, progress: bool):
-    """One row of the table and the two runs' results (for the running-integral figure)."""
+def _cached(out: str | None, name: str, settings: dict, compute) -> dict:
+    """``compute()``, or its saved result in OUT/points/NAME.json when that was made with ``settings``."""
+    path = None if out is None else os.path.join(out, "points", f"{name}.json")
+    if path is not None and os.path.exists(path):
+        with open(path) as f:
+            saved = json.load(f)
+        if saved.get("settings") == settings:
+            return saved["result"]
+    result = compute()
+    if path is not None:
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        _io.write_json(path, {"settings": settings, "result": result})
+    return result
+
+
+def point(
+    dim: int,
+    alpha: float,
+    *,
+    target_error: float,
+    particles: int,
+    replicas: int,
+    seed: int,
+    progress: bool,
+    one_particle_error: float | None = None,
+    out: str | None = None,
+):
+    """One row of the table and the three runs' results (for the running-integral figure); the one-particle
+    route runs to ``one_particle_error`` (default ``ONE_PARTICLE_ERROR`` times ``target_error``)."""
     scene = Scene(dim=dim, particles=particles, replicas=replicas)
-    gk = experiments.viscosity(
-        scene, alpha, time=GREEN_KUBO_TIME, target_error=target_error, seed=seed, progress=progress
-    )[0]
-    ns = response.navier_stokes(scene, alpha, target_error=target_error, seed=seed, progress=progress)
-    diff = _difference(ns["eta_star"], ns["eta_star_err"], gk["eta_star_direct"], gk["eta_star_direct_err"])
+    e1 = ONE_PARTICLE_ERROR * target_error if one_particle_error is None else one_particle_error
+    common = {"dim": dim, "alpha": alpha, "particles": particles, "replicas": replicas, "seed": seed}
+    tag = f"d{dim}-a{alpha:g}"
+
+    def gk(origins, error):
+        return lambda: _io.to_strict(
+            experiments.viscosity(
+                scene,
+                alpha,
+                time=GREEN_KUBO_TIME,
+                target_error=error,
+                seed=seed,
+                progress=progress,
+                origins=origins,
+            )[0]
+        )
+
+    gk2 = _cached(out, f"gk-{tag}", common | {"target_error": target_error}, gk("natural", target_error))
+    gk1 = _cached(out, f"gk1-{tag}", common | {"target_error": e1}, gk("decorrelated", e1))
+    ns = _cached(
+        out,
+        f"response-{tag}",
+        common | {"target_error": target_error},
+        lambda: _io.to_strict(
+            response.navier_stokes(scene, alpha, target_error=target_error, seed=seed, progress=progress)
+        ),
+    )
+    diff = _difference(ns["eta_star"], ns["eta_star_err"], gk2["eta_star_direct"], gk2["eta_star_direct_err"])
+    diff1 = _difference(ns["eta_star"], ns["eta_star_err"], gk1["eta_star_direct"], gk1["eta_star_direct_err"])
     row = {
         "dim": dim,
         "alpha": alpha,
         "eta_star_response": ns["eta_star"],
         "eta_star_response_err": ns["eta_star_err"],
-        "eta_star_gk_direct": gk["eta_star_direct"],
-        "eta_star_gk_direct_err": gk["eta_star_direct_err"],
-        "eta_star_gk_fit": gk["eta_star"],
-        "eta_star_gk_fit_err": gk["eta_star_err"],
+        "eta_star_gk_direct": gk2["eta_star_direct"],
+        "eta_star_gk_direct_err": gk2["eta_star_direct_err"],
+        "eta_star_gk_fit": gk2["eta_star"],
+        "eta_star_gk_fit_err": gk2["eta_star_err"],
+        "eta_star_gk1_direct": gk1["eta_star_direct"],
+        "eta_star_gk1_direct_err": gk1["eta_star_direct_err"],
+        "eta_star_gk1_fit": gk1["eta_star"],
+        "eta_star_gk1_fit_err": gk1["eta_star_err"],
         "response_minus_gk_direct": diff[0],
         "response_minus_gk_direct_err": diff[1],
-        "j2_0": gk["j2_0"],
-        "j2_0_err": gk["j2_0_err"],
+        "response_minus_gk1_direct": diff1[0],
+        "response_minus_gk1_direct_err": diff1[1],
+        "j2_0": gk2["j2_0"],
+        "j2_0_err": gk2["j2_0_err"],
+        "j2_0_decorrelated": gk1["j2_0"],
+        "j2_0_decorrelated_err": gk1["j2_0_err"],
         "initial_slope": ns["initial_slope"]["value"],
         "initial_slope_err": ns["initial_slope"]["err"],
         "eta_star_sonine": float(theory.eta_star(alpha, dim)),
         "eta_star_modified_sonine": float(theory.eta_star(alpha, dim, "modified")),
         "wall_time_response_s": ns["wall_time_s"],
-        "wall_time_gk_s": gk["wall_time_s"],
+        "wall_time_gk_s": gk2["wall_time_s"],
+        "wall_time_gk1_s": gk1["wall_time_s"],
     }
-    return row, gk, ns
+    return row, (gk2, gk1), ns
 
 
 def running_gk(gk: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -97,8 +173,8 @@ def write(rows: list[dict], out: str) -> None:
 
 
 def figure(rows: list[dict], running: tuple[dict, dict] | None, path: str) -> None:
-    """eta* against alpha by both routes with the Sonine curves (one panel per dimension), and, at the
-    strongest dissipation measured, the running response against the running Green-Kubo integral of J'."""
+    """eta* against alpha by the three routes with the Sonine curves (one panel per dimension), and, at the
+    strongest dissipation measured, the running response against the running Green-Kubo integrals of J' and J."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -111,9 +187,10 @@ def figure(rows: list[dict], running: tuple[dict, dict] | None, path: str) -> No
         pts = [r for r in rows if r["dim"] == dim]
         al = np.array([r["alpha"] for r in pts])
         for key, label, fmt, shift in (
-            ("eta_star_response", "shear response", "o", -0.006),
-            ("eta_star_gk_direct", "Green-Kubo J', direct (Eq. 24)", "s", 0.0),
-            ("eta_star_gk_fit", "Green-Kubo J', fit (Eq. 27)", "^", 0.006),
+            ("eta_star_response", "shear response", "o", -0.009),
+            ("eta_star_gk_direct", "Green-Kubo J', direct (Eq. 24)", "s", -0.003),
+            ("eta_star_gk_fit", "Green-Kubo J', fit (Eq. 27)", "^", 0.003),
+            ("eta_star_gk1_direct", "Green-Kubo J (Eq. 25), direct", "D", 0.009),
         ):
             y = np.array([np.nan if r[key] is None else r[key] for r in pts])
             e = np.array([np.nan if r[key + "_err"] is None else r[key + "_err"] for r in pts])
@@ -125,10 +202,12 @@ def figure(rows: list[dict], running: tuple[dict, dict] | None, path: str) -> No
         ax.set_title(f"d = {dim}")
         ax.legend(fontsize=7)
     if running is not None:
-        gk, ns = running
+        (gk, gk1), ns = running
         ax = axes[0][-1]
         t, y = running_gk(gk)
         ax.plot(t, y, "C1-", label="running Green-Kubo integral of J'")
+        t1, y1 = running_gk(gk1)
+        ax.plot(t1, y1, "C3-", label="running Green-Kubo integral of J (decorrelated origins)")
         rt = np.asarray(ns["running"]["t"])
         j = len(ns["points"]) - 1  # the largest amplitude: the smallest noise
         ax.errorbar(
@@ -157,24 +236,34 @@ def reproduce(
     *,
     quick: bool = False,
     target_error: float | None = None,
+    one_particle_error: float | None = None,
     particles: int = 2000,
     replicas: int = 16,
     seed: int = 0,
     figure_path: str | None = None,
     progress: bool = True,
 ) -> list[dict]:
-    """The table at every alpha of ``ALPHAS`` (``QUICK_ALPHAS`` and a 5% target with ``quick``), saved after
-    each point (an interrupted sweep keeps what it did); the figure (default OUT/eta_routes.png)."""
+    """The table at every alpha of ``ALPHAS`` (``QUICK_ALPHAS`` and a 5% target with ``quick``; the
+    one-particle route to ``ONE_PARTICLE_ERROR`` times that), the table saved after each point and every run in
+    OUT/points/ (reused by a later call with the same settings); the figure (default OUT/eta_routes.png)."""
     target = (0.05 if quick else 0.01) if target_error is None else target_error
     rows, strongest = [], None
     for dim, alphas in (QUICK_ALPHAS if quick else ALPHAS).items():
         for alpha in alphas:
-            row, gk, ns = point(
-                dim, alpha, target_error=target, particles=particles, replicas=replicas, seed=seed, progress=progress
+            row, gks, ns = point(
+                dim,
+                alpha,
+                target_error=target,
+                one_particle_error=one_particle_error,
+                particles=particles,
+                replicas=replicas,
+                seed=seed,
+                progress=progress,
+                out=out,
             )
             rows.append(row)
-            if dim == 2 and (strongest is None or alpha < strongest[0]["alpha"]):
-                strongest = (gk, ns)
+            if dim == 2 and (strongest is None or alpha < strongest[0][0]["alpha"]):
+                strongest = (gks, ns)
             write(rows, out)
     figure(rows, strongest, figure_path or os.path.join(out, "eta_routes.png"))
     return rows

@@ -234,6 +234,8 @@ def simulate(
     checkpoint_every: float = 60.0,
     kernel: Sweep = SWEEP,
     common_random_numbers: bool = False,
+    renew=None,
+    renew_every: float | None = None,
 ) -> Run:
     """Run every walker from a Maxwellian at ``temperature`` until real time ``time``.
 
@@ -270,11 +272,20 @@ def simulate(
         Replica r of every point gets the same randomness (initial state and draws), so that differences
         between points (a sheared replica and its unsheared twin, finite differences in a parameter) lose
         the noise the points share while their trajectories stay close. Default: independent walkers.
+    renew : callable, optional
+        ``renew(states, params) -> states``, a compiled map of all walkers at once (the decorrelated time
+        origins of ``jaxdsmc.origins.renewal``), applied at the simulated times ``renew_every``,
+        2 ``renew_every``, ... before the end, every walker stopped at its first sweep past each (a
+        folded state), so the result stays a function of the seed.
 
     The final state of every walker is its state after its first sweep past ``time``: a function of
     (seed, walker) only, the same for any chunking, number of devices or checkpoint cuts.
     """
     t_end = _validate.real("time", time, 0.0, lo_open=True)
+    if renew is not None:
+        if not callable(renew) or kernel != SWEEP:
+            raise BadInput("renew must be a callable renew(states, params) -> states, with the default kernel")
+        renew_every = _validate.real("renew_every", renew_every, 0.0, lo_open=True)
     seed = _validate.integer("seed", seed, 0, 2**63 - 1)
     _check_inputs(
         scene,
@@ -303,7 +314,22 @@ def simulate(
     else:
         key_data = jax.random.key_data(jax.random.split(jax.random.key(seed), walkers))
     every = t_end / 20 if monitor_every is None else float(monitor_every)
-    target = min(every, t_end) if monitor is not None else t_end
+    grids = [g for g, on in ((every, monitor is not None), (renew_every, renew is not None)) if on]
+
+    def on_grid(t: float, g: float) -> bool:
+        return t == round(t / g) * g
+
+    def next_target(t: float) -> float:
+        """The first monitor or renewal time after t (the end if none is before it)."""
+        out = t_end
+        for g in grids:
+            k = math.floor(t / g)
+            while k * g <= t:
+                k += 1
+            out = min(out, k * g)
+        return out
+
+    target = next_target(0.0)
 
     start = _time.perf_counter()
     rep = lambda x: np.repeat(x, scene.replicas)  # noqa: E731
@@ -323,6 +349,7 @@ def simulate(
             # (the default kernel adds nothing: the checkpoints of plain runs keep their settings)
             **({} if kernel == SWEEP else {"kernel": kernel}),
             **({"common_random_numbers": True} if common_random_numbers else {}),
+            **({"renew_every": renew_every} if renew is not None else {}),
         }
     )
     resumed_at, generation = None, 0
@@ -419,10 +446,14 @@ def simulate(
                 states = distributed.put(stops.merged(states), sharding)  # every walker at its stop
                 stops = _Stops(walkers)
                 if target >= t_end or (
-                    monitor is not None and distributed.agree(bool(monitor(result(distributed.gather(states)))))
+                    monitor is not None
+                    and on_grid(target, every)
+                    and distributed.agree(bool(monitor(result(distributed.gather(states)))))
                 ):
                     break
-                target = min(target + every, t_end)
+                if renew is not None and on_grid(target, renew_every):
+                    states = jax.device_put(renew(states, wp), sharding)
+                target = next_target(target)
                 continue
             # sweeps to the target at the slowest walker's pace so far, at most about a chunk's share of
             # the run and about two seconds of wall time (progress, monitor and interrupt stay responsive);
