@@ -94,8 +94,7 @@ def test_decorrelated_origins_remove_j2():
     give J2(0) within 3 standard errors of 0 and at least 3 combined standard errors below the natural one."""
     scene = jd.Scene(particles=400, replicas=8)
     nat, dec = (
-        experiments.viscosity(scene, 0.2, time=1200, seed=5, origins=o, progress=False)[0]
-        for o in experiments.ORIGINS
+        experiments.viscosity(scene, 0.2, time=1200, seed=5, origins=o, progress=False)[0] for o in experiments.ORIGINS
     )
     assert nat["j2_0"] > 5 * nat["j2_0_err"], (nat["j2_0"], nat["j2_0_err"])
     assert abs(dec["j2_0"]) < 3 * dec["j2_0_err"], (dec["j2_0"], dec["j2_0_err"])
