@@ -476,6 +476,8 @@ def _viscosity_lines(r: dict) -> list[str]:
         f"fit 0 <= t <= {_fmt(r['fit_window'], digits=3, with_err=False)})",
         f"eta* (Eq. 27, exponential fit) = {_fmt(r['eta_star'], r['eta_star_err'], 4)}",
         f"eta* (Eq. 24, direct integral) = {_fmt(r['eta_star_direct'], r['eta_star_direct_err'], 4)}",
+        f"eta* of the thermostatted gas (unweighted integral) = "
+        f"{_fmt(r['eta_star_thermostat'], r['eta_star_thermostat_err'], 4)}",
         f"eta* first Sonine: standard {r['eta_star_sonine']:.4f}, modified {r['eta_star_modified_sonine']:.4f}",
     ]
 

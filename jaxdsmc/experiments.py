@@ -324,6 +324,7 @@ MEASURED = tuple(
         "lambda_eta",
         "eta_star",
         "eta_star_direct",
+        "eta_star_thermostat",
     )
     for e in ("", "_err")
 ) + ("fit_window", "times", "j_prime", "j_prime_err", "fast_fraction", "distribution")

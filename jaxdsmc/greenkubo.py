@@ -57,7 +57,9 @@ def integral(t: np.ndarray, j: np.ndarray, omega0: float, lam: float, cutoff: fl
 
 
 def viscosity(t, j, j_err, *, omega0: float, v0: float, nu0: float, lambda_guess: float) -> dict:
-    """eta* by the exponential fit (Eq. 27) and by the direct integral (Eq. 24), one J'(t) curve."""
+    """eta* by the exponential fit (Eq. 27) and by the direct integral (Eq. 24), one J'(t) curve; and the
+    unweighted direct integral (omega0 = 0 in Eq. 24, J' still of the steady dynamics at omega0): the eta* of
+    the gas heated by the anti-drag thermostat omega0 V (docs/shear.md, "The thermostatted gas")."""
     j0, lam = exponential_fit(t, j, j_err, FIT_WINDOW / lambda_guess)
     if not lam + omega0 > 0:
         raise Unmeasurable(
@@ -68,4 +70,6 @@ def viscosity(t, j, j_err, *, omega0: float, v0: float, nu0: float, lambda_guess
         "lambda_eta": lam,
         "eta_star": 2 * nu0 * j0 / (v0 * (lam + omega0)),
         "eta_star_direct": 2 * nu0 * integral(t, j, omega0, lam) / v0,
+        # the gas heated by the anti-drag thermostat: the unweighted integral (docs/shear.md)
+        "eta_star_thermostat": 2 * nu0 * integral(t, j, 0.0, lam) / v0 if lam > 0 else np.nan,
     }

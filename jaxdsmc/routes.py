@@ -21,8 +21,10 @@ from jaxdsmc.scene import Scene
 #: The alphas of the table, per dimension.
 ALPHAS = {2: (1.0, 0.9, 0.8, 0.6, 0.4, 0.2), 3: (1.0, 0.8, 0.5)}
 QUICK_ALPHAS = {2: (1.0, 0.6, 0.2), 3: (1.0,)}
-#: The Green-Kubo run's time cap (the viscosity command's default).
+#: The Green-Kubo runs' time caps: the viscosity command's default for J', four times that for J (the
+#: one-particle route needs about six times the time of the J' route for a given error, measured at alpha = 1).
 GREEN_KUBO_TIME = 3000.0
+ONE_PARTICLE_TIME = 12000.0
 COLUMNS = (
     "dim",
     "alpha",
@@ -53,7 +55,7 @@ COLUMNS = (
     "wall_time_gk1_s",
 )
 #: The one-particle route's error relative to the others': its decorrelated origins come once per correlation
-#: window and replica instead of at every fold, so a given error costs it about ten times the J' route's time.
+#: window and replica instead of at every fold, so a given error costs it about six times the J' route's time.
 ONE_PARTICLE_ERROR = 2.0
 
 
@@ -97,12 +99,12 @@ def point(
     common = {"dim": dim, "alpha": alpha, "particles": particles, "replicas": replicas, "seed": seed}
     tag = f"d{dim}-a{alpha:g}"
 
-    def gk(origins, error):
+    def gk(origins, error, time):
         return lambda: _io.to_strict(
             experiments.viscosity(
                 scene,
                 alpha,
-                time=GREEN_KUBO_TIME,
+                time=time,
                 target_error=error,
                 seed=seed,
                 progress=progress,
@@ -110,8 +112,18 @@ def point(
             )[0]
         )
 
-    gk2 = _cached(out, f"gk-{tag}", common | {"target_error": target_error}, gk("natural", target_error))
-    gk1 = _cached(out, f"gk1-{tag}", common | {"target_error": e1}, gk("decorrelated", e1))
+    gk2 = _cached(
+        out,
+        f"gk-{tag}",
+        common | {"target_error": target_error, "time": GREEN_KUBO_TIME},
+        gk("natural", target_error, GREEN_KUBO_TIME),
+    )
+    gk1 = _cached(
+        out,
+        f"gk1-{tag}",
+        common | {"target_error": e1, "time": ONE_PARTICLE_TIME},
+        gk("decorrelated", e1, ONE_PARTICLE_TIME),
+    )
     ns = _cached(
         out,
         f"response-{tag}",

@@ -53,7 +53,8 @@ def _green_kubo(t, j_prime, jp_err, *, omega0, v0, nu0, lambda_guess) -> tuple[l
                 greenkubo.viscosity(t, j_prime[i], jp_err, omega0=omega0, v0=v0[i], nu0=nu0, lambda_guess=lambda_guess)
             )
         except analysis.Unmeasurable as exc:
-            out.append(dict.fromkeys(("j_prime_0_fit", "lambda_eta", "eta_star", "eta_star_direct"), np.nan))
+            keys = ("j_prime_0_fit", "lambda_eta", "eta_star", "eta_star_direct", "eta_star_thermostat")
+            out.append(dict.fromkeys(keys, np.nan))
             failed.append((i, str(exc)))
     warnings = []
     if failed and failed[0][0] == 0:
@@ -284,6 +285,7 @@ def shear(ctx: dict) -> dict:
         ("lambda_eta", stack("lambda_eta")),
         ("eta_star", stack("eta_star")),
         ("eta_star_direct", stack("eta_star_direct")),
+        ("eta_star_thermostat", stack("eta_star_thermostat")),
     ]:
         m, e = _jackknife(x)
         val[key], val[f"{key}_err"] = _number(m), _number(e)

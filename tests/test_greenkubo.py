@@ -23,6 +23,9 @@ def test_viscosity_of_a_synthetic_exponential(omega0):
     assert abs(out["eta_star"] - exact) < 0.005 * exact
     # trapezoids with dt = 0.05 overestimate by (lambda dt)^2 / 12 ~ 7e-4
     assert abs(out["eta_star_direct"] - exact) < 0.003 * exact
+    # the thermostatted gas: the same J' integrated without the exp(-omega0 t) weight
+    unweighted = 2 * nu0 * j0 / (v0 * lam)
+    assert abs(out["eta_star_thermostat"] - unweighted) < 0.003 * unweighted
 
 
 def test_integral_tail_correction_is_exact_for_an_exponential():

@@ -168,6 +168,7 @@ def test_non_decaying_correlation_is_null_with_its_reason():
         t, 0.5 * np.exp(0.05 * t), np.full(60, 0.01), omega0=0.5, v0=1.0, nu0=2.5, lambda_guess=1.8
     )
     assert out["lambda_eta"] < 0 and math.isfinite(out["eta_star_direct"])
+    assert math.isnan(out["eta_star_thermostat"])  # the unweighted integral of a growing J' does not exist
 
 
 def test_fast_particles_are_counted_and_reported():

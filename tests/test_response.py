@@ -1,10 +1,12 @@
 """The Navier-Stokes viscosity by shear response (jaxdsmc.response, docs/shear.md): the fit, the protocol, the
 exact initial slope K(0) = T, and (slow) the elastic Chapman-Enskog values."""
 
+import math
+
 import numpy as np
 import pytest
 
-from jaxdsmc import Scene, response, theory
+from jaxdsmc import Scene, experiments, response, theory
 
 
 def test_gls_recovers_a_line_in_a_squared():
@@ -84,3 +86,18 @@ def test_routes_bad_input(tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2 and err.count("\n") == 1 and name in err, err
         assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.slow
+def test_thermostat_response_is_the_unweighted_green_kubo_integral():
+    """alpha = 0.6: the response of the gas heated by the anti-drag thermostat (constant a_st) and the
+    unweighted integral of J'(t) of the steady dynamics (``eta_star_thermostat`` of ``viscosity``), both
+    at about 2%, agree within 3 combined standard errors, and lie above the cooling gas's eta* (Eq. 24,
+    weighted by exp(-omega0 t)) by far more than that: the check resolves the thermostat."""
+    scene = Scene(particles=2000, replicas=16)
+    ns = response.navier_stokes(scene, 0.6, thermostat=True, target_error=0.02, progress=False)
+    gk = experiments.viscosity(scene, 0.6, time=3000.0, target_error=0.015, progress=False)[0]
+    diff = ns["eta_star"] - gk["eta_star_thermostat"]
+    err = math.hypot(ns["eta_star_err"], gk["eta_star_thermostat_err"])
+    assert abs(diff) < 3 * err, (ns["eta_star"], gk["eta_star_thermostat"], err)
+    assert gk["eta_star_thermostat"] - gk["eta_star_direct"] > 5 * err
