@@ -35,7 +35,9 @@ import sys
 import time
 
 # isort: off
-import jaxdsmc as jd  # noqa: F401  (first: it configures one XLA device per core before JAX starts)
+import jaxdsmc as jd
+
+jd.configure()  # first, before JAX starts: one XLA device per core, float64
 import matplotlib
 import matplotlib.ticker
 

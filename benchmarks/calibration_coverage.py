@@ -14,6 +14,10 @@ from __future__ import annotations
 
 import argparse
 
+import jaxdsmc as jd
+
+jd.configure()  # first, before JAX starts: one XLA device per core, float64
+
 from jaxdsmc import _io, calibrate
 
 

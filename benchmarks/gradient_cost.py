@@ -17,7 +17,9 @@ from __future__ import annotations
 import argparse
 import math
 
-import jaxdsmc as jd  # first: it configures one XLA device per core before JAX starts
+import jaxdsmc as jd
+
+jd.configure()  # first, before JAX starts: one XLA device per core, float64
 from jaxdsmc import _io, analysis, sensitivity, theory
 
 ALPHA, H = 0.6, 0.03

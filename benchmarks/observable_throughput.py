@@ -14,7 +14,9 @@ import json
 import sys
 
 # isort: off
-import jaxdsmc as jd  # noqa: E402  (first: it configures one XLA device per core before JAX starts)
+import jaxdsmc as jd
+
+jd.configure()  # first, before JAX starts: one XLA device per core, float64
 import numpy as np  # noqa: E402
 from jaxdsmc import experiments  # noqa: E402
 

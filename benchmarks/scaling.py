@@ -27,7 +27,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # isort: off
-from throughput import machine  # noqa: E402  (imports jaxdsmc first: one XLA device per core)
+from throughput import machine  # (imports and configures jaxdsmc first: one XLA device per core)
 from jaxdsmc import _io  # noqa: E402
 
 # isort: on

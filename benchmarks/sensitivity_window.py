@@ -19,7 +19,9 @@ import os
 import time
 
 # isort: off
-import jaxdsmc as jd  # noqa: F401  (first: it configures one XLA device per core before JAX starts)
+import jaxdsmc as jd
+
+jd.configure()  # first, before JAX starts: one XLA device per core, float64
 import matplotlib
 
 # isort: on

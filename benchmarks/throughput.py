@@ -21,7 +21,9 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 # isort: off
-import jaxdsmc as jd  # noqa: E402  (first: it configures one XLA device per core before JAX starts)
+import jaxdsmc as jd
+
+jd.configure()  # first, before JAX starts: one XLA device per core, float64
 import baselines  # noqa: E402
 import jax  # noqa: E402
 import numpy as np  # noqa: E402

@@ -1,57 +1,59 @@
-"""jaxdsmc: JAX-vectorised, differentiable DSMC of granular gases (inelastic hard disks and spheres)."""
+"""jaxdsmc: JAX-vectorised, differentiable DSMC of granular gases (inelastic hard disks and spheres).
 
-from jaxdsmc._host import configure as _configure
+Importing jaxdsmc changes nothing process-wide and imports no JAX: call ``jaxdsmc.configure()`` first (one
+XLA device per CPU core, float64), then use the names below, loaded when first used.
+"""
 
-_configure()
+from __future__ import annotations
 
-from jaxdsmc import (  # noqa: E402
-    analysis,
-    calibrate,
-    correlations,
-    distributed,
-    dynamics,
-    experiments,
-    observables,
-    response,
-    restitution,
-    sensitivity,
-    shear,
-    theory,
-    transport,
-)
-from jaxdsmc.dynamics import fold, init, make, step, sweep  # noqa: E402
-from jaxdsmc.observables import StationaryAverages, TemperatureTrace  # noqa: E402
-from jaxdsmc.runner import Run, simulate  # noqa: E402
-from jaxdsmc.scene import Params, Scene  # noqa: E402
-from jaxdsmc.state import Draws, State, StepInfo  # noqa: E402
+import importlib
+
+from jaxdsmc._host import configure as configure
 
 __version__ = "0.1.0"
-__all__ = [
-    "Draws",
-    "Params",
-    "Run",
-    "Scene",
-    "State",
-    "StationaryAverages",
-    "StepInfo",
-    "TemperatureTrace",
+
+_MODULES = (
     "analysis",
     "calibrate",
     "correlations",
     "distributed",
     "dynamics",
     "experiments",
-    "fold",
-    "init",
-    "make",
     "observables",
+    "origins",
     "response",
     "restitution",
     "sensitivity",
     "shear",
-    "simulate",
-    "step",
-    "sweep",
     "theory",
     "transport",
-]
+)
+_NAMES = {
+    "Draws": "state",
+    "Params": "scene",
+    "Run": "runner",
+    "Scene": "scene",
+    "State": "state",
+    "StationaryAverages": "observables",
+    "StepInfo": "state",
+    "TemperatureTrace": "observables",
+    "fold": "dynamics",
+    "init": "dynamics",
+    "make": "dynamics",
+    "simulate": "runner",
+    "step": "dynamics",
+    "sweep": "dynamics",
+}
+__all__ = sorted(["configure", *_MODULES, *_NAMES])
+
+
+def __getattr__(name: str):
+    if name in _MODULES:
+        return importlib.import_module(f"jaxdsmc.{name}")
+    if name in _NAMES:
+        return getattr(importlib.import_module(f"jaxdsmc.{_NAMES[name]}"), name)
+    raise AttributeError(f"module 'jaxdsmc' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return __all__

@@ -1,11 +1,14 @@
-"""Process-wide JAX settings that jaxdsmc needs, applied once at import.
+"""The process-wide JAX settings that jaxdsmc needs, applied by ``configure`` (the command line calls it;
+a library user calls ``jaxdsmc.configure()`` once, before anything imports JAX). Importing jaxdsmc changes
+nothing.
 
 - One XLA host device per CPU core, so that replicas can be sharded over the cores: XLA:CPU runs the
   small kernels of a DSMC step on one core per device. This only works if JAX has not been imported yet;
   set JAXDSMC_HOST_DEVICES (a number) to choose the count, or XLA_FLAGS yourself to take over. The flag
   only shapes the CPU backend (a GPU run shards over the GPUs); it is not set at all when JAX_PLATFORMS
   leaves the CPU out.
-- float64 enabled: accumulators, times and energies are float64 whatever the velocity dtype.
+- float64 enabled: accumulators, times and energies are float64 whatever the velocity dtype (a ``Scene``
+  refuses to be made without it).
 """
 
 from __future__ import annotations
@@ -20,6 +23,9 @@ KERNELS = ("auto", "cpu", "accelerator")
 
 
 def configure() -> None:
+    """Set up JAX for jaxdsmc: one XLA host device per CPU core (only if JAX is not imported yet and
+    XLA_FLAGS does not already choose; JAXDSMC_HOST_DEVICES sets the count) and float64 enabled. Call it
+    once, first; calling it again changes nothing."""
     platforms = os.environ.get("JAX_PLATFORMS", "cpu") or "cpu"
     if (
         "jax" not in sys.modules

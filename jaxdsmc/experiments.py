@@ -16,6 +16,7 @@ from jaxdsmc import origins as _origins
 from jaxdsmc import transport as heat_transport
 from jaxdsmc._validate import BadInput
 from jaxdsmc.correlations import HEAT, SHEAR, FluxCorrelation
+from jaxdsmc.defaults import ORIGINS
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace
 from jaxdsmc.runner import Run, simulate
 from jaxdsmc.scene import Params, Scene
@@ -359,11 +360,6 @@ def transport(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation 
         time=time,
         **kwargs,
     )
-
-
-#: The time origins of the Green-Kubo correlations: the run's own states (J'(t), Eq. 26 of the seed paper) or
-#: states without velocity correlations (J(t), Eq. 25; ``jaxdsmc.origins``).
-ORIGINS = ("natural", "decorrelated")
 
 
 def _time_origins(vscene: Scene, origins: str, speed: np.ndarray) -> tuple[Scene, dict]:

@@ -29,23 +29,15 @@ import numpy as np
 
 from jaxdsmc import _validate, experiments, theory
 from jaxdsmc.analysis import mean_sem, observable
+from jaxdsmc.defaults import AMPLITUDES, ESTIMATOR, ESTIMATORS, MAX_AMPLITUDE  # noqa: F401 (re-exported)
 from jaxdsmc.runner import simulate
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.shear import StressAverages, _finite
 
-#: The nominal a* of the amplitudes (a* at the end of the window at the steady temperature of the Sonine
-#: approximation): small enough that c a*^2 stays a correction.
-AMPLITUDES = (0.1, 0.15, 0.2)
-#: The largest a* at the end of the window that the fit eta* + c a*^2 can use: the steady shear flow at
-#: a* = 0.6 is already shear-thinned by 30% (docs/shear.md), so a fourth-order term would show beyond this.
-MAX_AMPLITUDE = 0.25
 #: The plateau starts where the missing tail of the response, exp(-rate t), is below this fraction.
 TAIL = 1e-3
-ESTIMATORS = ("subtraction", "plain")
 #: The fewest replicas per batch: the fit's covariance of the default 3 amplitudes needs 6.
 MIN_REPLICAS = 6
-#: The default estimator, chosen by the measured error per cost (docs/shear.md).
-ESTIMATOR = "plain"
 #: The initial slope is fitted over this many decay times 1 / (lambda_eta + omega0) after the switch-on.
 SLOPE_WINDOW = 0.3
 #: Points of the running response eta*(t) in the JSON ("running").

@@ -1,7 +1,7 @@
 """The runner: many walkers (parameter points x replicas) in parallel, in compiled chunks of sweeps.
 
 Walkers are vmapped and, when JAX sees several devices, sharded over them with ``jax.shard_map`` (on a
-CPU, ``jaxdsmc`` asks XLA for one host device per core when it is imported before JAX). The host loop
+CPU, ``jaxdsmc.configure`` asks XLA for one host device per core before JAX starts). The host loop
 calls one compiled chunk after another until every walker has passed the requested time; a progress bar
 appears for runs longer than a few seconds. An interrupt (Ctrl-C) ends the run after the last finished
 chunk, which is kept. The randomness of a walker is a function of (seed, walker, its sweep count) only and

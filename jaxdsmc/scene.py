@@ -16,13 +16,13 @@ import numpy as np
 
 from jaxdsmc import _validate
 from jaxdsmc._validate import BadInput
+from jaxdsmc.defaults import DTYPES
 from jaxdsmc.restitution import LAWS, Constant
 
 #: Default candidate slots per step as a fraction of the particles drawn (2K/N). The steps are exact
 #: (conflicting candidates are deferred, see ``jaxdsmc.dynamics``); the fraction trades the share of
 #: deferred slots (about 2K/N) against the fixed cost of a step.
 DEFAULT_DRAW_FRACTION = 0.1
-DTYPES = ("float32", "float64")
 #: Time dependences of the uniform shear flow (``Scene.shear``; docs/shear.md): the rate a_st in the steady
 #: representation is constant ("constant": the anti-drag-thermostatted or, without streaming, the plain steady
 #: shear flow), or constant in the cooling frame ("cooling": a_st = a exp(omega0 (t - t_on))).
@@ -81,6 +81,11 @@ class Scene:
     restitution: object = Constant()
 
     def __post_init__(self):
+        if not jax.config.jax_enable_x64:
+            raise BadInput(
+                "jaxdsmc needs float64 in JAX (times, energies and accumulators): call jaxdsmc.configure() first, "
+                "before anything imports JAX"
+            )
         _validate.choice("dim", self.dim, (2, 3))
         n = _validate.integer("particles", self.particles, 2)
         _validate.integer("replicas", self.replicas, 1)

@@ -1,6 +1,8 @@
 import numpy as np
 
-import jaxdsmc  # noqa: F401  (configures JAX before any test imports it)
+import jaxdsmc
+
+jaxdsmc.configure()  # before any test imports JAX: one XLA device per core, float64
 
 
 def chi2_uniform_ok(counts, expected, z_max=4.5):

@@ -225,3 +225,38 @@ def test_a_run_too_short_for_the_analysis_gives_nulls_and_warnings(tmp_path, cap
     # the check value of docs/physics.md, "First Sonine approximations"
     assert data["kappa_star_sonine"] == pytest.approx(1.51323, abs=1e-5)
     assert any("eta*" in w for w in data["warnings"])
+
+
+_SIDE_EFFECTS = """
+import os, sys
+before = dict(os.environ)
+import jaxdsmc
+jaxdsmc.Scene  # a lazily loaded name: its modules load, still nothing process-wide changes
+changed = sorted(k for k in set(before) | set(os.environ) if before.get(k) != os.environ.get(k))
+import jax
+print(changed, jax.config.jax_enable_x64)
+"""
+
+
+def test_importing_jaxdsmc_changes_nothing_process_wide():
+    """Importing the package (and loading its names) sets no environment variable and leaves float64 off;
+    ``jaxdsmc.configure()`` is the explicit step, and a Scene refuses to be built without it."""
+    out = subprocess.run([sys.executable, "-c", _SIDE_EFFECTS], capture_output=True, text=True, timeout=300)
+    assert out.stdout.split() == ["[]", "False"], out.stdout + out.stderr
+    refuse = _SIDE_EFFECTS.replace("jaxdsmc.Scene  #", "jaxdsmc.Scene(dim=2, particles=10, replicas=1)  #")
+    out = subprocess.run([sys.executable, "-c", refuse], capture_output=True, text=True, timeout=300)
+    assert "jaxdsmc.configure()" in out.stderr.splitlines()[-1], out.stderr
+
+
+@pytest.mark.parametrize(
+    "command", [[], ["steady"], ["cool"], ["viscosity"], ["transport"], ["shear"], ["calibrate"], ["reproduce"]]
+)
+def test_help_answers_without_importing_jax(command):
+    """Every ``--help`` is answered by the parser alone: JAX is never imported (it costs seconds of CPU)."""
+    code = (
+        "import sys\nfrom jaxdsmc import cli\ntry:\n    cli.main(sys.argv[1:] + ['--help'])\nexcept SystemExit as e:\n"
+        "    print('exit', e.code, 'jax' in sys.modules, file=sys.stderr)"
+    )
+    out = subprocess.run([sys.executable, "-c", code, *command], capture_output=True, text=True, timeout=60)
+    assert out.stderr.split()[-3:] == ["exit", "0", "False"], out.stderr
+    assert "usage: jaxdsmc" in out.stdout

@@ -9,7 +9,7 @@ import stat
 import numpy as np
 import pytest
 
-from jaxdsmc import _io, cli
+from jaxdsmc import _io, cli, commands
 
 
 def test_strict_json_nulls_non_finite_and_says_where(tmp_path):
@@ -66,7 +66,7 @@ def test_write_fsyncs_the_file_then_renames_then_fsyncs_the_folder(tmp_path, mon
 
 
 def _written_when_printed(monkeypatch, path) -> list:
-    """Make ``cli``'s print record, at each call to stdout, the file at ``path`` (None where absent)."""
+    """Make the commands' print record, at each call to stdout, the file at ``path`` (None where absent)."""
     seen = []
 
     def spy(*args, **kwargs):
@@ -74,7 +74,7 @@ def _written_when_printed(monkeypatch, path) -> list:
             seen.append(path.read_text() if path.exists() else None)
         print(*args, **kwargs)
 
-    monkeypatch.setattr(cli, "print", spy, raising=False)
+    monkeypatch.setattr(commands, "print", spy, raising=False)
     return seen
 
 

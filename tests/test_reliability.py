@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import jaxdsmc as jd
-from jaxdsmc import cli, experiments
+from jaxdsmc import cli, commands, experiments
 from jaxdsmc.correlations import FluxCorrelation
 
 # --- bad input on the command line: one line on stderr, exit 2, no file ---------------------------------
@@ -209,7 +209,9 @@ def test_sigint_like_interrupt_before_any_average_gives_a_result(capsys):
 
 _DEVICE_SCRIPT = """
 import json, sys
-import jaxdsmc as jd, jax
+import jaxdsmc as jd
+jd.configure()
+import jax
 from jaxdsmc import experiments
 s = experiments.steady(jd.Scene(particles=200, replicas=16), 0.7, time=15.0, seed=4, progress=False)
 v = experiments.viscosity(jd.Scene(particles=200, replicas=16), 0.7, time=20.0, seed=5, progress=False)[0]
@@ -254,7 +256,7 @@ def test_an_internal_failure_is_one_line_with_its_own_exit_code(monkeypatch, cap
     def broken(*args, **kwargs):
         raise RuntimeError("a bug")
 
-    monkeypatch.setitem(cli.COMMANDS, "cool", (broken, cli.report_cool))
+    monkeypatch.setitem(commands.COMMANDS, "cool", (broken, commands.report_cool))
     assert cli.main(["cool", "--alpha", "0.5"]) == cli.INTERNAL == 3
     err = capsys.readouterr().err
     assert err == "jaxdsmc: error: internal failure: RuntimeError: a bug; please report it with the command line\n"
@@ -278,7 +280,7 @@ def test_a_failure_after_the_run_is_not_bad_input(tmp_path, monkeypatch, capsys,
         experiments.cool(*args, **kwargs)
         raise error
 
-    monkeypatch.setitem(cli.COMMANDS, "cool", (fails_after_the_run, cli.report_cool))
+    monkeypatch.setitem(commands.COMMANDS, "cool", (fails_after_the_run, commands.report_cool))
     args = ["cool", "--alpha", "0.5", "--particles", "20", "--replicas", "2", "--time", "1", "--quiet"]
     assert cli.main([*args, "--checkpoint", str(ck), "--json", str(out)]) == cli.INTERNAL
     err = capsys.readouterr().err
