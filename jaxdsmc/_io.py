@@ -106,6 +106,18 @@ def dumps(obj, nulled: list[str] | None = None) -> str:
     return json.dumps(to_strict(obj, nulled=nulled), indent=1, allow_nan=False) + "\n"
 
 
+#: Version of the result files' layout: raised when a key changes meaning or goes (new keys keep it).
+SCHEMA_VERSION = 1
+
+
+def stamped(result: dict) -> dict:
+    """``result`` led by the versions that say how to read it: schema_version (``SCHEMA_VERSION``) and
+    jaxdsmc_version (the package's)."""
+    from jaxdsmc import __version__
+
+    return {"schema_version": SCHEMA_VERSION, "jaxdsmc_version": __version__, **result}
+
+
 def write_json(path: str | os.PathLike, obj, nulled: list[str] | None = None) -> None:
     """Write ``obj`` as strict JSON, atomically."""
     write_atomic(path, dumps(obj, nulled))

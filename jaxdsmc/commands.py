@@ -336,7 +336,7 @@ def reproduce(args, argv: list[str]) -> int:
         figures.fig4_kappa(results, os.path.join(out, "fig4_kappa.png"))
         figures.fig5_mu(results, os.path.join(out, "fig5_mu.png"))
         keys = CSV_KEYS + HEAT_CSV_KEYS
-    _io.write_json(os.path.join(out, "results.json"), data)
+    _io.write_json(os.path.join(out, "results.json"), [_io.stamped(r) for r in data])
     csv = [",".join(keys)]
     for r in data:
         csv.append(",".join("" if r[k] is None else f"{r[k]:.6g}" for k in keys))
@@ -371,7 +371,7 @@ def calibrate(args) -> int:
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
         return BAD_INPUT
     if args.json:  # the files first: what the report says is on disk when it is printed
-        _io.write_json(args.json, result)
+        _io.write_json(args.json, _io.stamped(result))
     if args.plot:
         cal.plot(data, result, args.plot)
     if not args.quiet:
@@ -415,7 +415,7 @@ def _command(args, argv: list[str]) -> int:
         return 0
     data = _strict(result)
     if args.json:  # first: what the report says is on disk when it is printed
-        _io.write_json(args.json, data)
+        _io.write_json(args.json, _io.stamped(data))
     print(report(result))
     if result.get("sensitivity") is not None:
         print(report_sensitivity(result["sensitivity"]))

@@ -64,22 +64,19 @@ def _key_words(key: jax.Array) -> jax.Array:
 
 def elapsed(scene: Scene, tau: jax.Array, omega0: jax.Array) -> jax.Array:
     """Real time since the fold for the internal time ``tau``: log(1 + omega0 tau)/omega0."""
-    if not scene.streaming:
-        return tau
-    x = omega0 * tau
-    big = x > 1e-6
-    safe = jnp.where(big, x, 1.0)
-    return tau * jnp.where(big, jnp.log1p(safe) / safe, 1 - x / 2)
+    return tau * _relative(jnp.log1p, 1 - omega0 * tau / 2, omega0 * tau) if scene.streaming else tau
 
 
 def internal(scene: Scene, dt: jax.Array, omega0: jax.Array) -> jax.Array:
     """Internal time after the real time ``dt`` since a fold: expm1(omega0 dt)/omega0 (``elapsed`` inverted)."""
-    if not scene.streaming:
-        return dt
-    x = omega0 * dt
+    return dt * _relative(jnp.expm1, 1 + omega0 * dt / 2, omega0 * dt) if scene.streaming else dt
+
+
+def _relative(fn, series: jax.Array, x: jax.Array) -> jax.Array:
+    """fn(x) / x, by its first-order series where x <= 1e-6 (there the division loses digits)."""
     big = x > 1e-6
     safe = jnp.where(big, x, 1.0)
-    return dt * jnp.where(big, jnp.expm1(safe) / safe, 1 + x / 2)
+    return jnp.where(big, fn(safe) / safe, series)
 
 
 def strain(scene: Scene, state: State, tau: jax.Array, params: Params) -> jax.Array:

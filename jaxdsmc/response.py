@@ -211,7 +211,7 @@ def navier_stokes(
     )
     slope_end = t_on + SLOPE_WINDOW / times["rate"]
     rows: dict[str, list] = {}
-    batches, wall, compile_time, collisions = 0, 0.0, 0.0, 0.0
+    batches, wall, compile_time, collisions, candidates = 0, 0.0, 0.0, 0.0, 0.0
     checkpoint = run_options.pop("checkpoint", None)
     for batch in range(max_batches):
         # one checkpoint per batch: a resumed command replays the finished batches from theirs
@@ -230,6 +230,7 @@ def navier_stokes(
         batches += 1
         wall, compile_time = wall + run.wall_time, compile_time + run.compile_time
         collisions += float(np.sum(run.states.collisions))
+        candidates += float(np.sum(run.states.candidates))
         for key, v in _replica_estimates(run, a0, window, slope_end).items():
             rows.setdefault(key, []).append(v)
         y = np.concatenate(rows[estimator])
@@ -260,6 +261,7 @@ def navier_stokes(
             "wall_time_s": wall,
             "compile_time_s": compile_time,
             "collisions_total": collisions,
+            "acceptance": collisions / max(candidates, 1.0),  # over all batches
             "eta_star": _finite(fit["eta_star"]),
             "eta_star_err": _finite(fit["eta_star_err"]),
             "fit": {

@@ -177,7 +177,7 @@ def running_gk(gk: dict) -> tuple[np.ndarray, np.ndarray]:
 
 def write(rows: list[dict], out: str) -> None:
     """results/routes.json and .csv (atomically)."""
-    _io.write_json(os.path.join(out, "routes.json"), rows)
+    _io.write_json(os.path.join(out, "routes.json"), [_io.stamped(r) for r in rows])
     lines = [",".join(COLUMNS)]
     for r in rows:
         lines.append(",".join("" if r[k] is None else f"{r[k]:.6g}" for k in COLUMNS))

@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-from jaxdsmc import cli
+import jaxdsmc
+from jaxdsmc import _io, cli
 
 
 def _run(*args):
@@ -70,6 +71,7 @@ def test_commands_write_json(tmp_path, command, keys):
     assert f"jaxdsmc {command}" in proc.stdout and "zeta0" in proc.stdout
     data = json.loads(path.read_text())
     assert keys <= set(data)
+    assert (data["schema_version"], data["jaxdsmc_version"]) == (_io.SCHEMA_VERSION, jaxdsmc.__version__)
     assert data["particles"] == 400 and data["replicas"] == 2 and data["alpha"] == 0.8
 
 
