@@ -362,6 +362,13 @@ def transport(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation 
     )
 
 
+#: Measured with seven independent seeds (docs/shear.md, "Verdict"); said in the JSON of every such run.
+DECORRELATED_ERRORS = (
+    "the error bars of J'(0), J1(0) and J2(0) from decorrelated origins are about 1.7 times too small (the renewed "
+    "replicas are not independent); those of eta* hold (kappa* and mu* not measured)"
+)
+
+
 def _time_origins(vscene: Scene, origins: str, speed: np.ndarray) -> tuple[Scene, dict]:
     """The scene and the runner's renewal options for ``origins`` (``ORIGINS``): decorrelated origins are
     taken at a renewal of every walker, each followed by its self part. A walker is renewed at its first
@@ -452,6 +459,8 @@ def _green_kubo(
     stat = analysis.observable(run, StationaryAverages)
     for p in range(alpha.size):
         warnings = _run_warnings(run)
+        if origins == "decorrelated":
+            warnings.append(DECORRELATED_ERRORS)
         try:
             m = measure_fn(run, p)
             warnings += m.pop("warnings")
@@ -471,6 +480,7 @@ def _green_kubo(
                     "dtype",
                     "pairs_per_step",
                     "gmax_violations",
+                    "acceptance",
                     "max_com_speed",
                     "interrupted",
                     "resumed_at",

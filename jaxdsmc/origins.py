@@ -13,7 +13,9 @@ velocity this leaves is removed. The run renews every walker this way once per c
 there and closes them at the next renewal.
 
 The renewed replicas stay exchangeable, but they are no longer independent of each other; the error bars
-(scatter between replicas) are those of independent replicas, an approximation measured in docs/shear.md.
+(scatter between replicas) are those of independent replicas, an approximation measured in docs/shear.md
+("Verdict", seven independent seeds): those of eta* hold, those of the equal-time J'(0), J1(0), J2(0) are
+about 1.7 times too small.
 """
 
 from __future__ import annotations

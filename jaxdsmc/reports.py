@@ -119,7 +119,7 @@ def _viscosity_lines(r: dict) -> list[str]:
 
 
 def report_viscosity(r: dict) -> str:
-    lines = [f"jaxdsmc viscosity: {_header(r | {'acceptance': 0})}  omega0={r['omega0']:.6g}", ""]
+    lines = [f"jaxdsmc viscosity: {_header(r)}  omega0={r['omega0']:.6g}", ""]
     lines += [f"averages over {r['transient']:.2f} <= t <= {r['time']:.1f}", *_viscosity_lines(r)]
     lines.append(
         f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s)"
@@ -151,7 +151,7 @@ def _heat_lines(r: dict) -> list[str]:
 
 
 def report_transport(r: dict) -> str:
-    lines = [f"jaxdsmc transport: {_header(r | {'acceptance': 0})}  omega0={r['omega0']:.6g}", ""]
+    lines = [f"jaxdsmc transport: {_header(r)}  omega0={r['omega0']:.6g}", ""]
     lines += [f"averages over {r['transient']:.2f} <= t <= {r['time']:.1f}", *_viscosity_lines(r), *_heat_lines(r)]
     lines.append(
         f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s)"
