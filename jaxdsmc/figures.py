@@ -28,7 +28,7 @@ def fig1_dlnchi(result: dict, path, max_err: float = 0.4) -> None:
     """(ln chi)' against c = v / v0_st: numerical derivative (circles) and the fitted function (line)."""
     d = result["distribution"] or {"c": [], "c_derivative": [], "dlnchi": [], "dlnchi_err": []}  # null: not measured
     c, cm = np.asarray(d["c"], float), np.asarray(d["c_derivative"], float)
-    y, e = np.asarray(d["dlnchi"]), np.asarray(d["dlnchi_err"], float)
+    y, e = np.asarray(d["dlnchi"], float), np.asarray(d["dlnchi_err"], float)
     ok = np.isfinite(y) & np.isfinite(e) & (e < max_err)
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     step = max(1, ok.sum() // 60)

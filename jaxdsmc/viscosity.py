@@ -184,6 +184,10 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
     }
 
 
+def _nulls(x: np.ndarray) -> list:
+    return [float(v) if np.isfinite(v) else None for v in x]
+
+
 def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian) -> dict:
     """The distribution in units of v0_st (Fig. 1): chi, the numerical derivative of ln chi, the fit."""
     reps = dens_rep.shape[0]
@@ -199,8 +203,10 @@ def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian) -
         "c": c.tolist(),
         "chi": chi.tolist(),
         "c_derivative": c_mid.tolist(),
-        "dlnchi": dlog.tolist(),
-        "dlnchi_err": dlog_err.tolist(),
+        # null where a bin or its neighbour is empty (the tail, with no particles to measure): expected, not a
+        # failure, so not among the run's "values that could not be measured"
+        "dlnchi": _nulls(dlog),
+        "dlnchi_err": _nulls(dlog_err),
         "maxwellian": maxwellian,
     }
     if theta is not None:
