@@ -109,42 +109,29 @@ def test_argparse_errors_are_one_line_too():
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
 
 
-def test_viscosity_command(tmp_path):
-    path = tmp_path / "v.json"
-    proc = _run(
-        "viscosity",
-        "--alpha",
-        "0.7",
-        "--particles",
-        "300",
-        "--replicas",
-        "3",
-        "--time",
-        "60",
-        "--json",
-        str(path),
-        "--quiet",
-    )
-    assert proc.returncode == 0, proc.stderr
-    assert "eta* (Eq. 27" in proc.stdout
+@pytest.mark.parametrize(
+    "command,headlines",
+    [("viscosity", ["eta* (Eq. 27"]), ("transport", ["kappa* (exponential fit)", "<S_x Phi_mu,x>(0)"])],
+)
+def test_green_kubo_commands_are_the_library_experiments(tmp_path, capsys, command, headlines):
+    """The command runs the library's experiment with the flags' values: its JSON is the result of
+    ``experiments.viscosity`` (``transport``) at the same settings, number for number (a flag lost or
+    mis-wired, a default that differs, fails here), and the report prints the headlines."""
+    from jaxdsmc import experiments
+    from jaxdsmc.scene import Scene
+
+    path = tmp_path / "out.json"
+    args = [command, "--alpha", "0.7", "--particles", "300", "--replicas", "3", "--time", "60", "--seed", "4"]
+    assert cli.main([*args, "--json", str(path), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert all(h in out for h in headlines), out
     data = json.loads(path.read_text())
-    for key in (
-        "eta_star",
-        "eta_star_err",
-        "eta_star_direct",
-        "j_prime_0",
-        "j1_0",
-        "j2_0",
-        "lambda_eta",
-        "eta_star_sonine",
-        "eta_star_modified_sonine",
-        "omega0",
-        "v0",
-        "zeta0",
-        "a2",
-        "time",
-    ):
-        assert key in data
+    run = getattr(experiments, command)(Scene(particles=300, replicas=3), 0.7, time=60.0, seed=4, progress=False)
+    ref = _io.to_strict(run[0])
+    timing = {"wall_time_s", "compile_time_s", "collisions_per_s", "convergence", "schema_version", "jaxdsmc_version"}
+    differ = sorted(k for k in set(data) | set(ref) if k not in timing and data.get(k) != ref.get(k))
+    assert differ == [], differ
+    assert data["eta_star"] > 0 and data["alpha"] == 0.7 and data["seed"] == 4
 
 
 def test_reproduce_writes_figures_and_tables(tmp_path):
@@ -172,25 +159,6 @@ def test_reproduce_bad_input(capsys, tmp_path):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "particles" in err
     assert not (tmp_path / "x").exists()
-
-
-def test_transport_command(tmp_path):
-    path = tmp_path / "t.json"
-    proc = _run(
-        "transport", "--alpha", "0.7", "--particles", "300", "--replicas", "3", "--time", "60",
-        "--json", str(path), "--quiet",
-    )  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    assert "kappa* (exponential fit)" in proc.stdout and "<S_x Phi_mu,x>(0)" in proc.stdout
-    data = json.loads(path.read_text())
-    for key in (
-        "eta_star", "eta_star_err", "eta_star_direct", "j1_0", "lambda_eta",
-        "kappa_star", "kappa_star_err", "kappa_star_direct", "kappa_star_direct_err",
-        "mu_star", "mu_star_err", "mu_star_direct", "mu_star_direct_err",
-        "g_kappa_self_0", "g_kappa_self_0_err", "g_kappa_self_0_exact", "g_mu_self_0", "g_mu_self_0_exact",
-        "kappa_star_sonine", "kappa_star_modified_sonine", "mu_star_sonine", "mu_star_modified_sonine",
-    ):  # fmt: skip
-        assert key in data, key
 
 
 def test_reproduce_heat_in_3d_with_chosen_alphas(tmp_path):
