@@ -91,12 +91,17 @@ def test_momentum_hazard_float32_long_run():
 
 
 def test_strong_dissipation_is_stable():
-    """alpha = 0.05: heavy tails, no NaN, no overflow, no majorant violation."""
+    """alpha = 0.05: heavy tails, no NaN, no overflow, no majorant violation, and the steady state still
+    stationary: the energy loss rate balances the streaming's heating, zeta0 (energy) = 2 omega0 / v0_st
+    (Eq. 10), within 4 standard errors (the two estimates are correlated, so their combined error is an
+    upper bound)."""
     r = experiments.steady(jd.Scene(particles=1000, replicas=2), 0.05, time=60.0, seed=17, progress=False)
     assert r["gmax_violations"] == 0
     for key in ("temperature", "a2", "zeta0", "zeta0_energy", "max_com_speed"):
         assert np.isfinite(r[key]), key
-    assert 0.1 < r["v0"] < 10 and r["a2"] > 0 and r["max_com_speed"] < 1e-3
+    assert abs(r["zeta0_energy"] - r["zeta0"]) < 4 * np.hypot(r["zeta0_err"], r["zeta0_energy_err"]), r
+    assert r["zeta0_energy_err"] < 0.01 * r["zeta0_energy"]
+    assert r["a2"] > 0 and r["max_com_speed"] < 1e-3
 
 
 def test_elastic_steady_state_is_equilibrium():
