@@ -112,12 +112,7 @@ def _settings(args) -> dict:
     if getattr(args, "transient", None) is not None:
         out["transient"] = _validate.real("transient", args.transient, 0.0, out["time"], hi_open=True)
     if getattr(args, "origins", "natural") != "natural":
-        out["origins"] = _validate.choice("origins", args.origins, experiments.ORIGINS)
-        if _validate.integer("replicas", args.replicas, 1) < 2:
-            raise BadInput(
-                "replicas: --origins decorrelated needs at least 2 replicas (each particle of an origin comes "
-                "from another replica)"
-            )
+        out["origins"] = _validate.choice("origins", args.origins, experiments.ORIGINS)  # replicas: origins.check
     if getattr(args, "omega0", None) is not None:
         out["omega0"] = _validate.real("omega0", args.omega0, 0.0)
     every = _validate.real("checkpoint_every", args.checkpoint_every, 0.0, lo_open=True)

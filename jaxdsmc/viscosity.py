@@ -120,10 +120,18 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
     carry = jax.tree.map(lambda x: x[point], analysis.observable(run, FluxCorrelation))
     lo, hi = run.window[0][point], run.window[1][point]
     if np.any(np.asarray(carry.origins.overflow) > 0):
-        raise analysis.Unmeasurable("correlation ring overflow: raise FluxCorrelation.origins or per_fold")
+        raise analysis.Unmeasurable(
+            "a decorrelated time origin was cut short by the next renewal (a sweep of so few particles outlasts "
+            "the renewal interval): use more particles"
+            if obs.renewed
+            else "correlation ring overflow: raise FluxCorrelation.origins or per_fold"
+        )
     if not np.all(np.asarray(carry.origins.SW) > 0):
         raise analysis.Unmeasurable(
-            f"no time origin of the correlations yet: the run stopped at t = {run.time:g}, before t = {lo:g}"
+            f"no decorrelated time origin yet: they are taken at the renewals, once per correlation window after "
+            f"t = {lo:g}, and the run stopped at t = {run.time:g} before the first"
+            if obs.renewed
+            else f"no time origin of the correlations yet: the run stopped at t = {run.time:g}, before t = {lo:g}"
         )
     stat = {k: v[point] for k, v in analysis.observable(run, StationaryAverages).items()}
     blocks = next(o for o in scene.observables if isinstance(o, StationaryAverages)).blocks
@@ -184,10 +192,6 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
     }
 
 
-def _nulls(x: np.ndarray) -> list:
-    return [float(v) if np.isfinite(v) else None for v in x]
-
-
 def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian) -> dict:
     """The distribution in units of v0_st (Fig. 1): chi, the numerical derivative of ln chi, the fit."""
     reps = dens_rep.shape[0]
@@ -205,8 +209,8 @@ def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian) -
         "c_derivative": c_mid.tolist(),
         # null where a bin or its neighbour is empty (the tail, with no particles to measure): expected, not a
         # failure, so not among the run's "values that could not be measured"
-        "dlnchi": _nulls(dlog),
-        "dlnchi_err": _nulls(dlog_err),
+        "dlnchi": [_number(v) for v in dlog],
+        "dlnchi_err": [_number(v) for v in dlog_err],
         "maxwellian": maxwellian,
     }
     if theta is not None:
