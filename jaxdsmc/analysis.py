@@ -35,6 +35,12 @@ def mean_sem(samples, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return mean, np.std(x, axis=axis, ddof=1) / math.sqrt(n)
 
 
+def number(x) -> float | None:
+    """A measured number for JSON: None where it is not finite (the caller says why in "warnings")."""
+    x = float(np.asarray(x).reshape(-1)[0])
+    return x if math.isfinite(x) else None
+
+
 def observable(run: Run, kind: type):
     """The carry of the first observable of type ``kind`` (a dict or a pytree of the same structure),
     every array per point and replica: (points, R, ...)."""
@@ -44,18 +50,25 @@ def observable(run: Run, kind: type):
     raise KeyError(f"the run's scene has no {kind.__name__} observable")
 
 
+def per_replica_ratio(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """sum(num)/sum(den) over the last axis (blocks) per replica, over the blocks reached by some walker:
+    (points, R); NaN for a replica with nothing measured."""
+    keep = den.sum(axis=(0, 1)) > 0  # blocks not reached yet (a run stopped early) hold nothing
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return num[..., keep].sum(-1) / den[..., keep].sum(-1)
+
+
 def ratio_stats(num: np.ndarray, den: np.ndarray, superblocks: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """Ratio estimator sum(num)/sum(den) over the last axis (blocks), error from replicas or blocks.
 
     ``num``, ``den``: (points, R, blocks). With one replica the blocks are merged into ``superblocks``
     consecutive groups, whose scatter gives the error.
     """
-    keep = den.sum(axis=(0, 1)) > 0  # blocks not reached yet (a run stopped early) hold nothing
-    num, den = num[..., keep], den[..., keep]
-    with np.errstate(invalid="ignore", divide="ignore"):  # a replica with nothing measured: NaN (null)
-        per_replica = num.sum(-1) / den.sum(-1)
+    per_replica = per_replica_ratio(num, den)
     if num.shape[1] >= 2:
         return mean_sem(per_replica, axis=1)
+    keep = den.sum(axis=(0, 1)) > 0
+    num, den = num[..., keep], den[..., keep]
     if num.shape[-1] == 0:  # one replica and no block reached: nothing to group (NaN, reported as null)
         return per_replica[:, 0], np.full(num.shape[0], np.nan)
     groups = np.array_split(np.arange(num.shape[-1]), min(superblocks, num.shape[-1]))
@@ -63,13 +76,9 @@ def ratio_stats(num: np.ndarray, den: np.ndarray, superblocks: int = 8) -> tuple
     return per_replica[:, 0], mean_sem(per_group, axis=1)[1]
 
 
-def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Time averages from ``start`` (default: the window start) to the window end.
-
-    Averages over the blocks of ``StationaryAverages`` whose left edge is >= ``start``: temperature,
-    zeta0 from the energy loss, a2, collision rate per particle. Returns a dict of (value, error) with one
-    entry per parameter point, plus ``"start"``, the block edge actually used.
-    """
+def stationary_blocks(run: Run, start: float | None = None) -> tuple[dict[str, np.ndarray], float]:
+    """The blocks of ``StationaryAverages`` whose left edge is >= ``start`` (default: the window start),
+    each array (points, R, blocks), and the block edge actually used."""
     obs = next(o for o in run.scene.observables if isinstance(o, StationaryAverages))
     acc = observable(run, StationaryAverages)
     lo, hi = float(run.window[0][0]), float(run.window[1][0])
@@ -81,13 +90,23 @@ def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarr
         raise Unmeasurable(f"no averaging block starts after t = {start:g} (the window ends at t = {hi:g})")
     if not np.any(acc["duration"][..., first:] > 0):
         raise Unmeasurable(f"the run stopped at t = {run.time:g}, before the averages from t = {edges[first]:g} began")
-    sel = {k: v[..., first:] for k, v in acc.items() if np.ndim(v) == 3}
+    return {k: v[..., first:] for k, v in acc.items() if np.ndim(v) == 3}, float(edges[first])
+
+
+def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Time averages from ``start`` (default: the window start) to the window end.
+
+    Averages over the blocks of ``StationaryAverages`` whose left edge is >= ``start``: temperature,
+    zeta0 from the energy loss, a2, collision rate per particle. Returns a dict of (value, error) with one
+    entry per parameter point, plus ``"start"``, the block edge actually used.
+    """
+    sel, edge = stationary_blocks(run, start)
     return {
         "temperature": ratio_stats(sel["temperature"], sel["duration"]),
         "zeta0_energy": ratio_stats(sel["loss"], sel["loss_norm"]),
         "a2": ratio_stats(sel["a2"], sel["a2_weight"]),
         "collision_rate": ratio_stats(sel["collisions"], sel["duration"]),
-        "start": float(edges[first]),
+        "start": edge,
     }
 
 

@@ -112,6 +112,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("steady", help="steady state of the accelerating-streaming representation (Eq. 14)")
     _common(p, time="200")
     _sensitivity_flag(p)
+    p.add_argument(
+        "--sensitivity-method",
+        default=None,
+        help="differences (default: fourth-order finite differences of plain runs on common random numbers) or "
+        "score (pathwise tangent + score of the decisions, forward mode); docs/differentiability.md",
+    )
     p.add_argument("--omega0", default=None, help="streaming rate, >= 0; default zeta0_Sonine / 2")
     p = sub.add_parser("viscosity", help="Green-Kubo shear viscosity eta* (Eqs. 24-29)")
     _common(p, **VISCOSITY)

@@ -130,8 +130,27 @@ def _settings(args) -> dict:
     return out
 
 
+#: Estimators of ``steady --sensitivity``: the first is the default (docs/differentiability.md, "Two estimators").
+SENSITIVITY_METHODS = ("differences", "score")
+
+
+def _sensitivity_method(args) -> str | None:
+    """The estimator of ``steady --sensitivity`` (None without --sensitivity; the flag alone is refused)."""
+    method = getattr(args, "sensitivity_method", None)
+    if not getattr(args, "sensitivity", False):
+        if method is not None:
+            raise BadInput("sensitivity_method: --sensitivity-method needs --sensitivity")
+        return None
+    return (
+        SENSITIVITY_METHODS[0]
+        if method is None
+        else _validate.choice("sensitivity_method", method, SENSITIVITY_METHODS)
+    )
+
+
 def _check_steady_sensitivity(args, settings: dict) -> None:
-    """steady --sensitivity needs omega0 > 0 and room for one window of ``Windows.window`` / omega0 after the
+    """steady --sensitivity needs omega0 > 0 (the steps of omega0 are relative; the score's windows last a
+    multiple of 1/omega0) and, for the score, room for one window of ``Windows.window`` / omega0 after the
     transient. Checked once the processes have joined: the default omega0 is computed with JAX, which must
     not start before ``distributed.initialize``."""
     from jaxdsmc.sensitivity import Windows
@@ -140,7 +159,9 @@ def _check_steady_sensitivity(args, settings: dict) -> None:
         settings["omega0"] if "omega0" in settings else experiments.default_omega0(settings["alpha"], int(args.dim))
     )
     if omega0 <= 0:
-        raise BadInput("omega0: --sensitivity needs omega0 > 0 (its windows last a multiple of 1/omega0)")
+        raise BadInput("omega0: --sensitivity needs omega0 > 0 (the steady state of the elastic gas needs none)")
+    if args.sensitivity_method == "differences":
+        return
     time = settings["time"]
     transient = settings.get("transient", min(max(10.0, 5.0 / omega0), time / 2))
     need = transient + Windows.window / omega0
@@ -180,11 +201,11 @@ def _shear_setup(args) -> tuple:
     return (lambda scene, **kw: response.navier_stokes(scene, **options, **kw)), len(amps) + 1
 
 
-def _sensitivity(command: str, scene, result: dict, settings: dict, progress: bool) -> dict | None:
+def _sensitivity(command: str, scene, result: dict, settings: dict, progress: bool, method: str) -> dict | None:
     """The "sensitivity" entry of ``cool``/``steady`` (``jaxdsmc.sensitivity``), same scene, time and seed;
     with --checkpoint PATH its run is checkpointed to PATH.sensitivity. None, with a warning, after an
     interrupted run (Ctrl-C ends the command); an interrupted sensitivity run adds a warning."""
-    from jaxdsmc import sensitivity
+    from jaxdsmc import differences, sensitivity
 
     if result["interrupted"]:
         result["warnings"].append("sensitivity: not run, the run was interrupted")
@@ -202,7 +223,8 @@ def _sensitivity(command: str, scene, result: dict, settings: dict, progress: bo
             "checkpoint_every": settings["checkpoint_every"],
         }
     if command == "steady":
-        out = sensitivity.steady(scene, settings["alpha"], result["omega0"], **common)
+        estimator = differences.steady if method == "differences" else sensitivity.steady
+        out = estimator(scene, settings["alpha"], result["omega0"], **common)
     else:
         out = sensitivity.cool(scene, settings["alpha"], g_c=settings.get("g_c", 1.0), **common)
     if out["interrupted"]:
@@ -397,7 +419,9 @@ def _command(args, argv: list[str]) -> int:
         return code
     if args.json and distributed.is_main():
         _out_folder("json", args.json)
+    method = _sensitivity_method(args)
     if args.command == "steady" and args.sensitivity:
+        args.sensitivity_method = method
         _check_steady_sensitivity(args, settings)
     if run is None:
         run, report = COMMANDS[args.command]
@@ -405,7 +429,7 @@ def _command(args, argv: list[str]) -> int:
         report = report_shear
     result = run(scene, progress=not args.quiet, **settings)
     if getattr(args, "sensitivity", False):
-        result["sensitivity"] = _sensitivity(args.command, scene, result, settings, not args.quiet)
+        result["sensitivity"] = _sensitivity(args.command, scene, result, settings, not args.quiet, method)
     if not distributed.is_main():
         return 0
     data = _strict(result)

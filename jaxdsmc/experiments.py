@@ -26,10 +26,7 @@ from jaxdsmc.viscosity import measure
 TRANSIENT_COLLISIONS = 5.0
 
 
-def _num(x) -> float | None:
-    """A measured number for JSON: None where it is not finite (the caller says why in "warnings")."""
-    x = float(np.asarray(x).reshape(-1)[0])
-    return x if math.isfinite(x) else None
+_num = analysis.number
 
 
 def _measured(warnings: list[str], what: str, fn, *args):

@@ -84,11 +84,11 @@ def report_steady(r: dict) -> str:
 def report_sensitivity(s: dict) -> str:
     """The derivatives as lines "d<observable>/d<parameter>  value +- err"."""
     how = f"; {s['windows']} windows of {s['window_omega0']:g}/omega0" if "windows" in s else ""
+    if "steps" in s:
+        how = "; " + ", ".join(f"{s['stencils'][p]} in {p}, h = {h:.4g}" for p, h in s["steps"].items())
     lines = ["", f"sensitivity ({s['estimator']}{how}):"]
-    for obs, per in s.items():
-        if not isinstance(per, dict) or obs == "temperature_trace":
-            continue
-        for name, e in per.items():
+    for obs in ("temperature", "zeta0", "a2"):
+        for name, e in s.get(obs, {}).items():
             lines.append(f"  d{obs}/d{name}".ljust(24) + fmt(e["value"], e["err"]))
     for name, e in s.get("temperature_trace", {}).items():
         t, v, err = e["times"], e["value"], e["err"]

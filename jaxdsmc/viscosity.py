@@ -39,8 +39,7 @@ def _subsets(x: np.ndarray) -> np.ndarray:
     return np.concatenate([total[None], total[None] - x], axis=0)
 
 
-def _number(x) -> float | None:
-    return float(x) if np.isfinite(x) else None
+_number = analysis.number
 
 
 def _green_kubo(t, j_prime, jp_err, *, omega0, v0, nu0, lambda_guess) -> tuple[list[dict], list[str]]:

@@ -32,8 +32,10 @@ def test_cool_with_the_exponential_law(tmp_path, capsys):
         (["cool", "--g-c", "1"], "g_c"),
         (["cool", "--law", "viscoelastic"], "law"),
         (["cool", "--sensitivity", "--replicas", "1"], "replicas"),
-        (["steady", "--sensitivity", "--time", "20"], "time"),
+        (["steady", "--sensitivity", "--sensitivity-method", "score", "--time", "20"], "time"),
         (["steady", "--sensitivity", "--omega0", "0"], "omega0"),
+        (["steady", "--sensitivity-method", "score"], "needs --sensitivity"),
+        (["steady", "--sensitivity", "--sensitivity-method", "adjoint"], "sensitivity_method"),
     ],
 )
 def test_bad_law_input(tmp_path, capsys, args, name):
@@ -45,23 +47,35 @@ def test_bad_law_input(tmp_path, capsys, args, name):
 
 
 STEADY = ["steady", "--alpha", "0.6", "--particles", "64", "--replicas", "8", "--time", "150", "--sensitivity"]
+STEADY += ["--sensitivity-method", "score"]
+
+
+def _steady(path, args) -> tuple[dict, str]:
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        assert cli.main([*args, "--quiet", "--json", str(path)]) == 0
+    return json.loads(path.read_text()), out.getvalue()
 
 
 @pytest.fixture(scope="module")
 def steady_sensitivity(tmp_path_factory):
     """The JSON and the report of ``STEADY``."""
-    path = tmp_path_factory.mktemp("steady") / "s.json"
-    with contextlib.redirect_stdout(io.StringIO()) as out:
-        assert cli.main([*STEADY, "--quiet", "--json", str(path)]) == 0
-    return json.loads(path.read_text()), out.getvalue()
+    return _steady(tmp_path_factory.mktemp("steady") / "s.json", STEADY)
 
 
-def test_steady_sensitivity_json(steady_sensitivity):
-    """steady --sensitivity: the derivatives of T_st, zeta0, a2 w.r.t. alpha and omega0 in the JSON and the
-    report; the exact identity omega0 dT_st/domega0 = 2 T_st holds within 4 standard errors."""
-    data, out = steady_sensitivity
+@pytest.fixture(scope="module")
+def steady_differences(tmp_path_factory):
+    """``STEADY`` with the default estimator, finite differences."""
+    return _steady(tmp_path_factory.mktemp("steady") / "d.json", STEADY[:-2])
+
+
+@pytest.mark.parametrize("method", ["score", "differences"])
+def test_steady_sensitivity_json(method, steady_sensitivity, steady_differences):
+    """steady --sensitivity, both estimators: the derivatives of T_st, zeta0, a2 w.r.t. alpha and omega0 in the
+    JSON and the report; the exact identity omega0 dT_st/domega0 = 2 T_st holds within 4 standard errors."""
+    data, out = steady_sensitivity if method == "score" else steady_differences
     assert "dtemperature/domega0" in out
     s = data["sensitivity"]
+    assert s["estimator"].startswith("finite differences" if method == "differences" else "pathwise")
     assert {k: set(s[k]) for k in ("temperature", "zeta0", "a2")} == {
         k: {"alpha", "omega0"} for k in ("temperature", "zeta0", "a2")
     }
