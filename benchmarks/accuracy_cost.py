@@ -56,17 +56,17 @@ ALPHA = 0.6
 
 def _eta_fields(m: dict) -> dict:
     return {
+        "eta_star_fit": m["eta_star_fit"],
+        "rel_err_fit": m["eta_star_fit_err"] / m["eta_star_fit"],
         "eta_star": m["eta_star"],
-        "rel_err_fit": m["eta_star_err"] / m["eta_star"],
-        "eta_star_direct": m["eta_star_direct"],
-        "rel_err_direct": m["eta_star_direct_err"] / m["eta_star_direct"],
+        "rel_err_direct": m["eta_star_err"] / m["eta_star"],
     }
 
 
 def _heat_fields(m: dict) -> dict:
     out = {}
     for c in ("kappa_star", "mu_star"):
-        for key in (c, f"{c}_direct"):
+        for key in (f"{c}_fit", c):
             out |= {key: m[key], f"rel_err_{key}": m[f"{key}_err"] / m[key]}
         out |= {
             f"{c}_fit_minus_direct": m[f"{c}_fit_minus_direct"],
@@ -138,10 +138,10 @@ def sweep(label: str, scenes: list[tuple[dict, Scene]], time_: float, seed: int 
                 **{
                     k: r[k]
                     for k in (
+                        "eta_star_fit",
+                        "eta_star_fit_err",
                         "eta_star",
                         "eta_star_err",
-                        "eta_star_direct",
-                        "eta_star_direct_err",
                         "j_prime_0",
                         "j_prime_0_err",
                         "j2_0",
@@ -157,7 +157,7 @@ def sweep(label: str, scenes: list[tuple[dict, Scene]], time_: float, seed: int 
             }
         )
         print(
-            f"# {label} {settings}: eta* = {r['eta_star']:.4f} +- {r['eta_star_err']:.4f}, "
+            f"# {label} {settings}: eta* = {r['eta_star_fit']:.4f} +- {r['eta_star_fit_err']:.4f}, "
             f"a2 = {r['a2']:.5f} +- {r['a2_err']:.5f}, {rows[-1]['wall_s']:.0f} s",
             flush=True,
         )
@@ -215,14 +215,14 @@ def plot_dependence(rows: list[dict], x: str, path: str, xlabel: str, logx: bool
     fig, axes = plt.subplots(1, 3, figsize=(11, 3.4))
     xs = np.array([r[x] for r in rows], float)
     for ax, (key, label) in zip(
-        axes, [("eta_star", r"$\eta^*$ (Eq. 27)"), ("a2", r"$a_2$"), ("zeta0", r"$\zeta_0$")], strict=True
+        axes, [("eta_star_fit", r"$\eta^*$ (Eq. 27)"), ("a2", r"$a_2$"), ("zeta0", r"$\zeta_0$")], strict=True
     ):
         ax.errorbar(xs, [r[key] for r in rows], [r[f"{key}_err"] for r in rows], fmt="o", capsize=2)
-        if key == "eta_star":
+        if key == "eta_star_fit":
             ax.errorbar(
                 xs * 1.03 if logx else xs + 0.01 * np.ptp(xs),
-                [r["eta_star_direct"] for r in rows],
-                [r["eta_star_direct_err"] for r in rows],
+                [r["eta_star"] for r in rows],
+                [r["eta_star_err"] for r in rows],
                 fmt="s",
                 mfc="none",
                 capsize=2,
@@ -374,7 +374,7 @@ def main(argv=None) -> int:
         results["heat_curves"] = curves
         results["first_3pct_kappa"] = {
             f"{c['particles']}x{c['replicas']}": {
-                k: first_below(c, f"rel_err_{k}", 0.03) for k in ("kappa_star", "kappa_star_direct", "mu_star")
+                k: first_below(c, f"rel_err_{k}", 0.03) for k in ("kappa_star_fit", "kappa_star", "mu_star_fit")
             }
             for c in curves
         }
@@ -383,7 +383,7 @@ def main(argv=None) -> int:
         plot_errors(
             results["heat_curves"],
             os.path.join(args.out, "accuracy_cost_kappa.png"),
-            ("rel_err_kappa_star", "rel_err_kappa_star_direct"),
+            ("rel_err_kappa_star_fit", "rel_err_kappa_star"),
             r"$\kappa^*$",
             0.03,
         )

@@ -34,10 +34,10 @@ from jaxdsmc.correlations import HEAT, SHEAR, FluxCorrelation  # noqa: E402
 
 KEEP = (
     "alpha", "dim", "particles", "replicas", "time", "seed", "omega0", "v0", "wall_time_s",
-    "kappa_star", "kappa_star_err", "kappa_star_direct", "kappa_star_direct_err", "lambda_kappa", "lambda_kappa_err",
+    "kappa_star_fit", "kappa_star_fit_err", "kappa_star", "kappa_star_err", "lambda_kappa", "lambda_kappa_err",
     "lambda_kappa_sonine", "heat_fit_window", "heat_cutoff", "g_kappa_0_fit", "kappa_star_sonine",
     "kappa_star_modified_sonine", "times", "g_kappa", "g_kappa_err", "kappa_running", "kappa_running_err",
-    "mu_star", "mu_star_err", "mu_star_direct", "mu_star_direct_err",
+    "mu_star_fit", "mu_star_fit_err", "mu_star", "mu_star_err",
 )  # fmt: skip
 
 
@@ -65,10 +65,15 @@ def plot(results: list[dict], path: str) -> None:
         run, run_e = np.asarray(r["kappa_running"]), np.asarray(r["kappa_running_err"])
         ax.plot(t, run, "-", lw=1, label="running integral (no tail)")
         ax.fill_between(t, run - run_e, run + run_e, alpha=0.3)
-        ax.axhspan(r["kappa_star"] - r["kappa_star_err"], r["kappa_star"] + r["kappa_star_err"], color="C1", alpha=0.3)
-        ax.axhline(r["kappa_star"], color="C1", lw=1, label="exponential fit")
+        ax.axhspan(
+            r["kappa_star_fit"] - r["kappa_star_fit_err"],
+            r["kappa_star_fit"] + r["kappa_star_fit_err"],
+            color="C1",
+            alpha=0.3,
+        )
+        ax.axhline(r["kappa_star_fit"], color="C1", lw=1, label="exponential fit")
         ax.errorbar(
-            [r["heat_cutoff"]], [r["kappa_star_direct"]], [r["kappa_star_direct_err"]], fmt="s", color="C3",
+            [r["heat_cutoff"]], [r["kappa_star"]], [r["kappa_star_err"]], fmt="s", color="C3",
             capsize=3, label="direct (cut-off + tail)",
         )  # fmt: skip
         ax.axhline(r["kappa_star_sonine"], color="k", lw=0.8, ls="-", label="Sonine")

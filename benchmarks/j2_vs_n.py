@@ -46,7 +46,7 @@ from jaxdsmc.scene import Scene  # noqa: E402
 # isort: on
 
 #: The measured keys kept per (alpha, N), each with its "_err".
-MEASURED = ("j_prime_0", "j1_0", "j2_0", "eta_star", "eta_star_direct", "lambda_eta", "a2", "zeta0")
+MEASURED = ("j_prime_0", "j1_0", "j2_0", "eta_star_fit", "eta_star", "lambda_eta", "a2", "zeta0")
 #: The run settings kept per (alpha, N).
 SETTINGS = ("alpha", "particles", "replicas", "seed", "time", "transient", "omega0", "gmax_violations")
 
@@ -119,7 +119,7 @@ def fits(rows: list[dict]) -> dict:
     the a = 0 fit for J2(0) only."""
     out = {}
     for alpha in sorted({r["alpha"] for r in rows}):
-        for key in ("j2_0_star", "eta_star", "eta_star_direct"):
+        for key in ("j2_0_star", "eta_star_fit", "eta_star"):
             sel = [r for r in rows if r["alpha"] == alpha and np.isfinite(num(r[f"{key}_err"])) and r[f"{key}_err"] > 0]
             if len(sel) < 3:
                 continue
@@ -151,9 +151,9 @@ def plot(rows: list[dict], fitted: dict, path: str) -> None:
             axes[0].fill_between(ns, line - band, line + band, color=col, alpha=0.2, lw=0)
         axes[1].errorbar(n, [r["j2_fraction"] for r in sel], [r["j2_fraction_err"] for r in sel], fmt="o",
                          color=col, capsize=2, label=tag)  # fmt: skip
-        axes[2].errorbar(n, [r["eta_star"] for r in sel], [r["eta_star_err"] for r in sel], fmt="o", color=col,
+        axes[2].errorbar(n, [r["eta_star_fit"] for r in sel], [r["eta_star_fit_err"] for r in sel], fmt="o", color=col,
                          capsize=2, label=f"{tag}, fit (Eq. 27)")  # fmt: skip
-        axes[2].errorbar(n * 1.08, [r["eta_star_direct"] for r in sel], [r["eta_star_direct_err"] for r in sel],
+        axes[2].errorbar(n * 1.08, [r["eta_star"] for r in sel], [r["eta_star_err"] for r in sel],
                          fmt="s", mfc="none", color=col, capsize=2, label=f"{tag}, direct (Eq. 24)")  # fmt: skip
     efforts: dict[float, list[int]] = {}
     for r in rows:  # the two alphas' transients differ slightly: rounded to 100
@@ -192,7 +192,7 @@ def table(rows: list[dict]) -> str:
         lines.append(
             f"| {r['alpha']:g} | {r['particles']} | {r['replica_time']:.0f} | {r['wall_s']:.0f} | "
             f"{pm(r, 'j2_0_star', 4)} | {pm(r, 'j2_fraction', 3)} | {pm(r, 'j_prime_0_star', 4)} | "
-            f"{pm(r, 'eta_star', 3)} | {pm(r, 'eta_star_direct', 3)} |"
+            f"{pm(r, 'eta_star_fit', 3)} | {pm(r, 'eta_star', 3)} |"
         )
     return "\n".join(lines)
 
@@ -239,8 +239,8 @@ def main(argv=None) -> int:
                 print(
                     f"N={n:>6} alpha={r['alpha']:g}: J2(0) = {r['j2_0_star']:.4f} +- {r['j2_0_star_err']:.4f}, "
                     f"J'(0) = {r['j_prime_0_star']:.4f} (v0_st^2), "
-                    f"eta* = {r['eta_star']:.4f} +- {r['eta_star_err']:.4f}, "
-                    f"direct {r['eta_star_direct']:.4f} +- {r['eta_star_direct_err']:.4f}, {r['wall_s']:.0f} s",
+                    f"eta* = {r['eta_star_fit']:.4f} +- {r['eta_star_fit_err']:.4f}, "
+                    f"direct {r['eta_star']:.4f} +- {r['eta_star_err']:.4f}, {r['wall_s']:.0f} s",
                     flush=True,
                 )
             _io.write_json(a.json, {"rows": rows, "fits": fits(rows), "commands": commands})

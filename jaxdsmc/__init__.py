@@ -16,6 +16,7 @@ _MODULES = (
     "analysis",
     "calibrate",
     "correlations",
+    "differences",
     "distributed",
     "dynamics",
     "experiments",

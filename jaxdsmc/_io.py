@@ -107,7 +107,9 @@ def dumps(obj, nulled: list[str] | None = None) -> str:
 
 
 #: Version of the result files' layout: raised when a key changes meaning or goes (new keys keep it).
-SCHEMA_VERSION = 1
+#: 2: the Green-Kubo headlines eta_star, kappa_star, mu_star are the direct integrals (Eq. 24), formerly
+#: ``*_direct``; the exponential fits (Eq. 27), formerly the headlines, are ``*_fit`` (docs/validation.md).
+SCHEMA_VERSION = 2
 
 
 def stamped(result: dict) -> dict:

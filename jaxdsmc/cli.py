@@ -32,8 +32,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"jaxdsmc: error: {message}\n")
 
 
-#: viscosity defaults: N = 2000 resolves no finite-N change of eta* at 1% (benchmarks/accuracy_cost.py)
-VISCOSITY = {"time": "3000", "particles": "2000", "replicas": "16"}
+#: viscosity defaults: N = 2000 resolves no finite-N change of eta* at 1% (benchmarks/accuracy_cost.py); the
+#: time (the cap of --target-error) gives the direct integral, the headline, about 0.8% at alpha = 0.6
+VISCOSITY = {"time": "6000", "particles": "2000", "replicas": "16"}
 #: shear defaults: the steady flow (a 1% a* in about 20 s here, docs/shear.md) and the response route
 SHEAR_STEADY = {"time": "100", "particles": "1000", "replicas": "8"}
 SHEAR_RESPONSE = {"particles": "2000", "replicas": "16"}

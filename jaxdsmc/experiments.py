@@ -320,8 +320,8 @@ MEASURED = tuple(
         "j2_0",
         "j_prime_0_fit",
         "lambda_eta",
+        "eta_star_fit",
         "eta_star",
-        "eta_star_direct",
         "eta_star_thermostat",
     )
     for e in ("", "_err")
@@ -332,7 +332,7 @@ def viscosity(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation 
     """Green-Kubo shear viscosity (Eqs. 24-29 of the seed paper) at one or several alpha, batched.
 
     All points run in one compiled call (``scene.replicas`` replicas each). With ``target_error`` the run
-    stops once the relative standard error of eta* (Eq. 27) is at most that at every point, with
+    stops once the relative standard error of eta* (the direct integral, Eq. 24) is at most that at every point, with
     ``time`` as the cap (the error is checked every 5% of ``time``, so the stopping point is a function of
     the seed). Returns one JSON-ready dict per point (see ``jaxdsmc.viscosity.measure``); a quantity the
     run cannot give is None, with the reason in "warnings". Keyword arguments: ``omega0``, ``seed``, ``origins``,

@@ -50,22 +50,22 @@ def fig1_dlnchi(result: dict, path, max_err: float = 0.4) -> None:
 
 
 def _coefficient(results: list[dict], path, key: str, sonine, fit_label: str, ylabel: str, title: str) -> None:
-    """A transport coefficient against alpha with error bars (``key`` and ``key``_direct), and the standard
-    and modified first Sonine curves ``sonine(alpha, dim, kind)``."""
+    """A transport coefficient against alpha with error bars (the paper's exponential fit ``key``_fit and the
+    direct integral ``key``), and the standard and modified first Sonine curves ``sonine(alpha, dim, kind)``."""
     dim = results[0]["dim"]
     a = np.array(_values(results, "alpha"))
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     grid = np.linspace(0.0, 1.0, 201)
     ax.plot(grid, sonine(grid, dim), "-", color="k", lw=1.2, label="first Sonine (standard)")
     ax.plot(grid, sonine(grid, dim, kind="modified"), "--", color="gray", lw=1.2, label="first Sonine (modified)")
-    for shift, suffix, fmt, label in ((0.0, "", "o", fit_label), (0.012, "_direct", "s", "DSMC, direct integral")):
+    for shift, suffix, fmt, label in ((0.0, "_fit", "o", fit_label), (0.012, "", "s", "DSMC, direct integral")):
         ax.errorbar(
             a + shift,
             _values(results, key + suffix),
             _values(results, key + suffix + "_err"),
             fmt=fmt,
-            mfc="C0" if suffix == "" else "none",
-            ms=5 if suffix == "" else 4,
+            mfc="C0" if suffix else "none",
+            ms=5 if suffix else 4,
             capsize=2,
             label=label,
         )

@@ -9,14 +9,19 @@ In reduced units, eta* = eta / eta0 with eta0 the elastic first-Sonine viscosity
     eta* = 2 nu0 J'(0) / (l v0_st (lambda + omega0)).                                     (Eq. 27)
 
 The exponential is fitted to ln J'(t), weighted by its standard errors, on the documented window
-0 <= t <= ``FIT_WINDOW`` / lambda_Sonine (J' falls to about 20% there). The direct integral uses the
-trapezoidal rule up to t_c = ``CUTOFF`` / lambda (or the end of the lag window, if that comes first) and
-the fitted exponential beyond it as the tail correction, J'(t_c) exp(-omega0 t_c) / (lambda + omega0).
-J'(t) decays more slowly than its early exponential at later times (in the elastic limit the initial rate
-is the first-Sonine one, while the integral exceeds the first-Sonine eta by 2%), so the cut-off is late:
-at t_c = 3 / lambda the early-rate tail underestimated the elastic eta* by 0.4% (N = 500, 32 replicas,
-t = 16000, seed 7: 1.0165 +- 0.0017 against 1.0207 at 5 / lambda and 1.0212 at 6 / lambda). The price of
-the later cut-off is noise: the error of the direct integral about doubles (0.0032 at 5 / lambda, seed 31).
+0 <= t <= ``FIT_WINDOW`` / lambda_Sonine (J' falls to about 20% there). The direct integral, the tool's
+headline, uses the trapezoidal rule up to t_c = ``CUTOFF`` / lambda (or the end of the lag window, if that
+comes first) and an exponential tail beyond, J'(t_c) exp(-omega0 t_c) / (rate + omega0). J'(t) decays more
+slowly at late times than its early exponential: the slowest particles keep their share of the flux for
+their own collision time, and the collision frequency of a particle at rest, nu(0) =
+``theory.rest_collision_rate`` (the edge of the continuous spectrum of the linearized collision operator),
+is below the first-Sonine rate of J' for disks (sqrt(pi) v0 against sqrt(2 pi) v0 in the elastic limit). So
+the tail decays at min(lambda, nu(0)). Measured on one run (elastic disks, N = 500, 32 replicas, t = 16000,
+seed 7): the local decay rate of J' falls from 2.46 at t = 0.4 to about 1.8 beyond t = 2 (nu(0) = 1.77);
+the direct integral with the early-rate tail grew with the cut-off, 1.0144 at 5 / lambda, 1.0161 at 6 and
+1.0174 at 8 / lambda, and with the nu(0) tail it is 1.0181 at 5 / lambda (docs/validation.md,
+"The estimators and the bias of the fit"). The exponential fit (Eq. 27), the paper's estimator, gave 1.0019 +- 0.0018 on the same run:
+it follows the early, first-Sonine decay and misses the slow part.
 """
 
 from __future__ import annotations
@@ -43,20 +48,29 @@ def exponential_fit(t: np.ndarray, j: np.ndarray, j_err: np.ndarray, t_max: floa
     return float(np.exp(intercept)), float(-slope)
 
 
-def integral(t: np.ndarray, j: np.ndarray, omega0: float, lam: float, cutoff: float | None = None) -> float:
+def integral(
+    t: np.ndarray, j: np.ndarray, omega0: float, lam: float, cutoff: float | None = None, tail_rate: float | None = None
+) -> float:
     """Integral_0^inf J(t) exp(-omega0 t) dt: trapezoids to ``cutoff`` (default CUTOFF / lambda; at most to
-    the last lag reached, J finite) plus the exponential tail J(t_c) exp(-omega0 t_c) / (lambda + omega0);
-    ``lam + omega0`` > 0 (a decaying integrand)."""
+    the last lag reached, J finite) plus the exponential tail J(t_c) exp(-omega0 t_c) / (rate + omega0) with
+    ``tail_rate`` (default lambda); ``rate + omega0`` > 0 (a decaying integrand)."""
     reached = t[np.isfinite(j)]
     if cutoff is None:
         cutoff = CUTOFF / lam if lam > 0 else reached[-1]
     sel = (t <= min(cutoff, reached[-1])) & np.isfinite(j)
     f = j[sel] * np.exp(-omega0 * t[sel])
     head = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t[sel])))
-    return head + float(f[-1]) / (lam + omega0)
+    return head + float(f[-1]) / ((lam if tail_rate is None else tail_rate) + omega0)
 
 
-def viscosity(t, j, j_err, *, omega0: float, v0: float, nu0: float, lambda_guess: float) -> dict:
+def _tail(lam: float, rest_rate: float | None) -> float:
+    """The decay rate of the tail: min(lambda, nu(0)), or lambda without nu(0)."""
+    return lam if rest_rate is None else min(lam, rest_rate)
+
+
+def viscosity(
+    t, j, j_err, *, omega0: float, v0: float, nu0: float, lambda_guess: float, rest_rate: float | None = None
+) -> dict:
     """eta* by the exponential fit (Eq. 27) and by the direct integral (Eq. 24), one J'(t) curve; and the
     unweighted direct integral (omega0 = 0 in Eq. 24, J' still of the steady dynamics at omega0): the eta* of
     the gas heated by the anti-drag thermostat omega0 V (docs/shear.md, "The thermostatted gas")."""
@@ -68,8 +82,10 @@ def viscosity(t, j, j_err, *, omega0: float, v0: float, nu0: float, lambda_guess
     return {
         "j_prime_0_fit": j0,
         "lambda_eta": lam,
-        "eta_star": 2 * nu0 * j0 / (v0 * (lam + omega0)),
-        "eta_star_direct": 2 * nu0 * integral(t, j, omega0, lam) / v0,
+        "eta_star_fit": 2 * nu0 * j0 / (v0 * (lam + omega0)),
+        "eta_star": 2 * nu0 * integral(t, j, omega0, lam, tail_rate=_tail(lam, rest_rate)) / v0,
         # the gas heated by the anti-drag thermostat: the unweighted integral (docs/shear.md)
-        "eta_star_thermostat": 2 * nu0 * integral(t, j, 0.0, lam) / v0 if lam > 0 else np.nan,
+        "eta_star_thermostat": 2 * nu0 * integral(t, j, 0.0, lam, tail_rate=_tail(lam, rest_rate)) / v0
+        if lam > 0
+        else np.nan,
     }

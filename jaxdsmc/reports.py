@@ -110,8 +110,8 @@ def _viscosity_lines(r: dict) -> list[str]:
         f"J2(0) = {fmt(r['j2_0'], r['j2_0_err'])}",
         f"lambda = {fmt(r['lambda_eta'], r['lambda_eta_err'], 4)}  (first Sonine {r['lambda_eta_sonine']:.4f}; "
         f"fit 0 <= t <= {fmt(r['fit_window'], digits=3, with_err=False)})",
-        f"eta* (Eq. 27, exponential fit) = {fmt(r['eta_star'], r['eta_star_err'], 4)}",
-        f"eta* (Eq. 24, direct integral) = {fmt(r['eta_star_direct'], r['eta_star_direct_err'], 4)}",
+        f"eta* (Eq. 24, direct integral) = {fmt(r['eta_star'], r['eta_star_err'], 4)}",
+        f"eta* (Eq. 27, exponential fit, the paper's estimator) = {fmt(r['eta_star_fit'], r['eta_star_fit_err'], 4)}",
         f"eta* of the thermostatted gas (unweighted integral) = "
         f"{fmt(r['eta_star_thermostat'], r['eta_star_thermostat_err'], 4)}",
         f"eta* first Sonine: standard {r['eta_star_sonine']:.4f}, modified {r['eta_star_modified_sonine']:.4f}",
@@ -139,12 +139,12 @@ def _heat_lines(r: dict) -> list[str]:
         f"lambda_kappa = {fmt(r['lambda_kappa'], r['lambda_kappa_err'], 4)}  (first Sonine "
         f"{r['lambda_kappa_sonine']:.4f}, units v0_st/l; fit 0 <= t <= {r['heat_fit_window']:.3f}; "
         f"direct integral to t = {fmt(r['heat_cutoff'], digits=2, with_err=False)})",
-        f"kappa* (exponential fit) = {fmt(r['kappa_star'], r['kappa_star_err'], 4)}   "
-        f"direct integral {fmt(r['kappa_star_direct'], r['kappa_star_direct_err'], 4)}   "
+        f"kappa* (direct integral) = {fmt(r['kappa_star'], r['kappa_star_err'], 4)}   "
+        f"exponential fit {fmt(r['kappa_star_fit'], r['kappa_star_fit_err'], 4)}   "
         f"fit - direct {fmt(r['kappa_star_fit_minus_direct'], r['kappa_star_fit_minus_direct_err'], 4)}",
         f"kappa* first Sonine: standard {r['kappa_star_sonine']:.4f}, modified {r['kappa_star_modified_sonine']:.4f}",
-        f"mu* (exponential fit)    = {fmt(r['mu_star'], r['mu_star_err'], 4)}   "
-        f"direct integral {fmt(r['mu_star_direct'], r['mu_star_direct_err'], 4)}   "
+        f"mu* (direct integral)    = {fmt(r['mu_star'], r['mu_star_err'], 4)}   "
+        f"exponential fit {fmt(r['mu_star_fit'], r['mu_star_fit_err'], 4)}   "
         f"fit - direct {fmt(r['mu_star_fit_minus_direct'], r['mu_star_fit_minus_direct_err'], 4)}",
         f"mu* first Sonine: standard {r['mu_star_sonine']:.4f}, modified {r['mu_star_modified_sonine']:.4f}",
     ]
@@ -205,14 +205,14 @@ def report_shear(r: dict) -> str:
 def table(results: list[dict]) -> str:
     """One line per alpha: the reproduction table ("n/a" where a quantity could not be measured)."""
     head = (
-        f"{'alpha':>5} {'eta*':>8} {'+-':>6} {'direct':>8} {'+-':>6} {'Sonine':>7} {'modif.':>7} "
+        f"{'alpha':>5} {'eta*':>8} {'+-':>6} {'fit':>8} {'+-':>6} {'Sonine':>7} {'modif.':>7} "
         f"{'lambda':>7} {'+-':>6} {'J`(0)':>7} {'+-':>6} {'J1(0)':>7} {'+-':>6} {'J2(0)':>7} {'+-':>6}"
     )
     cols = [
         ("eta_star", 8, 4),
         ("eta_star_err", 6, 4),
-        ("eta_star_direct", 8, 4),
-        ("eta_star_direct_err", 6, 4),
+        ("eta_star_fit", 8, 4),
+        ("eta_star_fit_err", 6, 4),
         ("eta_star_sonine", 7, 4),
         ("eta_star_modified_sonine", 7, 4),
         ("lambda_eta", 7, 4),
@@ -233,7 +233,7 @@ def table(results: list[dict]) -> str:
 
 def heat_table(results: list[dict]) -> str:
     """One line per alpha: kappa*, mu* and the equal-time checks (deviations from the exact values)."""
-    cols = ("kappa_star", "kappa_star_direct", "mu_star", "mu_star_direct")
+    cols = ("kappa_star", "kappa_star_fit", "mu_star", "mu_star_fit")
     head = f"{'alpha':>5} " + " ".join(f"{c:>17} {'+-':>6}" for c in cols)
     head += (
         f" {'k Son.':>7} {'k mod.':>7} {'mu Son.':>7} {'mu mod.':>7} {'dG_k(0)':>8} {'+-':>6} {'dG_mu(0)':>8} {'+-':>6}"
@@ -271,8 +271,8 @@ CSV_KEYS = (
     "lambda_eta_err",
     "eta_star",
     "eta_star_err",
-    "eta_star_direct",
-    "eta_star_direct_err",
+    "eta_star_fit",
+    "eta_star_fit_err",
     "eta_star_sonine",
     "eta_star_modified_sonine",
 )
@@ -280,7 +280,7 @@ CSV_KEYS = (
 
 HEAT_CSV_KEYS = tuple(
     f"{k}{e}"
-    for k in ("kappa_star", "kappa_star_direct", "mu_star", "mu_star_direct", "lambda_kappa")
+    for k in ("kappa_star", "kappa_star_fit", "mu_star", "mu_star_fit", "lambda_kappa")
     + ("kappa_star_fit_minus_direct", "mu_star_fit_minus_direct")
     + ("g_kappa_self_0", "g_kappa_self_0_deviation", "g_mu_self_0", "g_mu_self_0_deviation")
     for e in ("", "_err")

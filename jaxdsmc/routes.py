@@ -132,21 +132,21 @@ def point(
             response.navier_stokes(scene, alpha, target_error=target_error, seed=seed, progress=progress)
         ),
     )
-    diff = _difference(ns["eta_star"], ns["eta_star_err"], gk2["eta_star_direct"], gk2["eta_star_direct_err"])
-    diff1 = _difference(ns["eta_star"], ns["eta_star_err"], gk1["eta_star_direct"], gk1["eta_star_direct_err"])
+    diff = _difference(ns["eta_star"], ns["eta_star_err"], gk2["eta_star"], gk2["eta_star_err"])
+    diff1 = _difference(ns["eta_star"], ns["eta_star_err"], gk1["eta_star"], gk1["eta_star_err"])
     row = {
         "dim": dim,
         "alpha": alpha,
         "eta_star_response": ns["eta_star"],
         "eta_star_response_err": ns["eta_star_err"],
-        "eta_star_gk_direct": gk2["eta_star_direct"],
-        "eta_star_gk_direct_err": gk2["eta_star_direct_err"],
-        "eta_star_gk_fit": gk2["eta_star"],
-        "eta_star_gk_fit_err": gk2["eta_star_err"],
-        "eta_star_gk1_direct": gk1["eta_star_direct"],
-        "eta_star_gk1_direct_err": gk1["eta_star_direct_err"],
-        "eta_star_gk1_fit": gk1["eta_star"],
-        "eta_star_gk1_fit_err": gk1["eta_star_err"],
+        "eta_star_gk_direct": gk2["eta_star"],
+        "eta_star_gk_direct_err": gk2["eta_star_err"],
+        "eta_star_gk_fit": gk2["eta_star_fit"],
+        "eta_star_gk_fit_err": gk2["eta_star_fit_err"],
+        "eta_star_gk1_direct": gk1["eta_star"],
+        "eta_star_gk1_direct_err": gk1["eta_star_err"],
+        "eta_star_gk1_fit": gk1["eta_star_fit"],
+        "eta_star_gk1_fit_err": gk1["eta_star_fit_err"],
         "response_minus_gk_direct": diff[0],
         "response_minus_gk_direct_err": diff[1],
         "response_minus_gk1_direct": diff1[0],

@@ -35,6 +35,18 @@ def nu0(d: int = 2) -> float:
     return 4 * math.sqrt(2) * math.pi ** ((d - 1) / 2) / ((d + 2) * math.gamma(d / 2))
 
 
+def rest_collision_rate(v0, d: int = 2):
+    """The collision frequency of a particle at rest, beta <|v|> = beta v0 Gamma((d+1)/2) / Gamma(d/2), in a
+    Maxwellian gas of thermal speed v0 = sqrt(2T) (beta = 2 for disks, pi for spheres; the engine's units, in
+    which the mean collision frequency beta <|g|> is sqrt(2) times this). It is the smallest collision frequency
+    nu(c), where the continuous spectrum of the linearized hard-sphere collision operator begins
+    (C. Cercignani, The Boltzmann Equation and Its Applications, Springer 1988, Ch. IV): a flux correlation
+    decays no faster than this at late times (docs/validation.md, "The estimators and the bias of the fit")."""
+    d = _dim(d)
+    beta = 2.0 if d == 2 else math.pi
+    return beta * math.gamma((d + 1) / 2) / math.gamma(d / 2) * jnp.asarray(v0)
+
+
 def eta0(temperature, d: int = 2, sigma: float = 1.0):
     """Elastic first-Sonine shear viscosity ((d+2)/8) Gamma(d/2) pi^(-(d-1)/2) sigma^(1-d) sqrt(m T)
     (mass 1); for d = 2 it is (1/(2 sigma)) sqrt(T / pi), Eq. 23 of the seed paper."""

@@ -71,16 +71,17 @@ def coefficients(t, g_k, g_mu, g_k_err, *, omega0: float, v0: float, nu0: float,
             f"G_kappa(t) exp(+omega0 t) does not decay in the fit window: lambda - omega0 = {lam - omega0:.3g} <= 0"
         )
     cut = CUTOFF / (lam - omega0)
-    grow = greenkubo.integral(t, g_k, -omega0, lam, cut)  # Integral exp(+omega0 t) G_kappa
-    plain = greenkubo.integral(t, g_k, 0.0, lam, cut)
-    mu_part = greenkubo.integral(t, g_mu, 0.0, lam, cut)
+    rate = min(lam, float(theory.rest_collision_rate(v0, dim)))  # the late decay (``greenkubo``)
+    grow = greenkubo.integral(t, g_k, -omega0, lam, cut, rate)  # Integral exp(+omega0 t) G_kappa
+    plain = greenkubo.integral(t, g_k, 0.0, lam, cut, rate)
+    mu_part = greenkubo.integral(t, g_mu, 0.0, lam, cut, rate)
     return {
         "g_kappa_0_fit": g0,
         "lambda_kappa": lam / v0,
-        "kappa_star": k * g0 / (lam - omega0),
-        "kappa_star_direct": k * grow,
-        "mu_star": k * (mu_part + 2 * g0 * omega0 / (lam * (lam - omega0))),
-        "mu_star_direct": k * (mu_part + 2 * (grow - plain)),
+        "kappa_star_fit": k * g0 / (lam - omega0),
+        "kappa_star": k * grow,
+        "mu_star_fit": k * (mu_part + 2 * g0 * omega0 / (lam * (lam - omega0))),
+        "mu_star": k * (mu_part + 2 * (grow - plain)),
         "heat_cutoff": cut,
     }
 
@@ -147,10 +148,7 @@ def heat(ctx: dict) -> dict:
         *((key, np.array([f[key] for f in fits])) for key in keys),
         # the exponential fit against the direct integral on the same data: the fit's bias, with the jackknife
         # error of the difference (smaller than either error: the two share the early decay)
-        *(
-            (f"{c}_fit_minus_direct", np.array([f[c] - f[f"{c}_direct"] for f in fits]))
-            for c in ("kappa_star", "mu_star")
-        ),
+        *((f"{c}_fit_minus_direct", np.array([f[f"{c}_fit"] - f[c] for f in fits])) for c in ("kappa_star", "mu_star")),
         ("g_kappa_0", corr["kappa"]["j"][:, 0]),
         ("g_mu_0", corr["mu"]["j"][:, 0]),
         ("g_kappa_self_0", corr["kappa"]["j1_0"]),
@@ -210,10 +208,10 @@ MEASURED = tuple(
     for k in (
         "g_kappa_0_fit",
         "lambda_kappa",
+        "kappa_star_fit",
         "kappa_star",
-        "kappa_star_direct",
+        "mu_star_fit",
         "mu_star",
-        "mu_star_direct",
         "kappa_star_fit_minus_direct",
         "mu_star_fit_minus_direct",
         "heat_cutoff",

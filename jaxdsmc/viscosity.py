@@ -42,17 +42,26 @@ def _subsets(x: np.ndarray) -> np.ndarray:
 _number = analysis.number
 
 
-def _green_kubo(t, j_prime, jp_err, *, omega0, v0, nu0, lambda_guess) -> tuple[list[dict], list[str]]:
+def _green_kubo(t, j_prime, jp_err, *, omega0, v0, nu0, lambda_guess, dim) -> tuple[list[dict], list[str]]:
     """``greenkubo.viscosity`` of every subset (all replicas first, then the leave-one-out ones); a subset
     whose fit fails gets NaN, and the reasons come back as warnings."""
     out, failed = [], []
     for i in range(j_prime.shape[0]):
         try:
             out.append(
-                greenkubo.viscosity(t, j_prime[i], jp_err, omega0=omega0, v0=v0[i], nu0=nu0, lambda_guess=lambda_guess)
+                greenkubo.viscosity(
+                    t,
+                    j_prime[i],
+                    jp_err,
+                    omega0=omega0,
+                    v0=v0[i],
+                    nu0=nu0,
+                    lambda_guess=lambda_guess,
+                    rest_rate=float(theory.rest_collision_rate(v0[i], dim)),
+                )
             )
         except analysis.Unmeasurable as exc:
-            keys = ("j_prime_0_fit", "lambda_eta", "eta_star", "eta_star_direct", "eta_star_thermostat")
+            keys = ("j_prime_0_fit", "lambda_eta", "eta_star_fit", "eta_star", "eta_star_thermostat")
             out.append(dict.fromkeys(keys, np.nan))
             failed.append((i, str(exc)))
     warnings = []
@@ -273,7 +282,7 @@ def shear(ctx: dict) -> dict:
     temperature = ctx["temperature"]
     nu0 = theory.nu0(dim)
     lam_s = float(theory.shear_decay_rate(alpha, dim))
-    gk, warnings = _green_kubo(t, corr["j_prime"], jp_err, omega0=omega0, v0=v0, nu0=nu0, lambda_guess=lam_s)
+    gk, warnings = _green_kubo(t, corr["j_prime"], jp_err, omega0=omega0, v0=v0, nu0=nu0, lambda_guess=lam_s, dim=dim)
     lam = gk[0]["lambda_eta"]
     if lam > 0 and greenkubo.CUTOFF / lam > t[-1]:
         warnings.append(
@@ -292,8 +301,8 @@ def shear(ctx: dict) -> dict:
         ("j2_0", corr["j_prime"][:, 0] - corr["j1_0"]),
         ("j_prime_0_fit", stack("j_prime_0_fit")),
         ("lambda_eta", stack("lambda_eta")),
+        ("eta_star_fit", stack("eta_star_fit")),
         ("eta_star", stack("eta_star")),
-        ("eta_star_direct", stack("eta_star_direct")),
         ("eta_star_thermostat", stack("eta_star_thermostat")),
     ]:
         m, e = _jackknife(x)

@@ -111,7 +111,7 @@ def test_argparse_errors_are_one_line_too():
 
 @pytest.mark.parametrize(
     "command,headlines",
-    [("viscosity", ["eta* (Eq. 27"]), ("transport", ["kappa* (exponential fit)", "<S_x Phi_mu,x>(0)"])],
+    [("viscosity", ["eta* (Eq. 24", "eta* (Eq. 27"]), ("transport", ["kappa* (direct integral)", "<S_x Phi_mu,x>(0)"])],
 )
 def test_green_kubo_commands_are_the_library_experiments(tmp_path, capsys, command, headlines):
     """The command runs the library's experiment with the flags' values: its JSON is the result of

@@ -36,9 +36,9 @@ def test_stencil_points_stay_in_range(alpha, kind):
 def test_alpha_derivative_agrees_with_an_independent_measurement():
     """dT_st/dalpha at alpha = 0.6, N = 100 against the central differences of docs/differentiability.md
     (1.928 +- 0.007: other seeds, 64 replicas, h = 0.03), within 4 combined standard errors; the removed
-    second-order step bias of dT_st/dalpha measured positive (the three-point difference at h = 0.04 is about 2% high). The identity
-    omega0 dT_st/domega0 = 2 T_st in the form dzeta0/domega0 = 0 (zeta0 = 2 omega0 / sqrt(2 T_st)), within
-    4 standard errors."""
+    second-order step bias of dT_st/dalpha measured positive (the three-point difference at h = 0.04 is about
+    2% high). The identity omega0 dT_st/domega0 = 2 T_st in the form dzeta0/domega0 = 0 (zeta0 = 2 omega0 /
+    sqrt(2 T_st)), within 4 standard errors."""
     omega0 = experiments.default_omega0(0.6, 2)
     out = differences.steady(jd.Scene(particles=100, replicas=16), 0.6, omega0, time=300, transient=15, progress=False)
     d = out["temperature"]["alpha"]
@@ -47,3 +47,16 @@ def test_alpha_derivative_agrees_with_an_independent_measurement():
     assert out["stencils"] == {"alpha": "central", "omega0": "central"} and out["points"] == 8
     z = out["zeta0"]["omega0"]
     assert abs(z["value"]) < 4 * z["err"] and z["err"] < 0.05, z
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("time", [1500.0, 20000.0])
+def test_omega0_identity_holds_at_every_run_length(time):
+    """The default estimator has no window, so no window bias at any run length: the identity
+    omega0 dT_st/domega0 = 2 T_st, as dzeta0/domega0 = 0, within 3 standard errors at t = 1500 and 20000
+    (alpha = 0.6, N = 100, 16 replicas), with the error falling as the run grows."""
+    omega0 = experiments.default_omega0(0.6, 2)
+    out = differences.steady(jd.Scene(particles=100, replicas=16), 0.6, omega0, time=time, transient=15, progress=False)
+    z = out["zeta0"]["omega0"]
+    assert abs(z["value"]) < 3 * z["err"], z
+    assert z["err"] < (0.03 if time < 5000 else 0.01), z

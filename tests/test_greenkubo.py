@@ -20,9 +20,9 @@ def test_viscosity_of_a_synthetic_exponential(omega0):
     out = greenkubo.viscosity(t, j, err, omega0=omega0, v0=v0, nu0=nu0, lambda_guess=1.8)
     assert abs(out["lambda_eta"] - lam) < 0.005 * lam
     assert abs(out["j_prime_0_fit"] - j0) < 0.003 * j0
-    assert abs(out["eta_star"] - exact) < 0.005 * exact
+    assert abs(out["eta_star_fit"] - exact) < 0.005 * exact
     # trapezoids with dt = 0.05 overestimate by (lambda dt)^2 / 12 ~ 7e-4
-    assert abs(out["eta_star_direct"] - exact) < 0.003 * exact
+    assert abs(out["eta_star"] - exact) < 0.003 * exact
     # the thermostatted gas: the same J' integrated without the exp(-omega0 t) weight
     unweighted = 2 * nu0 * j0 / (v0 * lam)
     assert abs(out["eta_star_thermostat"] - unweighted) < 0.003 * unweighted
@@ -43,8 +43,26 @@ def test_direct_integral_of_a_slower_late_decay():
     j = 0.9 * np.exp(-2.5 * t) + 0.1 * np.exp(-1.5 * t)
     out = greenkubo.viscosity(t, j, np.full_like(t, 1e-4), omega0=0.0, v0=1.0, nu0=0.5, lambda_guess=2.5)
     exact = 0.9 / 2.5 + 0.1 / 1.5
-    assert abs(out["eta_star_direct"] - exact) < 0.003 * exact
-    assert out["eta_star"] < 0.99 * exact  # the exponential fit misses the slow part
+    assert abs(out["eta_star"] - exact) < 0.003 * exact
+    assert out["eta_star_fit"] < 0.99 * exact  # the exponential fit misses the slow part
+
+
+def test_tail_at_the_rest_collision_rate():
+    """J'(t) = 0.7 exp(-4 t) + 0.3 exp(-1.77 t), whose late part decays at nu(0) of elastic disks
+    (``theory.rest_collision_rate``, sqrt(pi) for v0 = 1) and dominates at the cut-off: with the tail at
+    min(lambda, nu(0)) the direct integral is within 0.2% of the exact value; with the early fitted rate it
+    is more than 1% low."""
+    t = np.arange(300) * 0.02  # fine steps: the trapezoids' error (lambda dt)^2 / 12 stays below 1e-4
+    slow = float(theory.rest_collision_rate(1.0, 2))
+    assert abs(slow - math.sqrt(math.pi)) < 1e-12
+    assert abs(float(theory.rest_collision_rate(1.0, 3)) - 2 * math.sqrt(math.pi)) < 1e-12
+    j = 0.7 * np.exp(-4.0 * t) + 0.3 * np.exp(-slow * t)
+    exact = 0.7 / 4.0 + 0.3 / slow
+    kw = {"omega0": 0.0, "v0": 1.0, "nu0": 0.5, "lambda_guess": 2.5}
+    with_rest = greenkubo.viscosity(t, j, np.full_like(t, 1e-4), rest_rate=slow, **kw)["eta_star"]
+    early = greenkubo.viscosity(t, j, np.full_like(t, 1e-4), **kw)["eta_star"]
+    assert abs(with_rest - exact) < 2e-3 * exact, (with_rest, exact)
+    assert early < 0.99 * exact, (early, exact)
 
 
 def test_a_growing_correlation_is_refused():

@@ -167,7 +167,7 @@ def test_non_decaying_correlation_is_null_with_its_reason():
     out = greenkubo.viscosity(
         t, 0.5 * np.exp(0.05 * t), np.full(60, 0.01), omega0=0.5, v0=1.0, nu0=2.5, lambda_guess=1.8
     )
-    assert out["lambda_eta"] < 0 and math.isfinite(out["eta_star_direct"])
+    assert out["lambda_eta"] < 0 and math.isfinite(out["eta_star"])
     assert math.isnan(out["eta_star_thermostat"])  # the unweighted integral of a growing J' does not exist
 
 
@@ -332,7 +332,7 @@ def test_extreme_transport_and_cool_sensitivity_end_cleanly(tmp_path, capsys):
     text = out.read_text()
     assert "NaN" not in text and json.loads(text)["kappa_star"] is None
     assert json.loads(text)["kappa_star_sonine"] > 0
-    assert "kappa* (exponential fit) = n/a" in capsys.readouterr().out
+    assert "kappa* (direct integral) = n/a" in capsys.readouterr().out
     args = ["cool", "--alpha", "0.5", "--particles", "2", "--replicas", "2", "--time", "1", "--sensitivity", "--quiet"]
     assert cli.main(args) == 2
     err = capsys.readouterr().err.splitlines()

@@ -39,9 +39,9 @@ def test_elastic_viscosity_beyond_first_sonine():
     """alpha = 1: the direct Green-Kubo integral resolves the Chapman-Enskog eta* = 1.022 of hard disks
     (D. M. Gass, J. Chem. Phys. 54, 1898 (1971)) from the first Sonine value 1 (4 sigma apart)."""
     r = experiments.viscosity(jd.Scene(particles=500, replicas=32), 1.0, time=16000.0, seed=31, progress=False)[0]
-    err = r["eta_star_direct_err"]
-    assert abs(r["eta_star_direct"] - 1.022) < 3 * err
-    assert abs(r["eta_star_direct"] - 1.0) > 4 * err, (r["eta_star_direct"], err)
+    err = r["eta_star_err"]
+    assert abs(r["eta_star"] - 1.022) < 3 * err
+    assert abs(r["eta_star"] - 1.0) > 4 * err, (r["eta_star"], err)
 
 
 @pytest.mark.parametrize("alpha", [0.9, 0.6, 0.2])
@@ -71,7 +71,7 @@ def test_elastic_hard_spheres():
     Chapman-Enskog hard-sphere values beyond the first Sonine approximation, 1.016 and 1.025 times the first
     Sonine ones (Chapman and Cowling, The Mathematical Theory of Non-uniform Gases, 3rd ed., Ch. 10); mu* = 0."""
     (r,) = experiments.transport(jd.Scene(dim=3, particles=500, replicas=16), 1.0, time=1000.0, seed=3, progress=False)
-    assert abs(r["eta_star_direct"] - 1.016) < 4 * r["eta_star_direct_err"], r["eta_star_direct"]
-    assert abs(r["kappa_star_direct"] - 1.025) < 4 * r["kappa_star_direct_err"], r["kappa_star_direct"]
-    assert r["kappa_star_direct_err"] < 0.03 and r["eta_star_direct_err"] < 0.02
-    assert r["mu_star"] == 0.0
+    assert abs(r["eta_star"] - 1.016) < 4 * r["eta_star_err"], r["eta_star"]
+    assert abs(r["kappa_star"] - 1.025) < 4 * r["kappa_star_err"], r["kappa_star"]
+    assert r["kappa_star_err"] < 0.03 and r["eta_star_err"] < 0.02
+    assert r["mu_star_fit"] == 0.0

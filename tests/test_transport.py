@@ -25,9 +25,9 @@ def test_first_sonine_correlations_give_the_first_sonine_coefficients(dim, alpha
     )
     kappa, mu = float(theory.kappa_star(alpha, dim)), float(theory.mu_star(alpha, dim))
     assert abs(out["lambda_kappa"] / lam - 1) < 1e-6
-    for key in ("kappa_star", "kappa_star_direct"):
+    for key in ("kappa_star_fit", "kappa_star"):
         assert abs(out[key] / kappa - 1) < 0.003, (key, out[key], kappa)
-    for key in ("mu_star", "mu_star_direct"):
+    for key in ("mu_star_fit", "mu_star"):
         assert abs(out[key] / mu - 1) < 0.003, (key, out[key], mu)
 
 
@@ -61,18 +61,18 @@ def test_elastic_limit(results):
     for hard disks, 1.029 times the first Sonine one (D. M. Gass, J. Chem. Phys. 54, 1898 (1971)); mu* = 0
     (Phi_mu = 0 for the Maxwellian)."""
     r = results[1.0]
-    assert abs(r["kappa_star_direct"] - 1.029) < 4 * r["kappa_star_direct_err"], r["kappa_star_direct"]
-    assert r["kappa_star_direct_err"] < 0.1
-    assert r["mu_star"] == 0.0
+    assert abs(r["kappa_star"] - 1.029) < 4 * r["kappa_star_err"], r["kappa_star"]
+    assert r["kappa_star_err"] < 0.1
+    assert r["mu_star_fit"] == 0.0
 
 
 def test_keys_and_shear_part(results):
     r = results[0.6]
     for key in (
-        "kappa_star", "kappa_star_err", "kappa_star_direct", "kappa_star_direct_err",
-        "mu_star", "mu_star_err", "mu_star_direct", "mu_star_direct_err",
+        "kappa_star_fit", "kappa_star_fit_err", "kappa_star", "kappa_star_err",
+        "mu_star_fit", "mu_star_fit_err", "mu_star", "mu_star_err",
         "kappa_star_sonine", "kappa_star_modified_sonine", "mu_star_sonine", "mu_star_modified_sonine",
-        "eta_star", "eta_star_err", "eta_star_direct", "j1_0",
+        "eta_star_fit", "eta_star_fit_err", "eta_star", "j1_0",
     ):  # fmt: skip
         assert key in r
     assert abs(r["j1_0"] / (r["v0"] ** 2 / 2) - 1) < 3 * r["j1_0_err"] / r["j1_0"]

@@ -36,10 +36,10 @@ def test_keys(results):
         "j2_0",
         "lambda_eta",
         "lambda_eta_err",
+        "eta_star_fit",
+        "eta_star_fit_err",
         "eta_star",
         "eta_star_err",
-        "eta_star_direct",
-        "eta_star_direct_err",
         "eta_star_sonine",
         "eta_star_modified_sonine",
         "wall_time_s",
@@ -62,7 +62,7 @@ def test_self_part_identity(results, alpha):
 def test_eta_near_first_sonine(results, alpha):
     """At alpha = 0.9 and 0.6 eta* lies within a few per cent of the Sonine curves (4% + 3 sigma)."""
     r = results[alpha]
-    for key in ("eta_star", "eta_star_direct"):
+    for key in ("eta_star_fit", "eta_star"):
         near = min(abs(r[key] - r["eta_star_sonine"]), abs(r[key] - r["eta_star_modified_sonine"]))
         assert near < 0.04 * r["eta_star_sonine"] + 3 * r[f"{key}_err"], (key, r[key], r[f"{key}_err"])
         assert r[f"{key}_err"] < 0.06 * r[key]
@@ -73,8 +73,8 @@ def test_elastic_limit(results):
     J1(0) = 1/2 and no velocity correlations (J2(0) = 0 within 4 sigma)."""
     r = results[1.0]
     assert r["omega0"] == 0.0 and r["distribution"]["maxwellian"]
-    z = abs(r["eta_star_direct"] - ETA_CHAPMAN_ENSKOG_DISKS) / r["eta_star_direct_err"]
-    assert z < 4, (r["eta_star_direct"], r["eta_star_direct_err"])
+    z = abs(r["eta_star"] - ETA_CHAPMAN_ENSKOG_DISKS) / r["eta_star_err"]
+    assert z < 4, (r["eta_star"], r["eta_star_err"])
     assert abs(r["j1_0"] - r["v0"] ** 2 / 2) < 4 * r["j1_0_err"]
     assert abs(r["j2_0"]) < 4 * r["j2_0_err"]
 
@@ -89,5 +89,5 @@ def test_target_error_stops_early():
         jd.Scene(particles=300, replicas=4), 0.7, time=2000.0, seed=3, target_error=0.25, progress=False
     )[0]
     assert out["time"] < 2000.0
-    assert out["eta_star_err"] / out["eta_star"] <= 0.25
+    assert out["eta_star_fit_err"] / out["eta_star_fit"] <= 0.25
     assert out["convergence"] and out["convergence"][-1][2] <= 0.25
