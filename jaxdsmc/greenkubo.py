@@ -10,7 +10,7 @@ In reduced units, eta* = eta / eta0 with eta0 the elastic first-Sonine viscosity
 
 The exponential is fitted to ln J'(t), weighted by its standard errors, on the documented window
 0 <= t <= ``FIT_WINDOW`` / lambda_Sonine (J' falls to about 20% there). The direct integral, the tool's
-headline, uses the trapezoidal rule up to t_c = ``CUTOFF`` / lambda (or the end of the lag window, if that
+headline, uses Simpson's rule up to t_c = ``CUTOFF`` / lambda (or the end of the lag window, if that
 comes first) and an exponential tail beyond, J'(t_c) exp(-omega0 t_c) / (rate + omega0). J'(t) decays more
 slowly at late times than its early exponential: the slowest particles keep their share of the flux for
 their own collision time, and the collision frequency of a particle at rest, nu(0) =
@@ -19,9 +19,10 @@ is below the first-Sonine rate of J' for disks (sqrt(pi) v0 against sqrt(2 pi) v
 the tail decays at min(lambda, nu(0)). Measured on one run (elastic disks, N = 500, 32 replicas, t = 16000,
 seed 7): the local decay rate of J' falls from 2.46 at t = 0.4 to about 1.8 beyond t = 2 (nu(0) = 1.77);
 the direct integral with the early-rate tail grew with the cut-off, 1.0144 at 5 / lambda, 1.0161 at 6 and
-1.0174 at 8 / lambda, and with the nu(0) tail it is 1.0181 at 5 / lambda (docs/validation.md,
-"The estimators and the bias of the fit"). The exponential fit (Eq. 27), the paper's estimator, gave 1.0019 +- 0.0018 on the same run:
-it follows the early, first-Sonine decay and misses the slow part.
+1.0174 at 8 / lambda, and with the nu(0) tail it is 1.0181 at 5 / lambda (trapezoids; 1.0167 with Simpson's
+rule, docs/validation.md, "The estimators and the bias of the fit"). The exponential fit (Eq. 27), the
+paper's estimator, gave 1.0019 +- 0.0018 on the same run: it follows the early, first-Sonine decay and misses
+the slow part.
 """
 
 from __future__ import annotations
@@ -59,8 +60,23 @@ def integral(
         cutoff = CUTOFF / lam if lam > 0 else reached[-1]
     sel = (t <= min(cutoff, reached[-1])) & np.isfinite(j)
     f = j[sel] * np.exp(-omega0 * t[sel])
-    head = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t[sel])))
-    return head + float(f[-1]) / ((lam if tail_rate is None else tail_rate) + omega0)
+    return simpson(f, float(t[1] - t[0])) + float(f[-1]) / ((lam if tail_rate is None else tail_rate) + omega0)
+
+
+def simpson(f: np.ndarray, h: float) -> float:
+    """Integral of samples ``f`` on a uniform grid of step ``h``: composite Simpson, with Simpson's 3/8 rule on
+    the last three intervals when their number is odd (error O(h^4)); trapezoids for fewer than three points.
+    The trapezoidal rule overestimates an exponential exp(-lambda t) by (lambda h)^2 / 12, 0.3% for the
+    elastic spheres' J'(t) at h = 0.05 (docs/validation.md, "The estimators and the bias of the fit")."""
+    n = f.size - 1  # intervals
+    if n < 2:
+        return float(0.5 * h * (f[0] + f[-1])) if n == 1 else 0.0
+    odd = n % 2 == 1 and n >= 3
+    m = n - 3 if odd else n
+    head = h / 3 * (f[0] + 4 * f[1:m:2].sum() + 2 * f[2 : m - 1 : 2].sum() + f[m]) if m >= 2 else 0.0
+    if odd:
+        head += 3 * h / 8 * (f[m] + 3 * f[m + 1] + 3 * f[m + 2] + f[m + 3])
+    return float(head)
 
 
 def _tail(lam: float, rest_rate: float | None) -> float:

@@ -21,7 +21,7 @@ def test_viscosity_of_a_synthetic_exponential(omega0):
     assert abs(out["lambda_eta"] - lam) < 0.005 * lam
     assert abs(out["j_prime_0_fit"] - j0) < 0.003 * j0
     assert abs(out["eta_star_fit"] - exact) < 0.005 * exact
-    # trapezoids with dt = 0.05 overestimate by (lambda dt)^2 / 12 ~ 7e-4
+    # Simpson on dt = 0.05: far below the 0.2% noise
     assert abs(out["eta_star"] - exact) < 0.003 * exact
     # the thermostatted gas: the same J' integrated without the exp(-omega0 t) weight
     unweighted = 2 * nu0 * j0 / (v0 * lam)

@@ -35,13 +35,18 @@ def test_reproduce_quick(tmp_path):
     assert (r["j_prime_0"] / r["v0"] ** 2 - 0.5) > 4 * r["j_prime_0_err"] / r["v0"] ** 2
 
 
-def test_elastic_viscosity_beyond_first_sonine():
-    """alpha = 1: the direct Green-Kubo integral resolves the Chapman-Enskog eta* = 1.022 of hard disks
-    (D. M. Gass, J. Chem. Phys. 54, 1898 (1971)) from the first Sonine value 1 (4 sigma apart)."""
-    r = experiments.viscosity(jd.Scene(particles=500, replicas=32), 1.0, time=16000.0, seed=31, progress=False)[0]
-    err = r["eta_star_err"]
-    assert abs(r["eta_star"] - 1.022) < 3 * err
-    assert abs(r["eta_star"] - 1.0) > 4 * err, (r["eta_star"], err)
+def test_elastic_disks_headlines_against_chapman_enskog():
+    """alpha = 1, d = 2, N = 2000 (16 replicas, t = 8000, seed 7, about 6 minutes): the headlines, the direct
+    integrals, within 3 standard errors of the Chapman-Enskog eta* = 1.021971 and kappa* = 1.029724 (D. M.
+    Gass, J. Chem. Phys. 54, 1898 (1971)) at errors below 0.6%, and eta* resolved from the first Sonine value 1
+    (more than 3 standard errors); the paper's exponential fit of eta* more than 3 standard errors below
+    Chapman-Enskog (measured: 1.0200(47), 1.0154(58) and the fit 1.0064(33); docs/validation.md)."""
+    scene = jd.Scene(particles=2000, replicas=16)
+    (r,) = experiments.transport(scene, 1.0, time=8000.0, seed=7, progress=False)
+    for key, exact in (("eta_star", 1.021971), ("kappa_star", 1.029724)):
+        assert abs(r[key] - exact) < 3 * r[f"{key}_err"] and r[f"{key}_err"] < 0.006 * exact, (key, r[key])
+    assert r["eta_star"] - 1.0 > 3 * r["eta_star_err"]
+    assert 1.021971 - r["eta_star_fit"] > 3 * r["eta_star_fit_err"], r["eta_star_fit"]
 
 
 @pytest.mark.parametrize("alpha", [0.9, 0.6, 0.2])
