@@ -98,7 +98,11 @@ def test_two_processes_same_numbers_steady(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("command", [["steady", "--time", "60"], ["cool", "--time", "2"]], ids=["steady", "cool"])
+@pytest.mark.parametrize(
+    "command",
+    [["steady", "--time", "60", "--sensitivity-method", "score"], ["cool", "--time", "2"]],
+    ids=["steady", "cool"],
+)
 def test_two_processes_same_numbers_sensitivity(tmp_path, command):
     """--sensitivity over two processes (the runner's sharded loop with the tangent kernel): every JSON
     number, the derivatives included, equals that of one process with two devices."""
