@@ -64,11 +64,11 @@ def ratio_stats(num: np.ndarray, den: np.ndarray, superblocks: int = 8) -> tuple
     ``num``, ``den``: (points, R, blocks). With one replica the blocks are merged into ``superblocks``
     consecutive groups, whose scatter gives the error.
     """
+    keep = den.sum(axis=(0, 1)) > 0  # blocks not reached yet (a run stopped early) hold nothing
+    num, den = num[..., keep], den[..., keep]
     per_replica = per_replica_ratio(num, den)
     if num.shape[1] >= 2:
         return mean_sem(per_replica, axis=1)
-    keep = den.sum(axis=(0, 1)) > 0
-    num, den = num[..., keep], den[..., keep]
     if num.shape[-1] == 0:  # one replica and no block reached: nothing to group (NaN, reported as null)
         return per_replica[:, 0], np.full(num.shape[0], np.nan)
     groups = np.array_split(np.arange(num.shape[-1]), min(superblocks, num.shape[-1]))

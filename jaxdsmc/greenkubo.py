@@ -79,8 +79,8 @@ def simpson(f: np.ndarray, h: float) -> float:
     return float(head)
 
 
-def _tail(lam: float, rest_rate: float | None) -> float:
-    """The decay rate of the tail: min(lambda, nu(0)), or lambda without nu(0)."""
+def tail_rate(lam: float, rest_rate: float | None) -> float:
+    """The decay rate of the tail: min(lambda, nu(0)), or lambda without nu(0) (module docstring)."""
     return lam if rest_rate is None else min(lam, rest_rate)
 
 
@@ -95,13 +95,12 @@ def viscosity(
         raise Unmeasurable(
             f"J'(t) exp(-omega0 t) does not decay in the fit window: lambda + omega0 = {lam + omega0:.3g} <= 0"
         )
+    rate = tail_rate(lam, rest_rate)
     return {
         "j_prime_0_fit": j0,
         "lambda_eta": lam,
         "eta_star_fit": 2 * nu0 * j0 / (v0 * (lam + omega0)),
-        "eta_star": 2 * nu0 * integral(t, j, omega0, lam, tail_rate=_tail(lam, rest_rate)) / v0,
+        "eta_star": 2 * nu0 * integral(t, j, omega0, lam, tail_rate=rate) / v0,
         # the gas heated by the anti-drag thermostat: the unweighted integral (docs/shear.md)
-        "eta_star_thermostat": 2 * nu0 * integral(t, j, 0.0, lam, tail_rate=_tail(lam, rest_rate)) / v0
-        if lam > 0
-        else np.nan,
+        "eta_star_thermostat": 2 * nu0 * integral(t, j, 0.0, lam, tail_rate=rate) / v0 if lam > 0 else np.nan,
     }

@@ -71,7 +71,7 @@ def coefficients(t, g_k, g_mu, g_k_err, *, omega0: float, v0: float, nu0: float,
             f"G_kappa(t) exp(+omega0 t) does not decay in the fit window: lambda - omega0 = {lam - omega0:.3g} <= 0"
         )
     cut = CUTOFF / (lam - omega0)
-    rate = min(lam, float(theory.rest_collision_rate(v0, dim)))  # the late decay (``greenkubo``)
+    rate = greenkubo.tail_rate(lam, float(theory.rest_collision_rate(v0, dim)))
     grow = greenkubo.integral(t, g_k, -omega0, lam, cut, rate)  # Integral exp(+omega0 t) G_kappa
     plain = greenkubo.integral(t, g_k, 0.0, lam, cut, rate)
     mu_part = greenkubo.integral(t, g_mu, 0.0, lam, cut, rate)
