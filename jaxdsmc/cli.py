@@ -132,7 +132,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", default="0", help="random seed of the descent (the error run uses seed + 1)")
     p.add_argument("--particles", default="2000", help="N of the model, >= 2; default 2000 (finite-N cooling)")
     p.add_argument("--replicas", default="16", help="replicas of the model, >= 2; default 16")
-    p.add_argument("--iterations", default="15", help="descent iterations, >= 1; default 15")
+    p.add_argument(
+        "--iterations", default="60", help="most model runs of the descent, >= 1; default 60 (it stops on convergence)"
+    )
+    p.add_argument("--error-runs", default="4", help="independent model runs for the errors, >= 1; default 4")
     p.add_argument(
         "--data-correlation",
         default="simulated",

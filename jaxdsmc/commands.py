@@ -382,7 +382,7 @@ def calibrate(args) -> int:
             if path and not os.path.isdir(os.path.dirname(os.path.abspath(path))):
                 raise BadInput(f"{name}: the folder of {path!r} does not exist")
         data = cal.read_csv(args.data)
-        size = {k: getattr(args, k) for k in ("particles", "replicas", "iterations", "data_correlation")}
+        size = {k: getattr(args, k) for k in ("particles", "replicas", "iterations", "error_runs", "data_correlation")}
         result = cal.calibrate(data, law=law, dim=dim, seed=seed, **size)  # validates the size
     except BadInput as exc:  # not any ValueError: a failed fit (LinAlgError) is no fault of the input
         print(f"jaxdsmc: error: {exc}", file=sys.stderr)
@@ -396,11 +396,18 @@ def calibrate(args) -> int:
         print(f"jaxdsmc calibrate: {args.data}  law={law}  d={dim}  N={s['particles']}  replicas={s['replicas']}")
         for name, p in result["parameters"].items():
             print(f"  {name:<10s} {fmt(p['value'], p['err'])}")
-        note = " (data errors estimated from the residuals)" if result["errors_estimated"] else ""
-        print(f"  chi2 / dof = {result['chi2']:.2f} / {result['dof']}{note}")
+        if result["errors_estimated"]:
+            print(f"  chi2 / dof = {result['chi2']:.2f} / {result['dof']} (data errors estimated from the residuals)")
+        else:
+            print(
+                f"  chi2 = {result['chi2']:.2f}, expected {result['chi2_expected']:.1f} "
+                f"({result['dof_effective']:.1f} effective degrees of freedom), p = {result['p_value']:.3g}"
+            )
         step = ", ".join(f"{k} {v:.2g}" for k, v in result["last_step"].items())
-        print(f"  last descent step: {step} ({s['iterations']} iterations)")
+        state = "converged" if result["converged"] else "not converged"
+        print(f"  last descent step: {step} ({state} after {result['iterations_used']} model runs)")
         print(f"wall time {result['wall_time_s']:.1f} s")
+    _warn([result])
     return 0
 
 

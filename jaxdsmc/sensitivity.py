@@ -95,19 +95,34 @@ class _Interpolated:
 
 @dataclass(frozen=True)
 class Trace(_Interpolated):
-    """Finite horizon: T(t) on the grid t_g = g end / (points - 1), linearly interpolated across the steps,
+    """Finite horizon: T(t) on the grid t_g = g end / (points - 1), or at t_g = f_g end for the increasing
+    ``fractions`` f_g in [0, 1] (then ``points`` is their number), linearly interpolated across the steps,
     with the log-probability of the decisions up to each t_g; the integrals of T and a2 over ``blocks``
     equal blocks of [start, end]; the log-probability at the last fold."""
 
     points: int = 201
     blocks: int = 100
     per_step: int = 4
+    fractions: tuple[float, ...] | None = None
+
+    def __post_init__(self):
+        if self.fractions is not None:
+            f = np.asarray(self.fractions, np.float64)
+            if f.ndim != 1 or f.size < 2 or np.any(np.diff(f) <= 0) or f[0] < 0 or f[-1] > 1:
+                raise BadInput("fractions must increase strictly within [0, 1], at least 2 of them")
+            object.__setattr__(self, "points", int(f.size))
+
+    def grid(self) -> np.ndarray:
+        """The record times over the window end, t_g / end, shape (points,)."""
+        if self.fractions is None:
+            return np.arange(self.points) / (self.points - 1)
+        return np.asarray(self.fractions, np.float64)
 
     def init(self, scene, state, settings):
         nan = jnp.full((self.points,), jnp.nan, F64)
         return {
             "sum4": _sum4(state.velocities),
-            "spacing": settings["end"] / (self.points - 1),
+            "grid": settings["end"] * jnp.asarray(self.grid(), F64),
             "next": jnp.zeros((), jnp.int32),
             "overflow": jnp.zeros((), jnp.int32),
             "start": settings["start"],
@@ -122,8 +137,8 @@ class Trace(_Interpolated):
         y0, y1, sum4 = self._ends(scene, carry, before, after, params, pairs)
         t0, t1 = before.time, after.time
         idx = carry["next"] + jnp.arange(self.per_step, dtype=jnp.int32)
-        tg = idx * carry["spacing"]
-        hit = (tg < t1) & (idx < self.points)
+        tg = carry["grid"].at[idx].get(mode="fill", fill_value=jnp.inf)
+        hit = tg < t1
         value = y0[0] + (jnp.clip(tg, t0, t1) - t0) / jnp.where(t1 > t0, t1 - t0, 1.0) * (y1[0] - y0[0])
 
         def rec(key, x):
@@ -138,7 +153,7 @@ class Trace(_Interpolated):
             part = _integral(t0, t1, y0, y1, a, a + length)
             blocks = blocks.at[:, b].add(jnp.where((b >= 0) & (b < self.blocks), part, 0.0), mode="drop")
         nxt = carry["next"] + jnp.sum(hit, dtype=jnp.int32)
-        missed = (nxt < self.points) & (nxt * carry["spacing"] < t1)
+        missed = carry["grid"].at[nxt].get(mode="fill", fill_value=jnp.inf) < t1
         return {
             **carry,
             "sum4": sum4,
@@ -371,6 +386,16 @@ def score_terms(value: np.ndarray, tangent: np.ndarray, score: np.ndarray) -> np
 
 def trace_derivative(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """dE[T(t_g)]/dtheta on the grid of a ``Trace``: times (G,), value and standard error (len(wrt), G)."""
+    from jaxdsmc.analysis import mean_sem
+
+    times, terms = trace_terms(srun, point)
+    value, err = mean_sem(terms)
+    return times, value, err
+
+
+def trace_terms(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The grid times (G,) of a ``Trace`` and the per-replica terms of Eq. (1) for dE[T(t_g)]/dtheta,
+    (R, len(wrt), G): their mean is the derivative, their scatter its noise."""
     obs = srun.run.scene.observables[0]
     if np.any(srun.run.states.observables[0]["overflow"] > 0):
         raise Unmeasurable(
@@ -379,11 +404,7 @@ def trace_derivative(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, 
         )
     rec, tan = srun.records, srun.tangents
     terms = score_terms(rec["temperature"][point], tan["temperature"][point], tan["trace_log_prob"][point])
-    from jaxdsmc.analysis import mean_sem
-
-    value, err = mean_sem(terms)
-    times = np.arange(obs.points) * float(srun.run.window[1][point]) / (obs.points - 1)
-    return times, value, err
+    return obs.grid() * float(srun.run.window[1][point]), terms
 
 
 def jackknife(fn, *per_replica: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -45,6 +45,7 @@ SIZE_CASES = [
     (["--replicas", "2.5"], "replicas must be an integer"),
     (["--iterations", "0"], "iterations must be an integer in [1, inf]"),
     (["--iterations", "nan"], "iterations must be an integer"),
+    (["--error-runs", "0"], "error_runs must be an integer in [1, inf]"),
     (["--data-correlation", "full"], "data_correlation must be one of 'simulated', 'none'"),
 ]
 
@@ -77,7 +78,47 @@ def test_recovers_alpha_from_other_seed_and_n(tmp_path):
     p = r["parameters"]["alpha"]
     assert abs(p["value"] - 0.7) < 3 * p["err"], p
     assert r["dof"] == 19 and len(r["temperature"]) == 21
+    assert r["converged"] and r["p_value"] > calibrate.IMPLAUSIBLE and r["warnings"] == [], r["warnings"]
     assert png.stat().st_size > 10_000
+
+
+def _small_exponential_data():
+    return calibrate.synthetic("exponential", 0.5, g_c=0.8, particles=1000, replicas=8, seed=17, time=10.0)
+
+
+def test_implausible_chi2_is_flagged_and_the_right_law_is_not(tmp_path, capsys):
+    """Data of the exponential law (alpha_inf = 0.5, g_c = 0.8) fitted with the constant law: chi2 far above
+    its expectation, a warning on stderr and in the JSON, the errors scaled by sqrt(chi2 / E[chi2]). The same
+    data fitted with the exponential law: a plausible p-value, no warning, unscaled errors."""
+    data, path = _small_exponential_data(), tmp_path / "data.csv"
+    _write(data, path)
+    size = ["--particles", "1000", "--replicas", "8", "--quiet"]
+    for law, implausible in (("constant", True), ("exponential", False)):
+        out = tmp_path / f"{law}.json"
+        assert cli.main(["calibrate", "--data", str(path), "--law", law, "--json", str(out), *size]) == 0
+        r, err = json.loads(out.read_text()), capsys.readouterr().err
+        print(law, r["chi2"], r["chi2_expected"], r["p_value"], r["warnings"])
+        if implausible:
+            assert r["p_value"] < calibrate.IMPLAUSIBLE and r["chi2"] > 10 * r["chi2_expected"]
+            assert r["error_scale"] == pytest.approx(np.sqrt(r["chi2"] / r["chi2_expected"]))
+            assert len(r["warnings"]) == 1 and "does not describe the data" in r["warnings"][0]
+            assert err.count("jaxdsmc: warning:") == 1 and "does not describe the data" in err
+        else:
+            assert r["p_value"] > 0.01 and r["error_scale"] == 1 and r["warnings"] == [] and err == ""
+
+
+def test_descent_converges_from_the_default_start_or_says_it_did_not():
+    """From the default start (alpha_inf = 0.8, g_c = 1) the descent reaches a step below TOLERANCE error bars
+    within the default budget of model runs; with a budget of 3 runs it stops short and warns."""
+    data = _small_exponential_data()
+    r = calibrate.calibrate(data, law="exponential", particles=1000, replicas=8, seed=3)
+    assert r["converged"] and r["iterations_used"] < 60
+    for name, p in r["parameters"].items():
+        assert r["last_step"][name] < 2 * calibrate.TOLERANCE * p["err"], (name, r["last_step"], p)
+        assert abs(p["value"] - {"alpha_inf": 0.5, "g_c": 0.8}[name]) < 3 * p["err"], (name, p)
+    short = calibrate.calibrate(data, law="exponential", particles=1000, replicas=8, seed=3, iterations=3)
+    assert not short["converged"] and short["iterations_used"] == 3
+    assert any("did not converge" in w for w in short["warnings"])
 
 
 @pytest.mark.slow
@@ -102,3 +143,20 @@ def test_coverage_of_the_error_bars():
     assert abs(ratio - 1) < 3 / np.sqrt(2 * (32 - 1)), ratio
     # and no finite-N bias (model N = 2000, data N = 4000) beyond 3 standard errors of the mean
     assert abs(c["bias"]["value"]) < 3 * c["bias"]["err"], c["bias"]
+
+
+@pytest.mark.slow
+def test_coverage_on_precise_exponential_data():
+    """12 data sets as precise as 32 replicas of N = 2000 (alpha_inf = 0.55, g_c = 0.8, 61 points to t = 20,
+    data seeds 100..111), fitted at the defaults. Per parameter at least 10 of the 12 within 2 error bars
+    (P(at most 9 | 0.954) = 1.6% for right error bars; before the differences' Jacobian and the converged
+    descent 5 standard errors were seen on such data), the scatter over the mean error 1 within 3 of its
+    standard errors, and the chi2 p-values below 0.01 in at most one set."""
+    truth = {"alpha_inf": 0.55, "g_c": 0.8}
+    out = calibrate.coverage("exponential", truth, sets=12, data_particles=2000, data_replicas=32, time=20.0, points=61)
+    for name, c in out["parameters"].items():
+        ratio = c["scatter_over_error"]["value"]
+        print(f"{name}: z = {np.round(c['z'], 2)}, scatter / error = {ratio:.3f}")
+        assert np.sum(np.abs(c["z"]) < 2) >= 10, (name, c["z"])
+        assert abs(ratio - 1) < 3 / np.sqrt(2 * (12 - 1)), (name, ratio)
+    assert np.sum(np.array(out["p_values"]) < 0.01) <= 1, out["p_values"]
