@@ -1,6 +1,7 @@
 """The notebooks run end to end (their own small sizes). In the slow suite (`pytest -m slow`): together they
 take about two minutes, and what they compute is tested in the default suite."""
 
+import re
 from pathlib import Path
 
 import nbformat
@@ -34,5 +35,7 @@ def test_shear_notebook_executes(tmp_path):
 @pytest.mark.slow
 def test_calibrate_notebook_executes(tmp_path):
     text = _execute("calibrate.ipynb", tmp_path)
-    assert "alpha_inf:" in text and "g_c:" in text and "chi2/dof" in text
+    z = [float(v) for v in re.findall(r"^(?:alpha_inf|g_c): .*z = ([+-]\d+\.\d+)\)$", text, re.M)]
+    assert len(z) == 2 and max(map(abs, z)) < 3, text  # both parameters recovered within 3 error bars
+    assert re.search(r"^chi2 = .*, p = \d", text, re.M), text
     assert (tmp_path / "calibrate.png").stat().st_size > 10_000
