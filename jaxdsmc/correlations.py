@@ -27,8 +27,8 @@ equal-time sums S0_bhf (the exact identities J1(0) = v0^2 / 2 and <S_x Phi_kappa
 Sampling is exact in real time: A is kept current in O(K) per step from the colliding pairs (the step
 sums named ``flux:<name>``), each step's collision instant and A are recorded, and at every fold the lag
 points t_o + k dt of all active time origins that fell in the sweep read A from the records. Time origins
-are the folded states (O(N) work there); each is weighted by its holding time and placed at its midpoint,
-so that the origins sample time uniformly. An origin keeps its A(t_o + k dt) series in the ring and is
+are the folded states (O(N) work there), at the fold instant, each weighted by its holding time so that the
+origins weigh states by time. An origin keeps its A(t_o + k dt) series in the ring and is
 contracted with its B once, when its slot is reused (``contract``); the analysis contracts the origins
 still in the ring. The self part needs per-particle memory and is measured at the folds of a few origins
 (every ``self_every``-th), in lag bins. Memory is fixed (ring buffers), accumulators are float64. The
@@ -417,14 +417,18 @@ class FluxCorrelation:
         speed = jnp.sqrt(dynamics.squared_norm(v))
         bin_of = jnp.floor(speed / carry.dv.astype(v.dtype)).astype(jnp.int32)
         bins = jnp.clip(bin_of, 0, self.bins - 1)
-        # holding time of the folded state: until the collisions of the next step, at half its d tau,
-        # with the number of processed candidates at the run's average (it does not depend on the velocities)
+        # the origin's weight: the holding time of the folded state, proportional to the step's d tau (with the
+        # processed candidates at the run's average), so that origins weigh states by the time they last, not
+        # by the steps they last (a step of a fast state is short). The origin sits at the fold instant, where
+        # the state is exact: placed at the middle of its remaining half-step (the former rule) it read every
+        # lag d tau / 4 late, and J'(t) decayed faster than any reversible dynamics allows at short times
+        # (J'(h)/J'(0) 0.5% below exp(-lambda_S h) for elastic spheres at K = N/20; eta* 0.5-0.7% low)
         k_eff = state.candidates.astype(F64) / jnp.maximum(state.steps, 1)
         dtau = 2 * k_eff / (scene.particles * scene.beta * 2 * jnp.sqrt(state.vmax2.astype(F64)))
         hold = dynamics.elapsed(scene, dtau / 2, omega0)
         inside = (state.time >= carry.start) & take
         w = jnp.where(inside, hold, 0.0)
-        t_origin = state.time + hold / 2
+        t_origin = state.time
         o = carry.origins
         # the origin leaving the ring (finished, or cut short: overflow) is contracted into the sums
         slot = o.count % self.origins

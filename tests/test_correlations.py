@@ -88,7 +88,7 @@ def test_binned_correlations_match_their_definition(dim):
         dtau = 2 * k_eff / (n * scene.beta * 2 * math.sqrt(vmax2))
         hold = math.log1p(omega0 * dtau / 2) / omega0
         bins = np.clip(np.floor(np.sqrt((u * u).sum(1)) / dv).astype(int), 0, obs.bins - 1)
-        origins.append((t_f + hold / 2, hold, bins, u))
+        origins.append((t_f, hold, bins, u))  # at the fold instant, weighted by the holding time
     h_ref = sum(_per_bin(np.full(n, w), bins, obs.bins) for _, w, bins, _ in origins)
     np.testing.assert_allclose(acc.H, h_ref, rtol=1e-12)
     for flux in (SHEAR, HEAT):
@@ -105,7 +105,7 @@ def test_binned_correlations_match_their_definition(dim):
             s0_ref += w * _per_bin(np.einsum("nhc,nfc->nhf", flux.own(u0), flux.origin(u0)), bins, obs.bins)
             for k in range(obs.lags):
                 t = t_o + k * obs.lag_time
-                if t <= t_last:
+                if t <= t_last and t_o < t_last:  # read at the folds after the origin's own
                     a = flux_at(t)
                     c_ref[k] += w * np.einsum("bfc,c->bf", b, a)
                     sa_ref[k] += w * a
@@ -127,3 +127,24 @@ def test_binned_correlations_match_their_definition(dim):
         np.testing.assert_allclose(sums["W1"], w1_ref, rtol=1e-12)
         np.testing.assert_allclose(sums["C1"], c1_ref, rtol=1e-9, atol=tiny(c1_ref))
         assert w_ref[-1] > 0 and np.count_nonzero(w1_ref) > 5 and i == (flux is HEAT)
+
+
+def test_short_time_decay_is_the_exact_initial_rate():
+    """Elastic spheres (N = 500, 16 replicas, K = 50 candidates per step, t = 300, seed 5): the reversible
+    dynamics makes J'(t) completely monotone with the exact initial rate lambda_S (the first-Sonine rate), so
+    J'(h)/J'(0) >= exp(-lambda_S h) and, at h = 0.05, equal to it within its curvature (about 0.1% here).
+    Measured within 3 standard errors (scatter of the replicas' ratios). Time origins placed d tau / 4 after
+    the fold (the former rule) read every lag late and gave a ratio 0.8% low here (about -8 standard errors)."""
+    from jaxdsmc import experiments, theory, viscosity
+
+    scene = experiments.viscosity_scene(jd.Scene(dim=3, particles=500, replicas=16, pairs=50))
+    run = jd.simulate(scene, jd.Params(alpha=1.0, omega0=0.0), time=300.0, seed=5, progress=False)
+    ctx = viscosity.prepare(run)
+    weights = viscosity.shear_weights(ctx["psi_b"][0], ctx["v0"][0])
+    n_comp = viscosity.components(3, SHEAR)
+    j = viscosity.correlation(ctx["per_rep"][SHEAR.name], *weights, 500, ctx["n_self"], n_comp)["j"]  # (R, lags)
+    h = ctx["obs"].lag_time
+    ratio, err = jd.analysis.mean_sem(j[:, 1] / j[:, 0])
+    exact = math.exp(-float(theory.shear_decay_rate(1.0, 3)) * h)
+    print(f"J'(h)/J'(0) = {ratio:.5f} +- {err:.5f}, exp(-lambda_S h) = {exact:.5f}")
+    assert abs(ratio - exact) < 3 * err and err < 0.002, (ratio, err, exact)

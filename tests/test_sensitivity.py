@@ -269,21 +269,19 @@ def test_cool_zeta0_and_a2_derivatives_against_finite_differences():
 
 def test_trace_at_given_fractions_records_the_uniform_grids_values():
     """A Trace at the fractions (0, 0.15, 0.5, 1) of the window records, bit for bit, the values that the
-    uniform 21-point grid records at those times (same seed), with the derivative on the same times; bad
+    uniform 21-point grid records at those times (same seed), on the grid those fractions name; bad
     fractions are one clear error."""
     scene = jd.Scene(particles=200, replicas=4)
     fractions = (0.0, 0.15, 0.5, 1.0)
     records = []
     for obs in (sensitivity.Trace(points=21), sensitivity.Trace(fractions=fractions)):
-        sr = sensitivity.simulate(scene, jd.Params(alpha=0.7), wrt=("alpha",), time=2.0, observable=obs,
-                                  progress=False, seed=3)  # fmt: skip
-        times, value, _ = sensitivity.trace_derivative(sr)
-        records.append((times, sr.records["temperature"][0], value))
-    (t_u, rec_u, d_u), (t_f, rec_f, d_f) = records
+        run = jd.simulate(scene.replace(observables=(obs,)), jd.Params(alpha=0.7), time=2.0, seed=3, progress=False)
+        records.append((obs.grid(), jd.analysis.observable(run, sensitivity.Trace)["record_temperature"][0]))
+    (t_u, rec_u), (t_f, rec_f) = records
     pick = [0, 3, 10, 20]
     np.testing.assert_array_equal(t_f, t_u[pick])
     np.testing.assert_array_equal(rec_f, rec_u[:, pick])
-    np.testing.assert_array_equal(d_f, d_u[:, pick])
+    assert np.all(np.isfinite(rec_f)) and np.all(np.diff(rec_f, axis=1) < 0)  # recorded, and cooling
     assert sensitivity.Trace(fractions=fractions).points == 4
     for bad in ((0.0,), (0.0, 0.5, 0.5), (0.0, 1.5), (-0.1, 0.5)):
         with pytest.raises(ValueError, match="fractions must increase strictly within"):

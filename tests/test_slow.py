@@ -72,11 +72,13 @@ def test_heat_flux_equal_time_checks_at_three_alphas():
 
 
 def test_elastic_hard_spheres():
-    """d = 3, alpha = 1, omega0 = 0: eta* and kappa* (direct integrals) within 4 standard errors of the
-    Chapman-Enskog hard-sphere values beyond the first Sonine approximation, 1.016 and 1.025 times the first
-    Sonine ones (Chapman and Cowling, The Mathematical Theory of Non-uniform Gases, 3rd ed., Ch. 10); mu* = 0."""
-    (r,) = experiments.transport(jd.Scene(dim=3, particles=500, replicas=16), 1.0, time=1000.0, seed=3, progress=False)
-    assert abs(r["eta_star"] - 1.016) < 4 * r["eta_star_err"], r["eta_star"]
-    assert abs(r["kappa_star"] - 1.025) < 4 * r["kappa_star_err"], r["kappa_star"]
-    assert r["kappa_star_err"] < 0.03 and r["eta_star_err"] < 0.02
+    """d = 3, alpha = 1, omega0 = 0 (N = 500, 32 replicas, t = 4000, seed 11, about 4 minutes): the headlines,
+    the direct integrals, within 3 standard errors of the Chapman-Enskog hard-sphere values beyond the first
+    Sonine approximation, eta* = 1.016034 and kappa* = 1.025218 (Chapman and Cowling, The Mathematical Theory
+    of Non-uniform Gases, 3rd ed., Ch. 10), at errors below 0.5%; mu* = 0. Before the time origins sat at the
+    fold instant this run gave eta* = 1.0109(30) (docs/validation.md)."""
+    scene = jd.Scene(dim=3, particles=500, replicas=32)
+    (r,) = experiments.transport(scene, 1.0, time=4000.0, seed=11, progress=False)
+    for key, exact in (("eta_star", 1.016034), ("kappa_star", 1.025218)):
+        assert abs(r[key] - exact) < 3 * r[f"{key}_err"] and r[f"{key}_err"] < 0.005 * exact, (key, r[key])
     assert r["mu_star_fit"] == 0.0
