@@ -304,7 +304,7 @@ def calibrate(
         a = jz.T @ (w[:, None] * jz)
         step = np.linalg.solve(a + damping * np.diag(np.diag(a)), jz.T @ (w * here["r"]))
         # trust region: at most MAX_STEP in z per iteration (a noisy, ill-conditioned J^T W J can overshoot)
-        step *= min(1.0, MAX_STEP / np.max(np.abs(step)))
+        step *= min(1.0, MAX_STEP / max(float(np.max(np.abs(step))), 1e-300))
         if np.all(np.abs(step) < TOLERANCE * np.sqrt(np.diag(np.linalg.inv(a)))):
             converged = True
             break
