@@ -7,7 +7,7 @@ error bars are right), rms z, the fractions within 1, 2 and 3 error bars, the bi
 chi2 p-values below 0.05 (0.05 if chi2's distribution is right). ``--plot`` draws the |z| distributions of
 all the JSON files given to ``--figure-from``.
 
-    python benchmarks/calibration_coverage.py --sets 64 --json benchmarks/results/calibration_coverage.json
+    python benchmarks/calibration_coverage.py --sets 32 --json benchmarks/results/calibration_coverage.json
     python benchmarks/calibration_coverage.py --law exponential --sets 24 \
         --json benchmarks/results/calibration_coverage_exponential.json   # alpha_inf = 0.6, g_c = 0.8
     python benchmarks/calibration_coverage.py --law exponential --sets 24 --alpha 0.55 --g-c 0.8 \
