@@ -227,6 +227,8 @@ def _goodness(r, w, jac, a_inv, cov_data, cov_sim, runs: int) -> tuple[float, fl
 
 #: Draws of the residuals' quadratic form behind a p-value (``_goodness``).
 P_SAMPLES = 2**17
+#: Independent final model runs behind the errors (default of ``calibrate``).
+ERROR_RUNS = 4
 #: p-value below which a fit is implausible: a warning, and the error bars scaled by sqrt(chi2 / E[chi2]).
 IMPLAUSIBLE = 1e-3
 #: The descent stops once a proposed step is below this many (linearised) standard errors in every parameter.
@@ -242,7 +244,7 @@ def calibrate(
     replicas: int = 16,
     seed: int = 0,
     iterations: int = 60,
-    error_runs: int = 4,
+    error_runs: int = ERROR_RUNS,
     data_correlation: str = "simulated",
 ) -> dict:
     """Fit the restitution law ``law`` to ``data``; JSON-ready: "law", "parameters" {name: {"value",
@@ -459,7 +461,7 @@ def coverage(
             particles=data_particles, replicas=data_replicas, seed=data_seed + k,
         )  # fmt: skip
         # no model seed used twice, and none a data seed (the same seed and size would repeat the data's noise)
-        fits.append(calibrate(data, law=law, seed=MODEL_SEEDS + (fit.get("error_runs", 4) + 1) * k, **fit))
+        fits.append(calibrate(data, law=law, seed=MODEL_SEEDS + (fit.get("error_runs", ERROR_RUNS) + 1) * k, **fit))
     out = {}
     for name, true in truth.items():
         value = np.array([f["parameters"][name]["value"] for f in fits])

@@ -167,7 +167,9 @@ def test_non_decaying_correlation_is_null_with_its_reason():
     out = greenkubo.viscosity(
         t, 0.5 * np.exp(0.05 * t), np.full(60, 0.01), omega0=0.5, v0=1.0, nu0=2.5, lambda_guess=1.8
     )
-    assert out["lambda_eta"] < 0 and math.isfinite(out["eta_star"])
+    # J' exp(-omega0 t) = 0.5 exp(-0.45 t): lambda = -0.05 exactly, eta* = 2 nu0 (0.5 / 0.45) / v0
+    assert out["lambda_eta"] == pytest.approx(-0.05, abs=1e-9)
+    assert out["eta_star"] == pytest.approx(2 * 2.5 * 0.5 / 0.45, rel=1e-6)
     assert math.isnan(out["eta_star_thermostat"])  # the unweighted integral of a growing J' does not exist
 
 

@@ -281,7 +281,7 @@ def test_trace_at_given_fractions_records_the_uniform_grids_values():
     pick = [0, 3, 10, 20]
     np.testing.assert_array_equal(t_f, t_u[pick])
     np.testing.assert_array_equal(rec_f, rec_u[:, pick])
-    assert np.all(np.isfinite(rec_f)) and np.all(np.diff(rec_f, axis=1) < 0)  # recorded, and cooling
+    np.testing.assert_allclose(rec_f[:, 0], 0.5, rtol=1e-7)  # T(0) = 1/2 of the start (float32 velocities)
     assert sensitivity.Trace(fractions=fractions).points == 4
     for bad in ((0.0,), (0.0, 0.5, 0.5), (0.0, 1.5), (-0.1, 0.5)):
         with pytest.raises(ValueError, match="fractions must increase strictly within"):
