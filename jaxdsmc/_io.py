@@ -16,7 +16,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -81,7 +81,7 @@ def to_strict(obj, path: str = "", nulled: list[str] | None = None):
 
     The JSON paths of the replaced values are appended to ``nulled`` (e.g. ``"temperature[3]"``).
     """
-    if isinstance(obj, dict):
+    if isinstance(obj, Mapping):  # dicts and the typed results (jaxdsmc.results)
         return {k: to_strict(v, f"{path}.{k}" if path else str(k), nulled) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [to_strict(v, f"{path}[{i}]", nulled) for i, v in enumerate(obj)]
@@ -112,7 +112,7 @@ def dumps(obj, nulled: list[str] | None = None) -> str:
 SCHEMA_VERSION = 2
 
 
-def stamped(result: dict) -> dict:
+def stamped(result: Mapping) -> dict:
     """``result`` led by the versions that say how to read it: schema_version (``SCHEMA_VERSION``) and
     jaxdsmc_version (the package's)."""
     from jaxdsmc import __version__

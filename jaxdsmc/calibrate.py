@@ -37,6 +37,7 @@ import numpy as np
 
 from jaxdsmc import _validate, restitution, sensitivity
 from jaxdsmc._validate import BadInput
+from jaxdsmc.results import CalibrateResult
 from jaxdsmc.scene import Params, Scene
 
 #: Names of the fitted parameters per law (JSON keys) and the ``Params`` field each one is.
@@ -246,7 +247,7 @@ def calibrate(
     iterations: int = 60,
     error_runs: int = ERROR_RUNS,
     data_correlation: str = "simulated",
-) -> dict:
+) -> CalibrateResult:
     """Fit the restitution law ``law`` to ``data``; JSON-ready: "law", "parameters" {name: {"value",
     "err"}}, "covariance", "chi2", "dof" (points less parameters), "chi2_expected" and "dof_effective" (chi2's
     mean and effective degrees of freedom with the residuals' correlations; ``_goodness``), "p_value",
@@ -364,7 +365,7 @@ def calibrate(
     cov = cov * scale**2
     err = np.sqrt(np.diag(cov))
     keys = NAMES[law]
-    return {
+    out = {
         "law": law,
         "parameters": {k: {"value": theta[n], "err": float(e)} for k, n, e in zip(keys, names, err, strict=True)},
         "covariance": cov.tolist(),
@@ -394,6 +395,7 @@ def calibrate(
         },
         "wall_time_s": _time.perf_counter() - start,
     }
+    return CalibrateResult.build(out)
 
 
 def synthetic(

@@ -23,8 +23,6 @@ from jaxdsmc.cli import (
     SHEAR_STEADY,
 )
 from jaxdsmc.reports import (
-    CSV_KEYS,
-    HEAT_CSV_KEYS,
     fmt,
     heat_table,
     report_cool,
@@ -267,15 +265,16 @@ def _warn(results: list[dict]) -> None:
         print(f"jaxdsmc: warning: {w}", file=sys.stderr)
 
 
-def _strict(result: dict):
-    """``result`` as strict JSON data; values that are not finite become null, and say so in "warnings"."""
+def _strict(result) -> dict:
+    """``result`` as strict JSON data; values that are not finite become null, and say so in "warnings"
+    (also appended to the result's own, which the command prints)."""
     nulled: list[str] = []
     data = _io.to_strict(result, nulled=nulled)
     if nulled:
         shown = ", ".join(nulled[:5]) + (f" and {len(nulled) - 5} more" if len(nulled) > 5 else "")
         note = f"{len(nulled)} values that could not be measured are null: {shown}"
-        data["warnings"] = [*data.get("warnings", []), note]
-        result["warnings"] = data["warnings"]
+        data["warnings"].append(note)
+        result["warnings"].append(note)
     return data
 
 
@@ -348,11 +347,10 @@ def reproduce(args, argv: list[str]) -> int:
     figures.fig2_eta(results, os.path.join(out, "fig2_eta.png"))
     figures.fig3_j0(results, os.path.join(out, "fig3_j0.png"))
     figures.correlation(results[::2], os.path.join(out, "j_prime.png"))
-    keys = CSV_KEYS
+    keys = type(results[0]).csv_columns()
     if args.heat:
         figures.fig4_kappa(results, os.path.join(out, "fig4_kappa.png"))
         figures.fig5_mu(results, os.path.join(out, "fig5_mu.png"))
-        keys = CSV_KEYS + HEAT_CSV_KEYS
     _io.write_json(os.path.join(out, "results.json"), [_io.stamped(r) for r in data])
     csv = [",".join(keys)]
     for r in data:
@@ -436,14 +434,14 @@ def _command(args, argv: list[str]) -> int:
         report = report_shear
     result = run(scene, progress=not args.quiet, **settings)
     if getattr(args, "sensitivity", False):
-        result["sensitivity"] = _sensitivity(args.command, scene, result, settings, not args.quiet, method)
+        result = result.replace(sensitivity=_sensitivity(args.command, scene, result, settings, not args.quiet, method))
     if not distributed.is_main():
         return 0
     data = _strict(result)
     if args.json:  # first: what the report says is on disk when it is printed
         _io.write_json(args.json, _io.stamped(data))
     print(report(result))
-    if result.get("sensitivity") is not None:
+    if getattr(result, "sensitivity", None) is not None:
         print(report_sensitivity(result["sensitivity"]))
     _warn([result])
     return 0

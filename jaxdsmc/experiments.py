@@ -18,6 +18,7 @@ from jaxdsmc._validate import BadInput
 from jaxdsmc.correlations import HEAT, SHEAR, FluxCorrelation
 from jaxdsmc.defaults import ORIGINS
 from jaxdsmc.observables import StationaryAverages, TemperatureTrace
+from jaxdsmc.results import CoolResult, SteadyResult, TransportResult, ViscosityResult
 from jaxdsmc.runner import Run, simulate
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.viscosity import measure
@@ -123,7 +124,7 @@ def cool(
     progress: bool = True,
     g_c: float = 1.0,
     **run_options,
-) -> dict:
+) -> CoolResult:
     """Free cooling from a Maxwellian at T(0) = 1/2, fitted with Haff's law after the transient.
 
     With a velocity-dependent restitution law (``scene.restitution``, parameters ``alpha`` = alpha_inf and
@@ -183,9 +184,10 @@ def cool(
             "zeta0_err": None if fit is None else _num(fit["zeta0_err"]),
         }
     else:  # no scaling state: no Haff law, no Sonine values
-        out |= {"g_c": g_c, "haff_temperature": None, "haff_t0": None, "zeta0": None, "zeta0_err": None}
+        out |= {"haff_temperature": None, "haff_t0": None, "zeta0": None, "zeta0_err": None}
         out |= {"zeta0_sonine": None, "a2_sonine": None}
-    return out
+    out["g_c"] = None if scene.restitution.steady else g_c
+    return CoolResult.build(out)
 
 
 def default_omega0(alpha: float, dim: int) -> float:
@@ -204,7 +206,7 @@ def steady(
     trace_points: int = 201,
     progress: bool = True,
     **run_options,
-) -> dict:
+) -> SteadyResult:
     """The steady representation (Eq. 14): T_st, v0_st, zeta0 = 2 omega0 / v0_st (Eq. 10), a2.
 
     The default transient is max(10, 5/omega0) (the temperature relaxes at the rate omega0), at most half
@@ -254,7 +256,7 @@ def steady(
             "warnings": warnings,
         }
     )
-    return out
+    return SteadyResult.build(out)
 
 
 def _steady_setup(alpha, dim: int, omega0, time: float, transient):
@@ -307,28 +309,9 @@ def _correlation_scene(scene: Scene, correlation: FluxCorrelation) -> Scene:
     return scene.replace(streaming=True, observables=(StationaryAverages(), correlation))
 
 
-#: The measured keys of ``jaxdsmc.viscosity.measure`` (all null when the run cannot give them).
-MEASURED = tuple(
-    f"{k}{e}"
-    for k in (
-        "v0",
-        "temperature",
-        "zeta0",
-        "j_prime_0",
-        "j1_0",
-        "j1_0_deviation",
-        "j2_0",
-        "j_prime_0_fit",
-        "lambda_eta",
-        "eta_star_fit",
-        "eta_star",
-        "eta_star_thermostat",
-    )
-    for e in ("", "_err")
-) + ("fit_window", "times", "j_prime", "j_prime_err", "fast_fraction", "distribution")
-
-
-def viscosity(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation | None = None, **kwargs) -> list[dict]:
+def viscosity(
+    scene: Scene, alpha, *, time: float, correlation: FluxCorrelation | None = None, **kwargs
+) -> list[ViscosityResult]:
     """Green-Kubo shear viscosity (Eqs. 24-29 of the seed paper) at one or several alpha, batched.
 
     All points run in one compiled call (``scene.replicas`` replicas each). With ``target_error`` the run
@@ -339,11 +322,20 @@ def viscosity(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation 
     ``transient``, ``target_error``, ``progress``, and ``simulate``'s ``checkpoint``, ``checkpoint_every``.
     """
     return _green_kubo(
-        viscosity_scene(scene, correlation), alpha, measure, ("eta_star",), MEASURED, _shear_sonine, time=time, **kwargs
+        viscosity_scene(scene, correlation),
+        alpha,
+        measure,
+        ("eta_star",),
+        ViscosityResult,
+        _shear_sonine,
+        time=time,
+        **kwargs,
     )
 
 
-def transport(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation | None = None, **kwargs) -> list[dict]:
+def transport(
+    scene: Scene, alpha, *, time: float, correlation: FluxCorrelation | None = None, **kwargs
+) -> list[TransportResult]:
     """eta*, kappa* and mu* by Green-Kubo from one run (``jaxdsmc.transport``), as ``viscosity``; with
     ``target_error`` the run stops once the relative errors of eta*, kappa* and mu* are all at most that
     (mu* is left out at alpha = 1, where it vanishes)."""
@@ -352,7 +344,7 @@ def transport(scene: Scene, alpha, *, time: float, correlation: FluxCorrelation 
         alpha,
         heat_transport.measure,
         ("eta_star", "kappa_star", "mu_star"),
-        MEASURED + heat_transport.MEASURED,
+        TransportResult,
         lambda a, dim: _shear_sonine(a, dim) | heat_transport.sonine(a, dim),
         time=time,
         **kwargs,
@@ -401,7 +393,7 @@ def _green_kubo(
     alpha,
     measure_fn,
     target_keys,
-    null_keys,
+    result: type[ViscosityResult],
     formulas,
     *,
     time: float,
@@ -412,7 +404,7 @@ def _green_kubo(
     progress: bool = True,
     origins: str = "natural",
     **run_options,
-) -> list[dict]:
+) -> list[ViscosityResult]:
     time = _validate.real("time", time, 0.0, lo_open=True)
     _validate.choice("origins", origins, ORIGINS)
     if target_error is not None:
@@ -462,41 +454,22 @@ def _green_kubo(
             m = measure_fn(run, p)
             warnings += m.pop("warnings")
         except analysis.Unmeasurable as exc:
-            m = dict.fromkeys(null_keys)
+            m = result.unmeasured()
             warnings.append(f"the Green-Kubo quantities are null: {exc}")
         with np.errstate(invalid="ignore", divide="ignore"):
             a2 = analysis.ratio_stats(stat["a2"][p : p + 1], stat["a2_weight"][p : p + 1])
-        m |= {
-            **{
-                k: common[k]
-                for k in (
-                    "dim",
-                    "particles",
-                    "replicas",
-                    "seed",
-                    "dtype",
-                    "pairs_per_step",
-                    "gmax_violations",
-                    "acceptance",
-                    "max_com_speed",
-                    "interrupted",
-                    "resumed_at",
-                )
-            },
+        m |= common | {
             "alpha": float(alpha[p]),
-            "time": run.time,
             "time_cap": time,
             "transient": float(start[p]),
             "a2": _num(a2[0]),
             "a2_err": _num(a2[1]),
             "target_error": target_error,
             "convergence": [list(h) for h in history],
-            "wall_time_s": run.wall_time,
-            "compile_time_s": run.compile_time,
             "omega0": float(om[p]),
             "origins": origins,
             **formulas(float(alpha[p]), vscene.dim),  # formula values: there even when nothing was measurable
             "warnings": warnings,
         }
-        out.append(m)
+        out.append(result.build(m))
     return out

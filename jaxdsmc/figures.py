@@ -36,7 +36,7 @@ def fig1_dlnchi(result: dict, path, max_err: float = 0.4) -> None:
     ax.errorbar(cm[idx], y[idx], e[idx], fmt="o", mfc="none", ms=4, lw=0.8, label="DSMC, numerical derivative")
     c_data = float(cm[ok].max()) if ok.any() else 4.0
     c_max = 1.25 * c_data
-    if "fit" in d:
+    if d["fit"] is not None:
         # the fit is drawn where there are data (beyond, its form is an extrapolation)
         sel = c <= 1.05 * c_data
         ax.plot(c[sel], np.asarray(d["fit"])[sel], "-", lw=1.5, label="fitted function")

@@ -183,7 +183,7 @@ def report_shear(r: dict) -> str:
         ]
         return "\n".join(lines)
     bal = r["energy_balance"]
-    names = [k for k in r if k.startswith("P") and k.endswith("_star")]
+    names = [f"P{'xyz'[a]}{'xyz'[b]}_star" for a in range(r["dim"]) for b in range(a, r["dim"])]
     grad = r["grad"] or {}
     ref = lambda k: f"   ({grad[k]:.4f})" if k in grad else ""  # noqa: E731
     lines = [
@@ -250,38 +250,3 @@ def heat_table(results: list[dict]) -> str:
         )
         rows.append(line)
     return "\n".join(rows)
-
-
-CSV_KEYS = (
-    "alpha",
-    "omega0",
-    "v0",
-    "v0_err",
-    "zeta0",
-    "zeta0_err",
-    "a2",
-    "a2_err",
-    "j_prime_0",
-    "j_prime_0_err",
-    "j1_0",
-    "j1_0_err",
-    "j2_0",
-    "j2_0_err",
-    "lambda_eta",
-    "lambda_eta_err",
-    "eta_star",
-    "eta_star_err",
-    "eta_star_fit",
-    "eta_star_fit_err",
-    "eta_star_sonine",
-    "eta_star_modified_sonine",
-)
-
-
-HEAT_CSV_KEYS = tuple(
-    f"{k}{e}"
-    for k in ("kappa_star", "kappa_star_fit", "mu_star", "mu_star_fit", "lambda_kappa")
-    + ("kappa_star_fit_minus_direct", "mu_star_fit_minus_direct")
-    + ("g_kappa_self_0", "g_kappa_self_0_deviation", "g_mu_self_0", "g_mu_self_0_deviation")
-    for e in ("", "_err")
-) + ("kappa_star_sonine", "kappa_star_modified_sonine", "mu_star_sonine", "mu_star_modified_sonine")

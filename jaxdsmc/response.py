@@ -30,6 +30,7 @@ import numpy as np
 from jaxdsmc import _validate, experiments, theory
 from jaxdsmc.analysis import mean_sem, observable
 from jaxdsmc.defaults import AMPLITUDES, ESTIMATOR, ESTIMATORS, MAX_AMPLITUDE  # noqa: F401 (re-exported)
+from jaxdsmc.results import NavierStokesResult
 from jaxdsmc.runner import simulate
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.shear import StressAverages, _finite
@@ -172,7 +173,7 @@ def navier_stokes(
     seed: int = 0,
     progress: bool = True,
     **run_options,
-) -> dict:
+) -> NavierStokesResult:
     """eta* of the cooling gas (or, ``thermostat=True``, of the thermostatted gas) by shear response.
 
     Each batch runs ``scene.replicas`` replicas of an unsheared twin and of every amplitude (a* at the end of
@@ -272,6 +273,8 @@ def navier_stokes(
                 "dof": fit["dof"],
             },
             "points": points,
+            f"eta_star_{estimator}": _finite(fit["eta_star"]),
+            f"eta_star_{estimator}_err": _finite(fit["eta_star_err"]),
             f"eta_star_{other}": _finite(other_fit["eta_star"]),
             f"eta_star_{other}_err": _finite(other_fit["eta_star_err"]),
             "window": {"switch_on": t_on, "start": window[0], "end": window[1]},
@@ -289,4 +292,4 @@ def navier_stokes(
             f"the fit eta* + c a*^2 has chi2 = {fit['chi2']:.3g} for {fit['dof']} degrees of freedom: "
             "smaller amplitudes are needed"
         )
-    return out
+    return NavierStokesResult.build(out)

@@ -24,6 +24,7 @@ import numpy as np
 
 from jaxdsmc import _validate, dynamics, theory
 from jaxdsmc.analysis import Unmeasurable, mean_sem, observable
+from jaxdsmc.results import ShearResult
 from jaxdsmc.runner import Run, simulate
 from jaxdsmc.scene import Params, Scene
 
@@ -233,7 +234,7 @@ def steady(
     blocks: int = 100,
     progress: bool = True,
     **run_options,
-) -> dict:
+) -> ShearResult:
     """The steady uniform shear flow (no streaming: viscous heating balances collisional cooling).
 
     A constant shear rate ``rate`` (default ``default_rate``) acts on a Maxwellian at T = 1/2 until ``time``.
@@ -272,7 +273,7 @@ def steady(
     constant = scene.restitution.name == "constant"  # Grad's values are those of a constant alpha
     out["grad"] = {k: float(v) for k, v in theory.usf_grad(alpha, scene.dim).items()} if constant else None
     out["warnings"] = warnings
-    return out
+    return ShearResult.build(out)
 
 
 def _names(dim: int) -> list[str]:

@@ -35,6 +35,7 @@ import numpy as np
 from jaxdsmc import greenkubo, theory
 from jaxdsmc.analysis import Unmeasurable
 from jaxdsmc.correlations import HEAT, components
+from jaxdsmc.results import TransportResult, ViscosityResult
 from jaxdsmc.runner import Run
 from jaxdsmc.viscosity import _jackknife, _number, correlation, prepare, replica_errors, shear
 
@@ -197,40 +198,7 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
     try:
         out |= heat(ctx)
     except Unmeasurable as exc:
-        out |= dict.fromkeys(MEASURED) | sonine(ctx["alpha"], ctx["scene"].dim)
+        out |= {k: None for k in TransportResult.unmeasured() if k not in ViscosityResult.unmeasured()}
+        out |= sonine(ctx["alpha"], ctx["scene"].dim)
         warnings.append(f"kappa* and mu* are null: {exc}")
     return out | {"distribution": ctx["distribution"], "fast_fraction": ctx["fast_fraction"], "warnings": warnings}
-
-
-#: The keys of ``heat`` (all null when the run cannot give kappa* and mu*).
-MEASURED = tuple(
-    f"{k}{e}"
-    for k in (
-        "g_kappa_0_fit",
-        "lambda_kappa",
-        "kappa_star_fit",
-        "kappa_star",
-        "mu_star_fit",
-        "mu_star",
-        "kappa_star_fit_minus_direct",
-        "mu_star_fit_minus_direct",
-        "heat_cutoff",
-        "g_kappa_0",
-        "g_mu_0",
-        "g_kappa_self_0",
-        "g_mu_self_0",
-        "a2_origins",
-        "g_kappa_self_0_exact",
-        "g_mu_self_0_exact",
-        "g_kappa_self_0_deviation",
-        "g_mu_self_0_deviation",
-    )
-    for e in ("", "_err")
-) + (
-    "g_kappa",
-    "g_kappa_err",
-    "g_mu",
-    "g_mu_err",
-    "kappa_running",
-    "kappa_running_err",
-)

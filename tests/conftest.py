@@ -14,3 +14,20 @@ def chi2_uniform_ok(counts, expected, z_max=4.5):
     chi2 = float(np.sum(z**2))
     k = counts.size
     return bool(np.all(np.abs(z) < z_max) and abs(chi2 - k) < 5 * np.sqrt(2 * k)), z, chi2
+
+
+def conforms(data, name: str) -> None:
+    """``data`` (a command's JSON) is valid under the command's JSON Schema stored in docs/schema/ (jsonschema),
+    and that stored schema is the one the typed results declare (``jaxdsmc.results.schema``)."""
+    import json
+    import os
+
+    import jsonschema
+
+    from jaxdsmc import results
+
+    stored = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "docs", "schema", f"{name}.json")
+    with open(stored) as fh:
+        schema = json.load(fh)
+    assert schema == results.schema(name), f"docs/schema/{name}.json is stale: python -m jaxdsmc.results docs/schema"
+    jsonschema.validate(data, schema)

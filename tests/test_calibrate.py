@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import conforms
 
 from jaxdsmc import calibrate, cli
 
@@ -78,6 +79,7 @@ def test_recovers_alpha_from_other_seed_and_n(tmp_path):
     p = r["parameters"]["alpha"]
     assert abs(p["value"] - 0.7) < 3 * p["err"], p
     assert r["dof"] == 19 and len(r["temperature"]) == 21
+    conforms(r, "calibrate")
     assert r["converged"] and r["p_value"] > calibrate.IMPLAUSIBLE and r["warnings"] == [], r["warnings"]
     assert png.stat().st_size > 10_000
 

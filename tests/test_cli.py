@@ -5,9 +5,11 @@ import subprocess
 import sys
 
 import pytest
+from conftest import conforms
 
 import jaxdsmc
 from jaxdsmc import _io, cli
+from jaxdsmc.results import ViscosityResult
 
 
 def _run(*args):
@@ -73,6 +75,7 @@ def test_commands_write_json(tmp_path, command, keys):
     assert keys <= set(data)
     assert (data["schema_version"], data["jaxdsmc_version"]) == (_io.SCHEMA_VERSION, jaxdsmc.__version__)
     assert data["particles"] == 400 and data["replicas"] == 2 and data["alpha"] == 0.8
+    conforms(data, command)
 
 
 @pytest.mark.parametrize(
@@ -132,17 +135,22 @@ def test_green_kubo_commands_are_the_library_experiments(tmp_path, capsys, comma
     differ = sorted(k for k in set(data) | set(ref) if k not in timing and data.get(k) != ref.get(k))
     assert differ == [], differ
     assert data["eta_star"] > 0 and data["alpha"] == 0.7 and data["seed"] == 4
+    conforms(data, command)
 
 
-def test_reproduce_writes_figures_and_tables(tmp_path):
+def test_reproduce_writes_figures_and_tables(tmp_path, capsys):
+    """The figures, the CSV (its columns those of the typed result) and results.json; three alphas (the
+    default nine cost 9 distribution fits, the slow suite runs them: tests/test_slow.py)."""
     out = tmp_path / "repro"
-    proc = _run("reproduce", "--out", str(out), "--particles", "200", "--replicas", "2", "--time", "60", "--quiet")
-    assert proc.returncode == 0, proc.stderr
+    args = ["reproduce", "--out", str(out), "--particles", "200", "--replicas", "2", "--time", "60", "--quiet"]
+    assert cli.main([*args, "--alphas", "1.0,0.6,0.2"]) == 0
     for name in ("fig1_dlnchi.png", "fig2_eta.png", "fig3_j0.png", "results.csv", "results.json"):
         assert (out / name).stat().st_size > 0, name
     rows = (out / "results.csv").read_text().splitlines()
-    assert len(rows) == 10 and rows[0].startswith("alpha,")
-    assert "eta*" in proc.stdout
+    assert len(rows) == 4 and rows[0].split(",") == list(ViscosityResult.csv_columns())
+    assert [float(r.split(",")[0]) for r in rows[1:]] == [1.0, 0.6, 0.2]
+    assert "eta*" in capsys.readouterr().out
+    conforms(json.loads((out / "results.json").read_text()), "reproduce")
 
 
 @pytest.mark.parametrize(
@@ -174,6 +182,7 @@ def test_reproduce_heat_in_3d_with_chosen_alphas(tmp_path):
     assert len(rows) == 3 and "kappa_star" in rows[0].split(",")
     assert [r["alpha"] for r in json.loads((out / "results.json").read_text())] == [1.0, 0.5]
     assert all(r["dim"] == 3 for r in json.loads((out / "results.json").read_text()))
+    conforms(json.loads((out / "results.json").read_text()), "reproduce")
 
 
 @pytest.mark.parametrize("alphas", ["0.5,1.2", "0.5,,0.3", "x", "0.5,0.5"])
@@ -195,6 +204,7 @@ def test_a_run_too_short_for_the_analysis_gives_nulls_and_warnings(tmp_path, cap
     # the check value of docs/physics.md, "First Sonine approximations"
     assert data["kappa_star_sonine"] == pytest.approx(1.51323, abs=1e-5)
     assert any("eta*" in w for w in data["warnings"])
+    conforms(data, "transport")  # the null results too
 
 
 _SIDE_EFFECTS = """

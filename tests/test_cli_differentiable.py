@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import conforms
 
 from jaxdsmc import cli, runner, sensitivity
 
@@ -19,6 +20,7 @@ def test_cool_with_the_exponential_law(tmp_path, capsys):
     data = json.loads(path.read_text())
     assert data["law"] == "exponential" and data["g_c"] == 0.8 and data["zeta0"] is None
     assert data["temperature"][-1] < data["temperature"][0]
+    conforms(data, "cool")
 
 
 @pytest.mark.parametrize(
@@ -82,6 +84,7 @@ def test_steady_sensitivity_json(method, steady_sensitivity, steady_differences)
     d = s["temperature"]["omega0"]
     ratio, err = data["omega0"] * d["value"] / data["temperature"], data["omega0"] * d["err"] / data["temperature"]
     assert abs(ratio - 2) < 4 * err and err < 0.1, (ratio, err)
+    conforms(data, "steady")
 
 
 def test_steady_sensitivity_killed_then_resumed(tmp_path, monkeypatch, steady_sensitivity):

@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import conforms
 
 import jaxdsmc as jd
 from jaxdsmc import cli, experiments, origins
@@ -67,6 +68,7 @@ def test_cli_decorrelated_origins(tmp_path):
     assert cli.main([*argv, "--origins", "decorrelated", "--json", str(out), "--quiet"]) == 0
     r = json.loads(out.read_text())
     assert r["origins"] == "decorrelated"
+    conforms(r, "viscosity")
     assert abs(r["j1_0"] - r["v0"] ** 2 / 2) < 4 * r["j1_0_err"], (r["j1_0"], r["j1_0_err"], r["v0"])
 
 

@@ -215,17 +215,17 @@ import jaxdsmc as jd
 jd.configure()
 import jax
 from jaxdsmc import experiments
-s = experiments.steady(jd.Scene(particles=200, replicas=16), 0.7, time=15.0, seed=4, progress=False)
 v = experiments.viscosity(jd.Scene(particles=200, replicas=16), 0.7, time=20.0, seed=5, progress=False)[0]
 drop = {"wall_time_s", "compile_time_s", "collisions_per_s", "convergence"}
-out = {k: x for k, x in s.items() if k not in drop} | {"v_" + k: x for k, x in v.items() if k not in drop}
+out = {"v_" + k: x for k, x in v.items() if k not in drop}
 print(json.dumps([jax.device_count(), out], default=repr))
 """
 
 
 def test_device_count_does_not_change_the_numbers():
     """1, 2 and 4 XLA host devices (the walkers sharded over them, 16, 8 and 4 per device): bitwise the same
-    steady and viscosity results, every number of their JSON but the wall times (J1(0), J2(0), eta*, ...).
+    viscosity result, every number of its JSON but the wall times (T_st, a2, J1(0), J2(0), eta*, ...; the
+    viscosity scene holds the stationary averages of the steady command too).
     The equal-time self sums behind J1(0) once came from an einsum that XLA:CPU lowers by its batch size,
     the walkers per device, and they differed in the 11th digit between 1 and 2 devices."""
     procs = {}

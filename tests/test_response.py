@@ -5,8 +5,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import conforms
 
-from jaxdsmc import Scene, experiments, response, theory
+from jaxdsmc import Scene, _io, experiments, response, theory
 
 
 def test_gls_recovers_a_line_in_a_squared():
@@ -45,6 +46,7 @@ def test_initial_slope_is_the_temperature(alpha):
     assert abs(s["value"] - 1) < 3 * s["err"], s
     assert s["err"] < 0.05
     assert r["gmax_violations"] == 0
+    conforms(_io.stamped(_io.to_strict(r)), "shear_navier_stokes")
 
 
 def test_bad_navier_stokes_input():

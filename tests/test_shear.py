@@ -7,6 +7,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import conforms
 
 from jaxdsmc import Params, Scene, dynamics, shear, simulate, theory
 from jaxdsmc.shear import StressAverages
@@ -163,6 +164,7 @@ def test_shear_command_writes_the_steady_flow(tmp_path, capsys):
     lib = shear.steady(Scene(particles=200, replicas=4), 0.8, time=20.0, seed=3, progress=False)
     for key in ("a_star", "eta_star", "Pxy_star", "zeta_star", "transient"):
         assert data[key] == lib[key], key
+    conforms(data, "shear")
     assert data["grad"]["a_star"] == pytest.approx(float(theory.usf_grad(0.8, 2)["a_star"]), rel=1e-12)
 
 

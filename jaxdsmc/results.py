@@ -1,0 +1,441 @@
+"""The typed results of the commands: one frozen dataclass per result file.
+
+Each JSON file a command writes is ``to_data()`` of one of these (``reproduce``'s results.json: a list of
+them), led by schema_version and jaxdsmc_version (``jaxdsmc._io.stamped``). From the same declarations come
+the null values of what a run cannot measure (``unmeasured``), the CSV columns (``csv_columns``) and the JSON
+Schemas under docs/schema/ (``json_schema``; ``python -m jaxdsmc.results docs/schema`` writes them). A result
+also reads as the mapping of its keys (``r["eta_star"]`` is ``r.eta_star``). Units as on the theory page
+(docs/physics.md): mass 1, particle diameter 1, the initial temperature T(0) = 1/2; the starred quantities
+are reduced as defined there.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+from typing import Any
+
+from jaxdsmc._schema import Result, field
+
+Number = float | None
+Series = list[float | None]
+
+_ERR = "standard error of {} (scatter between replicas)"
+
+
+def _err(name: str, csv: bool = False) -> float | None:
+    return field(_ERR.format(name), measured=True, csv=csv)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class ValueErr(Result):
+    """A measured value and its standard error."""
+
+    value: Number = field("the value")
+    err: Number = field("its standard error")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class EngineRun(Result):
+    """What every command that runs the engine reports about its run."""
+
+    alpha: float = field("restitution coefficient (alpha_inf of the exponential law)", csv=True)
+    dim: int = field("dimension d: 2 (disks) or 3 (spheres)")
+    particles: int = field("particles N per replica")
+    replicas: int = field("independent replicas per parameter point")
+    seed: int = field("the seed of the run")
+    dtype: str = field("floating-point type of the velocities")
+    time: float = field("simulated time reached (the time cap or earlier: target error, interruption)")
+    pairs_per_step: int = field("candidate pairs K per deferred-conflict step (docs/method.md)")
+    steps_per_fold: int = field("steps between two folds of the streaming scale")
+    collisions_per_particle: float = field("collisions per particle, mean over the replicas (of every point)")
+    max_com_speed: float = field("largest centre-of-mass speed seen, in units of v0 (momentum conservation)")
+    gmax_violations: int = field("candidates whose relative speed exceeded the majorant g_max (0 in a correct run)")
+    acceptance: float = field("accepted collisions over candidates")
+    collisions_per_s: Number = field("collisions per second of wall time after compilation (null after a resume)")
+    interrupted: bool = field("the run was interrupted: the results cover it up to time")
+    resumed_at: Number = field("the simulated time of the checkpoint this run resumed from (null: not resumed)")
+    wall_time_s: float = field("wall time of the run, in seconds")
+    compile_time_s: float = field("of which compilation, in seconds")
+    warnings: list[str] = field("what the run could not give and why, and caveats of its numbers")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class _HcsAverages(Result):
+    """zeta0 from the energy loss and a2, with their first Sonine values."""
+
+    zeta0_energy: Number = field("cooling rate zeta0 from the energy loss in collisions (Eq. 4)", measured=True)
+    zeta0_energy_err: Number = _err("zeta0_energy")
+    zeta0_sonine: Number = field("first Sonine zeta0 (Eq. 7; null for a speed-dependent restitution)")
+    a2: Number = field("kurtosis coefficient a2 of the scaled distribution (Eq. 6)", measured=True, csv=True)
+    a2_err: Number = _err("a2", csv=True)
+    a2_sonine: Number = field("first Sonine a2 (null for a speed-dependent restitution)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class CoolResult(EngineRun, _HcsAverages):
+    """``jaxdsmc cool``: free cooling from a Maxwellian at T(0) = 1/2, Haff's law fitted after the transient."""
+
+    SCHEMA = "cool"
+    law: str = field("restitution law: constant or exponential")
+    g_c: Number = field("speed scale g_c of the exponential law (null for the constant law)")
+    transient: float = field("averages and fits use t >= transient")
+    times: list[float] = field("times of the temperature trace")
+    temperature: Series = field("T(t), mean over the replicas")
+    temperature_err: Series = field("standard error of T(t)")
+    haff_temperature: Series | None = field("Haff's law T(t) = T0 / (1 + zeta0 v0(t0) t / 2)^2 fitted (Eq. 5)")
+    haff_t0: Number = field("T0 of the Haff fit")
+    zeta0: Number = field("zeta0 of the Haff fit (null for a speed-dependent restitution)")
+    zeta0_err: Number = field("standard error of the fitted zeta0")
+    sensitivity: dict[str, Any] | None = field(
+        "derivatives with respect to the parameters (--sensitivity)", default=None
+    )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class SteadyResult(EngineRun, _HcsAverages):
+    """``jaxdsmc steady``: the steady representation of the homogeneous cooling state (Eq. 14 of the seed paper)."""
+
+    SCHEMA = "steady"
+    omega0: float = field("rate omega0 of the accelerating streaming (Eq. 11)")
+    transient: float = field("averages use t >= transient")
+    temperature: Number = field("steady temperature T_st", measured=True)
+    temperature_err: Number = _err("T_st")
+    v0: Number = field("steady thermal speed v0_st = sqrt(2 T_st)", measured=True)
+    v0_err: Number = _err("v0_st")
+    zeta0: Number = field("zeta0 = 2 omega0 / v0_st (Eq. 10)", measured=True)
+    zeta0_err: Number = _err("zeta0")
+    collision_rate: Number = field("collisions per particle per unit time", measured=True)
+    collision_rate_err: Number = _err("the collision rate")
+    times: list[float] = field("times of the temperature trace")
+    temperature_trace: Series = field("T(t), mean over the replicas")
+    temperature_trace_err: Series = field("standard error of T(t)")
+    sensitivity: dict[str, Any] | None = field(
+        "derivatives with respect to the parameters (--sensitivity)", default=None
+    )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class Distribution(Result):
+    """The scaled speed distribution chi(c), c = v / v0_st, sampled at the time origins (Fig. 1)."""
+
+    c: list[float] = field("bin centres in c")
+    chi: Series = field("chi(c) per unit volume of velocity space")
+    c_derivative: list[float] = field("points of the numerical derivative")
+    dlnchi: Series = field("numerical d ln chi / dc (null where a bin or its neighbour is empty)")
+    dlnchi_err: Series = field("its standard error")
+    maxwellian: bool = field("alpha = 1: chi is the Maxwellian, nothing fitted")
+    fit: Series | None = field("fitted d ln chi / dc at c (null at alpha = 1)", default=None)
+    fit_params_velocity_units: list[float] | None = field("parameters of the fit, velocity units", default=None)
+    kappa: Number = field("curvature parameter of the fit, in units of v0_st^-2", default=None)
+    tail_rate: Number = field("fitted rate of the exponential tail, in units of 1/v0_st", default=None)
+    tail_rate_derived: Number = field("the tail rate 2 beta_d / zeta0 derived for the HCS", default=None)
+
+
+def _gk(doc: str, csv: bool = False) -> float | None:
+    return field(doc, measured=True, csv=csv)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class ViscosityResult(EngineRun):
+    """``jaxdsmc viscosity``: the Green-Kubo shear viscosity of the homogeneous cooling state (Eqs. 24-29 of
+    the seed paper); one parameter point (a row of ``reproduce``)."""
+
+    SCHEMA = "viscosity"
+    omega0: float = field("rate omega0 of the accelerating streaming (Eq. 11)", csv=True)
+    v0: Number = _gk("steady thermal speed v0_st = sqrt(2 T_st)", csv=True)
+    v0_err: Number = _err("v0_st", csv=True)
+    temperature: Number = _gk("steady temperature T_st")
+    temperature_err: Number = _err("T_st")
+    zeta0: Number = _gk("zeta0 = 2 omega0 / v0_st (Eq. 10)", csv=True)
+    zeta0_err: Number = _err("zeta0", csv=True)
+    a2: Number = field("kurtosis coefficient a2 (Eq. 6)", csv=True)
+    a2_err: Number = field(_ERR.format("a2"), csv=True)
+    j_prime_0: Number = _gk("J'(0), in units of v0_st^2 (Eq. 26)", csv=True)
+    j_prime_0_err: Number = _err("J'(0)", csv=True)
+    j1_0: Number = _gk("J1(0), the one-particle part (exactly v0_st^2 / 2)", csv=True)
+    j1_0_err: Number = _err("J1(0)", csv=True)
+    j1_0_deviation: Number = _gk("J1(0) - v0_st^2 / 2 (exactly 0)")
+    j1_0_deviation_err: Number = _err("the J1(0) deviation")
+    j2_0: Number = _gk("J2(0) = J'(0) - J1(0), the velocity correlations", csv=True)
+    j2_0_err: Number = _err("J2(0)", csv=True)
+    j_prime_0_fit: Number = _gk("J'(0) of the exponential fit (Eq. 27)")
+    j_prime_0_fit_err: Number = _err("the fitted J'(0)")
+    lambda_eta: Number = _gk("decay rate lambda of J'(t), units v0_st / l (Eq. 27)", csv=True)
+    lambda_eta_err: Number = _err("lambda", csv=True)
+    eta_star: Number = _gk("eta* by the direct integral (Eq. 24)", csv=True)
+    eta_star_err: Number = _err("eta*", csv=True)
+    eta_star_fit: Number = _gk("eta* of the exponential fit (Eq. 27), the paper's estimator", csv=True)
+    eta_star_fit_err: Number = _err("eta* (fit)", csv=True)
+    eta_star_thermostat: Number = _gk("eta* of the thermostatted gas (the unweighted integral)")
+    eta_star_thermostat_err: Number = _err("eta* (thermostat)")
+    eta_star_sonine: float = field("first Sonine eta* (standard)", csv=True)
+    eta_star_modified_sonine: float = field("first Sonine eta* (modified)", csv=True)
+    lambda_eta_sonine: float = field("first Sonine decay rate of J'(t)")
+    fit_window: Number = field("the exponential fit uses 0 <= t <= fit_window", measured=True)
+    times: list[float] | None = field("lags t of J'(t)", measured=True)
+    j_prime: Series | None = field("J'(t) at the lags", measured=True)
+    j_prime_err: Series | None = field("standard error of J'(t)", measured=True)
+    j1_times: list[float] | None = field("lags of the one-particle J1(t) (decorrelated origins)", default=None)
+    j1: Series | None = field("J1(t) (decorrelated origins)", default=None)
+    j1_err: Series | None = field("standard error of J1(t)", default=None)
+    fast_fraction: Number = field("time-weighted fraction of particles beyond the last speed bin", measured=True)
+    distribution: Distribution | None = field("the scaled distribution (Fig. 1)", measured=True)
+    time_cap: float = field("the time cap of the run (--time)")
+    transient: float = field("averages and time origins use t >= transient")
+    target_error: Number = field("the run stopped once the relative errors were at most this (null: no target)")
+    convergence: list[list[float]] = field("(time, wall time, largest relative error) at each check")
+    origins: str = field("time origins: natural (Eq. 26) or decorrelated (the one-particle J, Eq. 25)")
+
+
+def _heat(doc: str, csv: bool = True) -> float | None:
+    return field(doc, measured=True, csv=csv)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class TransportResult(ViscosityResult):
+    """``jaxdsmc transport``: eta*, the thermal conductivity kappa* and the diffusive heat conductivity mu* by
+    Green-Kubo from one run (docs/physics.md, "Green-Kubo for the heat flux")."""
+
+    SCHEMA = "transport"
+    kappa_star: Number = _heat("kappa* by the direct integral")
+    kappa_star_err: Number = _err("kappa*", csv=True)
+    kappa_star_fit: Number = _heat("kappa* of the exponential fit")
+    kappa_star_fit_err: Number = _err("kappa* (fit)", csv=True)
+    mu_star: Number = _heat("mu* by the direct integral")
+    mu_star_err: Number = _err("mu*", csv=True)
+    mu_star_fit: Number = _heat("mu* of the exponential fit")
+    mu_star_fit_err: Number = _err("mu* (fit)", csv=True)
+    lambda_kappa: Number = _heat("decay rate of G_kappa(t), units v0_st / l")
+    lambda_kappa_err: Number = _err("lambda_kappa", csv=True)
+    kappa_star_fit_minus_direct: Number = _heat("kappa* fit minus direct (the fit's bias)")
+    kappa_star_fit_minus_direct_err: Number = _err("the kappa* difference", csv=True)
+    mu_star_fit_minus_direct: Number = _heat("mu* fit minus direct")
+    mu_star_fit_minus_direct_err: Number = _err("the mu* difference", csv=True)
+    g_kappa_self_0: Number = _heat("<S_x Phi_kappa,x>(0), one-particle part")
+    g_kappa_self_0_err: Number = _err("g_kappa_self_0", csv=True)
+    g_kappa_self_0_deviation: Number = _heat("g_kappa_self_0 minus its exact value (d+2)(1 + 2 a2)/4")
+    g_kappa_self_0_deviation_err: Number = _err("the g_kappa_self_0 deviation", csv=True)
+    g_mu_self_0: Number = _heat("<S_x Phi_mu,x>(0), one-particle part")
+    g_mu_self_0_err: Number = _err("g_mu_self_0", csv=True)
+    g_mu_self_0_deviation: Number = _heat("g_mu_self_0 minus its exact value (d+2) a2/4")
+    g_mu_self_0_deviation_err: Number = _err("the g_mu_self_0 deviation", csv=True)
+    kappa_star_sonine: float = field("first Sonine kappa* (standard)", csv=True)
+    kappa_star_modified_sonine: float = field("first Sonine kappa* (modified)", csv=True)
+    mu_star_sonine: float = field("first Sonine mu* (standard)", csv=True)
+    mu_star_modified_sonine: float = field("first Sonine mu* (modified)", csv=True)
+    lambda_kappa_sonine: float = field("first Sonine decay rate of G_kappa(t)")
+    heat_fit_window: float = field("the G_kappa fit uses 0 <= t <= heat_fit_window")
+    g_kappa_0_fit: Number = _heat("G_kappa(0) of the exponential fit", csv=False)
+    g_kappa_0_fit_err: Number = _err("G_kappa(0) (fit)")
+    heat_cutoff: Number = _heat("the direct integrals end at t = heat_cutoff, the fitted tail beyond", csv=False)
+    heat_cutoff_err: Number = _err("the cut-off")
+    g_kappa_0: Number = _heat("G_kappa(0)", csv=False)
+    g_kappa_0_err: Number = _err("G_kappa(0)")
+    g_mu_0: Number = _heat("G_mu(0)", csv=False)
+    g_mu_0_err: Number = _err("G_mu(0)")
+    a2_origins: Number = _heat("a2 of the distribution the time origins sampled", csv=False)
+    a2_origins_err: Number = _err("a2_origins")
+    g_kappa_self_0_exact: Number = _heat("(d+2)(1 + 2 a2)/4 for the sampled distribution", csv=False)
+    g_kappa_self_0_exact_err: Number = _err("the exact g_kappa_self_0")
+    g_mu_self_0_exact: Number = _heat("(d+2) a2/4 for the sampled distribution", csv=False)
+    g_mu_self_0_exact_err: Number = _err("the exact g_mu_self_0")
+    g_kappa: Series | None = _heat("G_kappa(t) at the lags", csv=False)
+    g_kappa_err: Series | None = _heat("standard error of G_kappa(t)", csv=False)
+    g_mu: Series | None = _heat("G_mu(t) at the lags", csv=False)
+    g_mu_err: Series | None = _heat("standard error of G_mu(t)", csv=False)
+    kappa_running: Series | None = _heat("running kappa* integral without a tail", csv=False)
+    kappa_running_err: Series | None = _heat("its standard error", csv=False)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class ShearResult(EngineRun):
+    """``jaxdsmc shear``: the steady uniform shear flow (docs/shear.md); P*_ab = P_ab / (n T), a* = a / nu0(T)."""
+
+    SCHEMA = "shear"
+    law: str = field("restitution law: constant or exponential")
+    g_c: Number = field("speed scale g_c of the exponential law (null for the constant law)")
+    shear_rate: float = field("the shear rate a")
+    transient: Number = field("averages use t >= transient (found by MSER unless given)")
+    a_star: Number = field("reduced shear rate a* = a / nu0(T)", measured=True)
+    a_star_err: Number = _err("a*")
+    eta_star: Number = field("eta* = -P_xy* / a*", measured=True)
+    eta_star_err: Number = _err("eta*")
+    Pxx_star: Number = field("P*_xx", measured=True)
+    Pxx_star_err: Number = _err("P*_xx")
+    Pxy_star: Number = field("P*_xy", measured=True)
+    Pxy_star_err: Number = _err("P*_xy")
+    Pxz_star: Number = field("P*_xz (d = 3; null in d = 2)", measured=True, default=None)
+    Pxz_star_err: Number = field(_ERR.format("P*_xz"), measured=True, default=None)
+    Pyy_star: Number = field("P*_yy", measured=True)
+    Pyy_star_err: Number = _err("P*_yy")
+    Pyz_star: Number = field("P*_yz (d = 3; null in d = 2)", measured=True, default=None)
+    Pyz_star_err: Number = field(_ERR.format("P*_yz"), measured=True, default=None)
+    Pzz_star: Number = field("P*_zz (d = 3; null in d = 2)", measured=True, default=None)
+    Pzz_star_err: Number = field(_ERR.format("P*_zz"), measured=True, default=None)
+    zeta_star: Number = field("reduced cooling rate zeta* = zeta / nu0(T)", measured=True)
+    zeta_star_err: Number = _err("zeta*")
+    temperature: Number = field("temperature T", measured=True)
+    temperature_err: Number = _err("T")
+    energy_balance: ValueErr = field("zeta* + (2/d) a* P_xy*, exactly 0 in the steady flow")
+    grad: dict[str, float] | None = field("Grad's values of the steady flow (null for a speed-dependent law)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class ResponsePoint(Result):
+    """One amplitude of the response route."""
+
+    a_star_nominal: float = field("the amplitude asked for (a* at the end of the window)")
+    a_star: float = field("rms a* over the plateau")
+    eta_star: Number = field("eta*(a*) = -P_xy* / a* on the plateau")
+    eta_star_err: Number = field("its standard error")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class ResponseFit(Result):
+    """The fit eta*(a*) = eta* + c a*^2 over the amplitudes (generalised least squares)."""
+
+    model: str = field("the fitted model")
+    c: Number = field("the curvature c")
+    c_err: Number = field("its standard error")
+    chi2: Number = field("chi2 of the fit")
+    dof: int = field("degrees of freedom")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class ResponseWindow(Result):
+    """The times of the response protocol."""
+
+    switch_on: float = field("the shear is switched on at this time")
+    start: float = field("plateau start")
+    end: float = field("plateau end (the end of the run)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class InitialSlope(Result):
+    """The initial slope K(0)/T of the response, exactly 1."""
+
+    value: Number = field("measured K(0)/T")
+    err: Number = field("its standard error")
+    exact: float = field("the exact value")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class RunningResponse(Result):
+    """The running response eta*(t) of every amplitude after the switch-on (twin subtracted)."""
+
+    t: list[float] = field("time since the switch-on")
+    eta_star: list[Series] = field("eta*(t), one list per amplitude")
+    eta_star_err: list[Series] = field("its standard error")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class NavierStokesResult(EngineRun):
+    """``jaxdsmc shear --navier-stokes``: the Navier-Stokes eta* by response (docs/shear.md)."""
+
+    SCHEMA = "shear_navier_stokes"
+    route: str = field('"shear_response"')
+    gas: str = field("cooling (weighted response) or thermostatted (--thermostat)")
+    estimator: str = field("plain or subtraction (the unsheared twin's stress subtracted)")
+    omega0: float = field("streaming rate omega0 of the steady representation")
+    batches: int = field("batches of replicas run")
+    replicas_total: int = field("replicas per amplitude over all batches")
+    seeds: list[int] = field("first and last seed of the batches")
+    collisions_total: float = field("collisions over all batches")
+    eta_star: Number = field("eta* in the a* -> 0 limit of the fit")
+    eta_star_err: Number = field("its standard error")
+    eta_star_plain: Number = field("the same fit with the plain estimator")
+    eta_star_plain_err: Number = field("its standard error")
+    eta_star_subtraction: Number = field("the same fit with the subtraction estimator")
+    eta_star_subtraction_err: Number = field("its standard error")
+    fit: ResponseFit = field("the fit eta* + c a*^2")
+    points: list[ResponsePoint] = field("the amplitudes")
+    window: ResponseWindow = field("the protocol's times")
+    initial_slope: InitialSlope = field("K(0)/T, exactly 1")
+    running: RunningResponse = field("the running response eta*(t)")
+    eta_star_sonine: float = field("first Sonine value of this gas's eta*")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class CalibrationSettings(Result):
+    """The model's size and the descent's settings."""
+
+    dim: int = field("dimension")
+    particles: int = field("particles of the model runs")
+    replicas: int = field("replicas of the model runs")
+    seed: int = field("seed of the first model run")
+    iterations: int = field("most model runs of the descent")
+    error_runs: int = field("independent runs for the errors")
+    data_correlation: str = field("how the data's errors are correlated: independent or simulated")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class CalibrateResult(Result):
+    """``jaxdsmc calibrate``: restitution-law parameters fitted to a measured cooling curve T(t)."""
+
+    SCHEMA = "calibrate"
+    law: str = field("restitution law: constant or exponential")
+    parameters: dict[str, ValueErr] = field("fitted parameters with their errors")
+    covariance: list[list[float]] = field("covariance of the parameters")
+    chi2: float = field("chi2 of the final model against the data")
+    dof: int = field("data points minus parameters")
+    chi2_expected: float = field("the expected chi2 (correlated model noise included)")
+    dof_effective: float = field("effective degrees of freedom (Satterthwaite)")
+    p_value: float = field("probability of a chi2 at least this large")
+    error_scale: float = field("errors were scaled by this (1: the fit is plausible)")
+    errors_estimated: bool = field("the data had no errors: estimated from the residuals")
+    times: list[float] = field("the data's times")
+    temperature: list[float] = field("the model's T(t) at the fitted parameters")
+    temperature_err: list[float] = field("its standard error")
+    history: list[float] = field("chi2 of each model run of the descent")
+    converged: bool = field("the descent's last step was below its tolerance")
+    iterations_used: int = field("model runs of the descent")
+    last_step: dict[str, float] = field("the last proposed step in each parameter")
+    settings: CalibrationSettings = field("the settings")
+    wall_time_s: float = field("wall time, in seconds")
+    warnings: list[str] = field("caveats of the fit")
+
+
+#: The JSON Schema files of docs/schema/: name -> (result type, a list of them?).
+SCHEMAS: dict[str, tuple[type[Result], bool]] = {
+    "cool": (CoolResult, False),
+    "steady": (SteadyResult, False),
+    "viscosity": (ViscosityResult, False),
+    "transport": (TransportResult, False),
+    "shear": (ShearResult, False),
+    "shear_navier_stokes": (NavierStokesResult, False),
+    "calibrate": (CalibrateResult, False),
+    "reproduce": (TransportResult, True),
+}
+
+
+def schema(name: str) -> dict:
+    """The JSON Schema of the result file ``name`` (``SCHEMAS``); ``reproduce``'s results.json is a list of
+    viscosity rows, or of transport rows with --heat."""
+    cls, listed = SCHEMAS[name]
+    if not listed:
+        return cls.json_schema()
+    rows = [ViscosityResult.json_schema(), TransportResult.json_schema()]
+    for r in rows:
+        r.pop("$schema")
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "reproduce",
+        "description": "``jaxdsmc reproduce``: results.json, one row per alpha (transport rows with --heat)",
+        "type": "array",
+        "items": {"anyOf": rows},
+    }
+
+
+def write_schemas(folder: str) -> None:
+    """Write every JSON Schema to ``folder``/NAME.json."""
+    from jaxdsmc import _io
+
+    for name in SCHEMAS:
+        _io.write_atomic(os.path.join(folder, f"{name}.json"), json.dumps(schema(name), indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    write_schemas(sys.argv[1] if len(sys.argv) > 1 else os.path.join("docs", "schema"))
