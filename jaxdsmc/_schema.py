@@ -67,6 +67,14 @@ class Result(Mapping):
         """The CSV columns of this result, in declaration order."""
         return tuple(f.name for f in dataclasses.fields(cls) if f.metadata.get("csv"))
 
+    @classmethod
+    def csv_text(cls, rows) -> str:
+        """The CSV file of ``rows`` (results or their strict JSON data): the ``csv_columns``, numbers with six
+        significant digits, null as an empty cell (all cells are numbers: no quoting, so no csv module)."""
+        keys = cls.csv_columns()
+        lines = [",".join(keys)] + [",".join("" if r[k] is None else f"{r[k]:.6g}" for k in keys) for r in rows]
+        return "\n".join(lines) + "\n"
+
     def replace(self, **changes) -> Result:
         """A copy with ``changes`` (checked as at construction)."""
         return dataclasses.replace(self, **changes)

@@ -347,15 +347,11 @@ def reproduce(args, argv: list[str]) -> int:
     figures.fig2_eta(results, os.path.join(out, "fig2_eta.png"))
     figures.fig3_j0(results, os.path.join(out, "fig3_j0.png"))
     figures.correlation(results[::2], os.path.join(out, "j_prime.png"))
-    keys = type(results[0]).csv_columns()
     if args.heat:
         figures.fig4_kappa(results, os.path.join(out, "fig4_kappa.png"))
         figures.fig5_mu(results, os.path.join(out, "fig5_mu.png"))
     _io.write_json(os.path.join(out, "results.json"), [_io.stamped(r) for r in data])
-    csv = [",".join(keys)]
-    for r in data:
-        csv.append(",".join("" if r[k] is None else f"{r[k]:.6g}" for k in keys))
-    _io.write_atomic(os.path.join(out, "results.csv"), "\n".join(csv) + "\n")
+    _io.write_atomic(os.path.join(out, "results.csv"), type(results[0]).csv_text(data))
     r = results[0]
     print(
         f"jaxdsmc reproduce: d={r['dim']}  N={r['particles']}  replicas={r['replicas']} per alpha  "

@@ -171,6 +171,58 @@ class _Stops:
         )
 
 
+def _on_grid(t: float, g: float) -> bool:
+    """Whether the target t is a monitor (or renewal) time of the grid g (those are computed as k g)."""
+    return t == round(t / g) * g
+
+
+def _next_target(t: float, t_end: float, grids: list[float]) -> float:
+    """The first time after t on any of the ``grids`` (monitor, renewal), or ``t_end`` if none is before it."""
+    out = t_end
+    for g in grids:
+        k = math.floor(t / g)
+        while k * g <= t:
+            k += 1
+        out = min(out, k * g)
+    return out
+
+
+def _sweeps(to_target: float, share: float, per_sweep: float, wall_per_sweep: float) -> int:
+    """Sweeps of the next chunk: to the target at the slowest walker's pace so far (2% over), at most about a
+    chunk's ``share`` of the run and about two seconds of wall time, so that progress, the monitor and an
+    interrupt stay responsive. The chunking does not change the result (see ``_chunk_fn``)."""
+    return max(
+        1,
+        min(
+            math.ceil(to_target / per_sweep * 1.02),
+            math.ceil(share / per_sweep),
+            math.ceil(2.0 / max(wall_per_sweep, 1e-9)),
+        ),
+    )
+
+
+class _DeferredInterrupt:
+    """Ctrl-C sets a flag that the run loop reads between chunks (a KeyboardInterrupt raised inside the
+    dispatch of a chunk could leave the states pointing at donated, deleted buffers); a second Ctrl-C raises.
+    Only in the main thread of a single process: over several, Ctrl-C ends every process at once
+    (``jaxdsmc.distributed``)."""
+
+    def __init__(self):
+        self.received = False
+        main = threading.current_thread() is threading.main_thread() and distributed.processes() == 1
+        self._previous = signal.signal(signal.SIGINT, self._on_sigint) if main else None
+        self._installed = main
+
+    def _on_sigint(self, signum, frame):
+        if self.received:
+            raise KeyboardInterrupt
+        self.received = True
+
+    def restore(self) -> None:
+        if self._installed:
+            signal.signal(signal.SIGINT, self._previous)
+
+
 @functools.lru_cache(maxsize=32)
 def _init_fn(scene: Scene, directional):
     def one(key_data, temperature, settings):
@@ -315,21 +367,7 @@ def simulate(
         key_data = jax.random.key_data(jax.random.split(jax.random.key(seed), walkers))
     every = t_end / 20 if monitor_every is None else float(monitor_every)
     grids = [g for g, on in ((every, monitor is not None), (renew_every, renew is not None)) if on]
-
-    def on_grid(t: float, g: float) -> bool:
-        return t == round(t / g) * g
-
-    def next_target(t: float) -> float:
-        """The first monitor or renewal time after t (the end if none is before it)."""
-        out = t_end
-        for g in grids:
-            k = math.floor(t / g)
-            while k * g <= t:
-                k += 1
-            out = min(out, k * g)
-        return out
-
-    target = next_target(0.0)
+    target = _next_target(0.0, t_end, grids)
 
     start = _time.perf_counter()
     rep = lambda x: np.repeat(x, scene.replicas)  # noqa: E731
@@ -428,46 +466,25 @@ def simulate(
 
     # the first sweep ran with the compilation: a safe first pace (a resumed run: the compilation alone)
     timer, timed, saved_at = start, 0 if resumed_at is None else done, _time.perf_counter()
-    # Ctrl-C sets a flag that the loop reads between chunks: a KeyboardInterrupt raised inside the dispatch
-    # of a chunk could leave ``states`` pointing at donated (deleted) buffers; a second Ctrl-C raises
-    signals = []
-
-    def on_sigint(signum, frame):
-        if signals:
-            raise KeyboardInterrupt
-        signals.append(signum)
-
-    # (one process only: over several, Ctrl-C ends every process at once, see ``jaxdsmc.distributed``)
-    main = threading.current_thread() is threading.main_thread() and distributed.processes() == 1
-    previous = signal.signal(signal.SIGINT, on_sigint) if main else None
+    signals = _DeferredInterrupt()
     try:
-        while not signals:
+        while not signals.received:
             if reached >= target:
                 states = distributed.put(stops.merged(states), sharding)  # every walker at its stop
                 stops = _Stops(walkers)
                 if target >= t_end or (
                     monitor is not None
-                    and on_grid(target, every)
+                    and _on_grid(target, every)
                     and distributed.agree(bool(monitor(result(distributed.gather(states)))))
                 ):
                     break
-                if renew is not None and on_grid(target, renew_every):
+                if renew is not None and _on_grid(target, renew_every):
                     states = jax.device_put(renew(states, wp), sharding)
-                target = next_target(target)
+                target = _next_target(target, t_end, grids)
                 continue
-            # sweeps to the target at the slowest walker's pace so far, at most about a chunk's share of
-            # the run and about two seconds of wall time (progress, monitor and interrupt stay responsive);
-            # the chunking does not change the result (see _chunk_fn)
             per_sweep = max(reached, 1e-300) / max(int(steps.min()) // scene.steps_per_fold, 1)
             wall_per_sweep = (_time.perf_counter() - timer) / max(done - timed, 1)
-            n = max(
-                1,
-                min(
-                    math.ceil((target - reached) / per_sweep * 1.02),
-                    math.ceil(t_end / chunks / per_sweep),
-                    math.ceil(2.0 / max(wall_per_sweep, 1e-9)),
-                ),
-            )
+            n = _sweeps(target - reached, t_end / chunks, per_sweep, wall_per_sweep)
             n = distributed.agree(n)  # process 0's wall time decides: every process runs the same chunks
             timer, timed = _time.perf_counter(), done
             states = advance(states, n)
@@ -484,9 +501,8 @@ def simulate(
         interrupted = True
     finally:
         bar.close()
-        if main:
-            signal.signal(signal.SIGINT, previous)
-    interrupted = interrupted or bool(signals)
+        signals.restore()
+    interrupted = interrupted or signals.received
     host = stops.merged(states)
     if checkpoint is not None:
         save(distributed.put(host, sharding))

@@ -4,6 +4,7 @@ import dataclasses
 
 import jax
 import jax.extend
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -52,6 +53,23 @@ def test_step_respects_the_majorant():
         assert int(info.violations) == 0
         speeds2 = np.sum(np.asarray(state.velocities, np.float64) ** 2, axis=1)
         assert speeds2.max() <= float(state.vmax2) * (1 + 1e-6)
+
+
+def test_a_bound_below_the_fastest_speed_is_detected_and_raised():
+    """A state whose vmax2 is 0.05 of the largest squared speed (a bound that round-off could never break this
+    far): the pairs with |g| > g_max are counted as violations (16 in these 20 steps) and the bound ends at the
+    largest speed (raised by the violations and by the accepted pairs' outgoing speeds)."""
+    scene = jd.Scene(particles=500)
+    state = jd.init(scene, jax.random.key(0))
+    top = float(np.max(np.sum(np.asarray(state.velocities, np.float64) ** 2, axis=1)))
+    state = dataclasses.replace(state, vmax2=jnp.asarray(0.05 * top, state.vmax2.dtype))
+    violations = 0
+    for k in range(20):
+        state, info = jd.step(scene, jax.random.key(k), state, jd.Params(alpha=0.6))
+        violations += int(info.violations)
+    assert violations >= 10 and int(state.violations) == violations
+    speeds2 = np.sum(np.asarray(state.velocities, np.float64) ** 2, axis=1)
+    assert float(state.vmax2) >= 0.99 * speeds2.max() > 0.05 * top
 
 
 @pytest.mark.parametrize("dim", [2, 3])

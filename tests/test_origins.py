@@ -91,6 +91,7 @@ def test_renew_needs_the_default_kernel():
 
 
 @pytest.mark.slow
+@pytest.mark.ci
 def test_decorrelated_origins_remove_j2():
     """alpha = 0.2: the natural origins carry J2(0) > 0 (Fig. 3 of the seed paper); the decorrelated ones
     give J2(0) within 3 standard errors of 0 and at least 3 combined standard errors below the natural one."""

@@ -59,6 +59,7 @@ def test_bad_navier_stokes_input():
 
 
 @pytest.mark.slow
+@pytest.mark.ci
 @pytest.mark.parametrize("dim,exact", [(2, 1.021971), (3, 1.016034)])
 def test_elastic_response_is_chapman_enskog(dim, exact):
     """At alpha = 1 the response gives the Chapman-Enskog viscosity (docs/physics.md) within 3 standard
@@ -91,6 +92,7 @@ def test_routes_bad_input(tmp_path, capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.ci
 def test_thermostat_response_is_the_unweighted_green_kubo_integral():
     """alpha = 0.6: the response of the gas heated by the anti-drag thermostat (constant a_st) and the
     unweighted integral of J'(t) of the steady dynamics (``eta_star_thermostat`` of ``viscosity``), both
@@ -102,4 +104,4 @@ def test_thermostat_response_is_the_unweighted_green_kubo_integral():
     diff = ns["eta_star"] - gk["eta_star_thermostat"]
     err = math.hypot(ns["eta_star_err"], gk["eta_star_thermostat_err"])
     assert abs(diff) < 3 * err, (ns["eta_star"], gk["eta_star_thermostat"], err)
-    assert gk["eta_star_thermostat"] - gk["eta_star_direct"] > 5 * err
+    assert gk["eta_star_thermostat"] - gk["eta_star"] > 5 * err

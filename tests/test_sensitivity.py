@@ -113,6 +113,20 @@ def test_free_cooling_maxwellian_short_time_slope():
     assert abs(m - exact) < 4 * e and e < 0.05 * exact, (m, e, exact)
 
 
+def test_the_score_has_mean_zero():
+    """The score of the decisions, the sum over them of d log p / d alpha, has mean zero at every time: a
+    decision accepted with probability p contributes p (p'/p) + (1 - p) (-p'/(1 - p)) = 0 on average. Without
+    the rejections' term the mean would be the alpha derivative of the expected number of collisions. Free
+    cooling, 64 replicas, T(t) grid of 5 points up to t = 1: within 4 standard errors of 0 at each."""
+    scene = jd.Scene(particles=100, replicas=64)
+    sr = sensitivity.simulate(
+        scene, jd.Params(alpha=0.6), wrt=("alpha",), time=1.0, observable=sensitivity.Trace(points=5), progress=False
+    )
+    score = sr.tangents["trace_log_prob"][0][:, 0, 1:]  # (replicas, times after t = 0)
+    m, e = jd.analysis.mean_sem(score)
+    assert np.all(np.abs(m) < 4 * e) and np.all(e > 0), (m, e)
+
+
 def _fd_steady(n, replicas, time, h, seed, start):
     """Central differences of T_st, zeta0 = 2 omega0 / sqrt(2 T_st) (Eq. 10) and a2 of plain runs at
     alpha = 0.6 +- h (same seed); per replica, for the jackknife."""

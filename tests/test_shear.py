@@ -169,6 +169,7 @@ def test_shear_command_writes_the_steady_flow(tmp_path, capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.ci
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("alpha", [0.9, 0.7, 0.5])
 def test_steady_energy_balance_slow(dim, alpha):

@@ -13,6 +13,7 @@ from jaxdsmc import experiments
 pytestmark = pytest.mark.slow
 
 
+@pytest.mark.ci
 def test_reproduce_quick(tmp_path):
     """The paper's sweep at the quick size: J1(0) = v0^2/2 within 4 sigma at every alpha, eta* follows the
     first Sonine curves within 5% + 3 sigma for alpha >= 0.5, and J'(0) exceeds 1/2 at alpha = 0.2 (the
@@ -49,6 +50,7 @@ def test_elastic_disks_headlines_against_chapman_enskog():
     assert 1.021971 - r["eta_star_fit"] > 3 * r["eta_star_fit_err"], r["eta_star_fit"]
 
 
+@pytest.mark.ci
 @pytest.mark.parametrize("alpha", [0.9, 0.6, 0.2])
 def test_steady_and_cooling_agree_at_the_paper_size(alpha):
     """N = 10^4: zeta0 of the steady state (Eq. 10) and of Haff's law agree within 4 sigma, and a2 of both."""
@@ -59,6 +61,7 @@ def test_steady_and_cooling_agree_at_the_paper_size(alpha):
     assert abs(s["a2"] - c["a2"]) < 4 * np.hypot(s["a2_err"], c["a2_err"])
 
 
+@pytest.mark.ci
 def test_heat_flux_equal_time_checks_at_three_alphas():
     """The exact equal-time values <S_x Phi_kappa,x>(0) = (d+2)(1 + 2 a2)/4, <S_x Phi_mu,x>(0) = (d+2) a2/4 and
     J1(0) = v0^2/2 of the sampled distribution, within 3 standard errors at alpha = 0.9, 0.6, 0.3 (d = 2,

@@ -1,0 +1,122 @@
+"""The distribution fit of the Green-Kubo analysis (``jaxdsmc.distribution.fit_log_chi``: optax Adam, then a
+hand-written Levenberg-Marquardt, jitted and vmapped over the jackknife curves) against
+``scipy.optimize.least_squares`` (Levenberg-Marquardt, MINPACK) on the same residuals, Jacobian by
+``jax.jacfwd``, from the same start, curve by curve: wall time after compilation and the final chi^2 of
+every curve (docs/performance.md, "Library choices").
+
+    python benchmarks/fit_libraries.py [--curves 17] [--repeats 3]
+
+The curves: a distribution with an exponential tail (that of tests/test_greenkubo.py), counting noise of
+0.2% at the peak of the radial density, one noise draw per curve (seeded).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+
+import jaxdsmc as jd
+
+jd.configure()
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy.optimize import least_squares  # noqa: E402
+
+from jaxdsmc import _io, distribution  # noqa: E402
+
+F64 = jnp.float64
+
+
+def _curves(n: int, seed: int = 1):
+    dc = 0.025
+    c = (np.arange(240) + 0.5) * dc
+    lnchi = -(c**2) + 0.3 * c**2 / (1 + c)  # a heavier tail than the Maxwellian
+    chi = np.exp(lnchi)
+    chi /= np.sum(chi * 2 * np.pi * c * dc)
+    radial = c * chi
+    rel = 0.002 / np.sqrt(radial / radial.max())
+    rng = np.random.default_rng(seed)
+    return c, chi * (1 + rel * rng.normal(size=(n, c.size))), rel * chi
+
+
+def _inputs(c, chi, err):
+    """What fit_log_chi hands its optimiser (the same masking and weights)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = err / chi
+        ok = np.isfinite(rel) & (chi > 0) & (rel < 0.2)
+        log_chi = np.where(ok, np.log(np.where(chi > 0, chi, 1.0)), 0.0)
+        weight = np.where(ok, 1 / np.maximum(rel, 1e-6) ** 2, 0.0)
+    inv = lambda x: math.log(math.expm1(x))  # noqa: E731
+    start = np.array([inv(2.0), inv(0.05), inv(0.1), inv(1e-4), 0.0])
+    return log_chi, weight, start
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--curves", type=int, default=17, help="curves fitted at once (R + 1 jackknife subsets)")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--json", default=os.path.join("benchmarks", "results", "fit_libraries.json"))
+    args = ap.parse_args()
+    c, chi, err = _curves(args.curves)
+    c_fine = jnp.linspace(0.0, c[-1], 801)
+    log_chi, weight, start = _inputs(c, chi, err)
+
+    res = jax.jit(lambda p, lc, w: distribution._residuals(p, c_fine, jnp.asarray(c), lc, w))
+    jac = jax.jit(jax.jacfwd(lambda p, lc, w: distribution._residuals(p, c_fine, jnp.asarray(c), lc, w)))
+
+    def chi2_of(theta_offset, i):
+        return float(np.sum(np.asarray(res(jnp.asarray(theta_offset), log_chi[i], weight[i])) ** 2))
+
+    distribution.fit_log_chi(c, chi, err)  # compile
+    own_t = []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        theta, _ = distribution.fit_log_chi(c, chi, err)
+        own_t.append(time.perf_counter() - t0)
+    # the offsets fit_log_chi does not return: the best offset for its theta, in closed form
+    own_chi2 = []
+    for i in range(args.curves):
+        r0 = np.asarray(res(jnp.concatenate([jnp.asarray(theta[i]), jnp.zeros(1)]), log_chi[i], weight[i]))
+        sw = np.sqrt(weight[i])
+        offset = np.sum(sw * r0) / max(np.sum(weight[i]), 1e-300)
+        own_chi2.append(chi2_of(np.concatenate([theta[i], [offset]]), i))
+
+    def scipy_fit(i):
+        return least_squares(
+            lambda p: np.asarray(res(jnp.asarray(p), log_chi[i], weight[i])),
+            start,
+            jac=lambda p: np.asarray(jac(jnp.asarray(p), log_chi[i], weight[i])),
+            method="lm",
+            xtol=1e-12,
+            ftol=1e-12,
+        )
+
+    scipy_fit(0)  # compile the residual and Jacobian
+    sp_t = []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        fits = [scipy_fit(i) for i in range(args.curves)]
+        sp_t.append(time.perf_counter() - t0)
+    sp_chi2 = [chi2_of(f.x, i) for i, f in enumerate(fits)]
+    out = {
+        "curves": args.curves,
+        "fit_log_chi": {"wall_s": float(np.median(own_t)), "chi2": own_chi2},
+        "scipy_least_squares_lm": {
+            "wall_s": float(np.median(sp_t)),
+            "chi2": sp_chi2,
+            "evaluations": [int(f.nfev) for f in fits],
+            "converged": [bool(f.success) for f in fits],
+        },
+        "chi2_scipy_minus_own_max": float(np.max(np.array(sp_chi2) - np.array(own_chi2))),
+        "chi2_scipy_minus_own_min": float(np.min(np.array(sp_chi2) - np.array(own_chi2))),
+    }
+    print(json.dumps({k: v for k, v in out.items()}, indent=1))
+    _io.write_json(args.json, out)
+
+
+if __name__ == "__main__":
+    main()

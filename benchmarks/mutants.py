@@ -1,0 +1,300 @@
+"""Mutation testing of the mutants that matter: each one a deliberate defect in the engine or the physics
+(a weight in a Green-Kubo integral, a constant of the collision rule, the acceptance rule, ...), applied to a
+copy of the source tree, and the default-suite tests that guard it run against that copy. A mutant is
+killed when they fail. The list is curated: a general mutation tool (cosmic-ray) needs about 11 s per mutant
+on the smallest module and hours on the engine (docs/testing.md, "Mutation testing").
+
+    python benchmarks/mutants.py [--only NAME,...] [--out benchmarks/results/mutants.json]
+
+Every mutant's text must occur exactly once in its file (checked). The unmutated copy must pass the same
+tests first (``--baseline``), else a "kill" would mean nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from jaxdsmc import _io  # noqa: E402
+
+
+@dataclass(frozen=True)
+class Mutant:
+    name: str
+    what: str
+    file: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+
+
+MUTANTS = (
+    Mutant(
+        "collision-impulse",
+        "the impulse (1 + alpha)/2 of the collision rule made (1.02 + alpha)/2",
+        "jaxdsmc/collision.py",
+        "(0.5 * (1 + a)) * term",
+        "(0.5 * (1.02 + a)) * term",
+        ("tests/test_collision.py",),
+    ),
+    Mutant(
+        "collision-energy-loss",
+        "the energy lost per collision (1 - alpha^2)/4 (s.g)^2 made (1 - alpha)/4 (s.g)^2",
+        "jaxdsmc/collision.py",
+        "(0.25 * (1 - alpha * alpha)) * sg2",
+        "(0.25 * (1 - alpha)) * sg2",
+        ("tests/test_dynamics.py",),
+    ),
+    Mutant(
+        "restitution-exponential",
+        "the speed scale of the exponential law doubled",
+        "jaxdsmc/restitution.py",
+        "jnp.exp(-g_n / g_c)",
+        "jnp.exp(-g_n / (2 * g_c))",
+        ("tests/test_restitution.py",),
+    ),
+    Mutant(
+        "restitution-derivative-guard",
+        "the guard of sqrt at g_n = 0 removed (positive = g_n^2 >= 0): an infinite derivative there (a cosmic-ray "
+        "survivor of tests/test_restitution.py alone)",
+        "jaxdsmc/restitution.py",
+        "positive = sg2 > 0",
+        "positive = sg2 >= 0",
+        ("tests/test_sensitivity.py::test_certain_accepts_and_zero_relative_velocity_give_finite_derivatives",),
+    ),
+    Mutant(
+        "constant-law-steady",
+        "the constant law declared without a steady representation (a cosmic-ray survivor of "
+        "tests/test_restitution.py)",
+        "jaxdsmc/restitution.py",
+        "    steady = True\n",
+        "    steady = False\n",
+        ("tests/test_cli.py::test_commands_write_json",),
+    ),
+    Mutant(
+        "acceptance-rule",
+        "accept with probability (|g| / g_max)^(1/2) instead of |g| / g_max",
+        "jaxdsmc/dynamics.py",
+        "(uniforms[0] * uniforms[0] * gmax2 < g2)",
+        "(uniforms[0] * uniforms[0] * uniforms[0] * uniforms[0] * gmax2 < g2)",
+        ("tests/test_dynamics.py",),
+    ),
+    Mutant(
+        "violation-ignored",
+        "a relative speed above the majorant ignored: not counted, the bound not raised",
+        "jaxdsmc/dynamics.py",
+        "violated = chosen & (g2 > gmax2)",
+        "violated = chosen & (g2 < 0)",
+        ("tests/test_dynamics.py",),
+    ),
+    Mutant(
+        "score-reject-dropped",
+        "the score of the rejections, log(1 - |g|/g_max), dropped",
+        "jaxdsmc/dynamics.py",
+        "jnp.where(accepted, jnp.log(ratio), jnp.log1p(-jnp.minimum(ratio, 1 - eps)))",
+        "jnp.where(accepted, jnp.log(ratio), 0.0)",
+        ("tests/test_sensitivity.py",),
+    ),
+    Mutant(
+        "checkpoint-leaf",
+        "every floating-point leaf of a loaded checkpoint off by one part in 10^7",
+        "jaxdsmc/checkpoint.py",
+        "                leaves.append(x)",
+        '                leaves.append(x * (1 + 1e-7) if x.dtype.kind == "f" else x)',
+        ("tests/test_checkpoint.py",),
+    ),
+    Mutant(
+        "validation-upper-bound",
+        "the upper bound of every real-valued input no longer checked (alpha = 1.5 accepted)",
+        "jaxdsmc/_validate.py",
+        "bad_hi = (hi is not None and (v >= hi if hi_open else v > hi)) or math.isinf(v)",
+        "bad_hi = math.isinf(v)",
+        ("tests/test_cli.py::test_bad_input_is_one_line_exit_2_and_no_file",),
+    ),
+    Mutant(
+        "kappa-fit-rate",
+        "the kappa* fit's denominator lambda - omega0 made lambda + omega0",
+        "jaxdsmc/transport.py",
+        '"kappa_star_fit": k * g0 / (lam - omega0)',
+        '"kappa_star_fit": k * g0 / (lam + omega0)',
+        ("tests/test_transport.py",),
+    ),
+    Mutant(
+        "heat-prefactor",
+        "the prefactor 4 (d - 1) / (d (d + 2)) of kappa* and mu* made 4 d / (d (d + 2))",
+        "jaxdsmc/transport.py",
+        "k = 4 * (dim - 1) / (dim * (dim + 2)) * nu0 * v0",
+        "k = 4 * dim / (dim * (dim + 2)) * nu0 * v0",
+        ("tests/test_transport.py",),
+    ),
+    Mutant(
+        "simpson-weight",
+        "a weight of Simpson's rule in the Green-Kubo integral, 4 made 3.9",
+        "jaxdsmc/greenkubo.py",
+        "4 * f[1:m:2].sum()",
+        "3.9 * f[1:m:2].sum()",
+        ("tests/test_greenkubo.py",),
+    ),
+    Mutant(
+        "green-kubo-tail",
+        "the exponential tail of the direct integral dropped",
+        "jaxdsmc/greenkubo.py",
+        "return simpson(f, float(t[1] - t[0])) + float(f[-1]) / ((lam if tail_rate is None else tail_rate) + omega0)",
+        "return simpson(f, float(t[1] - t[0]))",
+        ("tests/test_greenkubo.py",),
+    ),
+    Mutant(
+        "green-kubo-weight",
+        "the weight exp(-omega0 t) of Eq. 24 made exp(+omega0 t)",
+        "jaxdsmc/greenkubo.py",
+        '"eta_star": 2 * nu0 * integral(t, j, omega0, lam, tail_rate=rate) / v0',
+        '"eta_star": 2 * nu0 * integral(t, j, -omega0, lam + 2 * omega0, tail_rate=rate + 2 * omega0) / v0',
+        ("tests/test_greenkubo.py",),
+    ),
+    Mutant(
+        "green-kubo-tail-rate",
+        "the tail's decay rate min(lambda, nu(0)) made max(lambda, nu(0))",
+        "jaxdsmc/greenkubo.py",
+        "return lam if rest_rate is None else min(lam, rest_rate)",
+        "return lam if rest_rate is None else max(lam, rest_rate)",
+        ("tests/test_greenkubo.py",),
+    ),
+    Mutant(
+        "eq27-fit",
+        "Eq. 27's denominator lambda + omega0 made lambda",
+        "jaxdsmc/greenkubo.py",
+        '"eta_star_fit": 2 * nu0 * j0 / (v0 * (lam + omega0))',
+        '"eta_star_fit": 2 * nu0 * j0 / (v0 * lam)',
+        ("tests/test_greenkubo.py",),
+    ),
+    Mutant(
+        "time-origin",
+        "the correlations' time origins a quarter step late (the bias fixed on 2026-12-21)",
+        "jaxdsmc/correlations.py",
+        "t_origin = state.time\n",
+        "t_origin = state.time + hold / 2\n",
+        ("tests/test_correlations.py",),
+    ),
+    Mutant(
+        "shear-flux-weight",
+        "the modified shear flux's weight -psi / v0^2 made -psi / v0",
+        "jaxdsmc/viscosity.py",
+        "(-psi_b / v0[..., None] ** 2)[..., None]",
+        "(-psi_b / v0[..., None])[..., None]",
+        ("tests/test_greenkubo.py", "tests/test_viscosity.py"),
+    ),
+    Mutant(
+        "streaming-scale",
+        "the deferred streaming scale s = 1 + omega0 tau made 1 + 1.01 omega0 tau",
+        "jaxdsmc/dynamics.py",
+        "return 1 + omega0 * state.tau if scene.streaming else jnp.ones((), F64)",
+        "return 1 + 1.01 * omega0 * state.tau if scene.streaming else jnp.ones((), F64)",
+        ("tests/test_physics.py",),
+    ),
+    Mutant(
+        "sonine-cooling-rate",
+        "the first Sonine zeta* (Eq. 7) without its a2 correction",
+        "jaxdsmc/theory.py",
+        "return (d + 2) / (4 * d) * (1 - alpha**2) * (1 + 3 * c / 16)",
+        "return (d + 2) / (4 * d) * (1 - alpha**2)",
+        ("tests/test_theory.py",),
+    ),
+    Mutant(
+        "eq10-cooling-rate",
+        "zeta0 = 2 omega0 / v0_st (Eq. 10) of the steady command made omega0 / v0_st",
+        "jaxdsmc/experiments.py",
+        "        zeta0 = 2 * omega0 / v0\n",
+        "        zeta0 = omega0 / v0\n",
+        ("tests/test_physics.py",),
+    ),
+    Mutant(
+        "haff-law",
+        "Haff's law with zeta(0) t instead of zeta(0) t / 2",
+        "jaxdsmc/analysis.py",
+        "return t0 / (1 + zeta0 * math.sqrt(2 * t0) * np.asarray(times) / 2) ** 2",
+        "return t0 / (1 + zeta0 * math.sqrt(2 * t0) * np.asarray(times)) ** 2",
+        ("tests/test_physics.py",),
+    ),
+)
+
+
+def _copy_tree(dest: str) -> None:
+    """The tracked source tree (git ls-files) copied to ``dest``."""
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    for f in files:
+        if f.startswith(("jaxdsmc/", "tests/", "docs/")) or f in ("pyproject.toml", "README.md", "mkdocs.yml"):
+            os.makedirs(os.path.dirname(os.path.join(dest, f)) or dest, exist_ok=True)
+            shutil.copy2(os.path.join(ROOT, f), os.path.join(dest, f))
+
+
+def _run_tests(tree: str, tests, timeout: float) -> tuple[int, float, str]:
+    env = dict(os.environ, PYTHONPATH=tree)
+    env.pop("XLA_FLAGS", None)
+    where = subprocess.run([sys.executable, "-c", "import jaxdsmc; print(jaxdsmc.__file__)"], cwd=tree, env=env,
+                           capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    if not where.startswith(tree):
+        raise SystemExit(f"the tests would import {where}, not the copy in {tree}")
+    start = time.perf_counter()
+    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-n", "0", "-p", "no:cacheprovider", *tests]
+    try:
+        done = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True, timeout=timeout)
+        code, out = done.returncode, done.stdout + done.stderr
+    except subprocess.TimeoutExpired:
+        code, out = -1, "timeout"
+    summary = ([x for x in out.strip().splitlines() if x.strip()] or [""])[-1]
+    return code, time.perf_counter() - start, summary
+
+
+def run(mutants, baseline: bool, timeout: float) -> list[dict]:
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        if baseline:
+            clean = os.path.join(tmp, "clean")
+            _copy_tree(clean)
+            for tests in sorted({m.tests for m in mutants}):
+                code, took, summary = _run_tests(clean, tests, timeout)
+                print(f"baseline {' '.join(tests)}: rc {code} in {took:.0f} s ({summary})", flush=True)
+                if code != 0:
+                    raise SystemExit(f"the unmutated tree fails {tests}: fix that first")
+        for m in mutants:
+            tree = os.path.join(tmp, m.name)
+            _copy_tree(tree)
+            path = os.path.join(tree, m.file)
+            text = open(path).read()
+            if text.count(m.old) != 1:
+                raise SystemExit(f"{m.name}: its text occurs {text.count(m.old)} times in {m.file}, not once")
+            _io.write_atomic(path, text.replace(m.old, m.new))
+            code, took, summary = _run_tests(tree, m.tests, timeout)
+            verdict = "killed" if code not in (0, 5) else "survived"
+            print(f"{m.name:28s} {verdict:8s} {took:5.0f} s  {summary}", flush=True)
+            rows.append({"name": m.name, "what": m.what, "file": m.file, "tests": list(m.tests), "verdict": verdict,
+                         "exit_code": code, "seconds": round(took, 1), "summary": summary})  # fmt: skip
+            shutil.rmtree(tree)
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--only", help="comma-separated mutant names")
+    ap.add_argument("--baseline", action="store_true", help="first run the tests on the unmutated tree")
+    ap.add_argument("--timeout", type=float, default=900.0, help="seconds per test run")
+    ap.add_argument("--out", default=os.path.join(ROOT, "benchmarks", "results", "mutants.json"))
+    args = ap.parse_args()
+    chosen = MUTANTS if not args.only else [m for m in MUTANTS if m.name in args.only.split(",")]
+    rows = run(chosen, args.baseline, args.timeout)
+    killed = sum(r["verdict"] == "killed" for r in rows)
+    print(f"{killed} of {len(rows)} killed")
+    _io.write_json(args.out, {"mutants": rows, "killed": killed, "total": len(rows)})
+
+
+if __name__ == "__main__":
+    main()
