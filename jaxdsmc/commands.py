@@ -33,6 +33,7 @@ from jaxdsmc.reports import (
     report_viscosity,
     table,
 )
+from jaxdsmc.results import Sensitivity
 from jaxdsmc.runner import SimulationError
 from jaxdsmc.scene import DTYPES, Scene
 
@@ -199,7 +200,7 @@ def _shear_setup(args) -> tuple:
     return (lambda scene, **kw: response.navier_stokes(scene, **options, **kw)), len(amps) + 1
 
 
-def _sensitivity(command: str, scene, result: dict, settings: dict, progress: bool, method: str) -> dict | None:
+def _sensitivity(command: str, scene, result, settings: dict, progress: bool, method: str) -> Sensitivity | None:
     """The "sensitivity" entry of ``cool``/``steady`` (``jaxdsmc.sensitivity``), same scene, time and seed;
     with --checkpoint PATH its run is checkpointed to PATH.sensitivity. None, with a warning, after an
     interrupted run (Ctrl-C ends the command); an interrupted sensitivity run adds a warning."""
@@ -227,7 +228,7 @@ def _sensitivity(command: str, scene, result: dict, settings: dict, progress: bo
         out = sensitivity.cool(scene, settings["alpha"], g_c=settings.get("g_c", 1.0), **common)
     if out["interrupted"]:
         result["warnings"].append("sensitivity: its run was interrupted: the derivatives cover it up to there")
-    return out
+    return Sensitivity.build(out)
 
 
 def _viscosity(scene, **settings):

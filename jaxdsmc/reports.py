@@ -83,14 +83,14 @@ def report_steady(r: dict) -> str:
 
 def report_sensitivity(s: dict) -> str:
     """The derivatives as lines "d<observable>/d<parameter>  value +- err"."""
-    how = f"; {s['windows']} windows of {s['window_omega0']:g}/omega0" if "windows" in s else ""
-    if "steps" in s:
+    how = f"; {s['windows']} windows of {s['window_omega0']:g}/omega0" if s.get("windows") is not None else ""
+    if s.get("steps") is not None:
         how = "; " + ", ".join(f"{s['stencils'][p]} in {p}, h = {h:.4g}" for p, h in s["steps"].items())
     lines = ["", f"sensitivity ({s['estimator']}{how}):"]
     for obs in ("temperature", "zeta0", "a2"):
-        for name, e in s.get(obs, {}).items():
+        for name, e in (s.get(obs) or {}).items():
             lines.append(f"  d{obs}/d{name}".ljust(24) + fmt(e["value"], e["err"]))
-    for name, e in s.get("temperature_trace", {}).items():
+    for name, e in (s.get("temperature_trace") or {}).items():
         t, v, err = e["times"], e["value"], e["err"]
         picks = sorted({len(t) // 10, len(t) // 2, len(t) - 1})
         lines.append(f"  dT(t)/d{name}: " + "   ".join(f"t={t[i]:g}: {fmt(v[i], err[i])}" for i in picks))

@@ -15,7 +15,6 @@ import dataclasses
 import json
 import os
 import sys
-from typing import Any
 
 from jaxdsmc._schema import Result, field
 
@@ -63,6 +62,49 @@ class EngineRun(Result):
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class Derivative(Result):
+    """A derivative d<observable>/d<parameter> with its standard error (docs/differentiability.md)."""
+
+    value: Number = field("the derivative")
+    err: Number = field("its standard error")
+    step_bias_second_order: Number = field(
+        "finite differences: the second-order stencil minus the fourth-order one (the step bias removed)", default=None
+    )
+    step_bias_second_order_err: Number = field("its standard error", default=None)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class TraceDerivative(Result):
+    """dT(t)/d<parameter> on the temperature trace's times."""
+
+    times: list[float] = field("times")
+    value: Series = field("the derivative at each time")
+    err: Series = field("its standard error")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class Sensitivity(Result):
+    """The ``sensitivity`` entry of ``steady``/``cool --sensitivity``: derivatives by parameter name (alpha,
+    omega0; g_c for the exponential law), with the estimator's settings (docs/differentiability.md)."""
+
+    estimator: str = field("how the derivatives were estimated")
+    temperature: dict[str, Derivative] | None = field("dT_st/d<parameter> (steady)", default=None)
+    zeta0: dict[str, Derivative] | None = field("dzeta0/d<parameter> (null for a speed-dependent law)", default=None)
+    a2: dict[str, Derivative] = field("da2/d<parameter>")
+    temperature_trace: dict[str, TraceDerivative] | None = field("dT(t)/d<parameter> (cool)", default=None)
+    stencils: dict[str, str] | None = field("finite differences: the stencil in each parameter", default=None)
+    steps: dict[str, float] | None = field("finite differences: the step in each parameter", default=None)
+    points: int | None = field("finite differences: parameter points run", default=None)
+    start: Number = field("finite differences: averages from this time", default=None)
+    window_omega0: Number = field("score (steady): window length in units of 1/omega0", default=None)
+    slice_omega0: Number = field("score (steady): window start spacing in units of 1/omega0", default=None)
+    windows: int | None = field("score (steady): windows averaged", default=None)
+    interrupted: bool = field("the sensitivity run was interrupted")
+    resumed_at: Number = field("the checkpoint time it resumed from (null: not resumed)")
+    wall_time_s: float = field("its wall time, in seconds")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
 class _HcsAverages(Result):
     """zeta0 from the energy loss and a2, with their first Sonine values."""
 
@@ -89,9 +131,7 @@ class CoolResult(EngineRun, _HcsAverages):
     haff_t0: Number = field("T0 of the Haff fit")
     zeta0: Number = field("zeta0 of the Haff fit (null for a speed-dependent restitution)")
     zeta0_err: Number = field("standard error of the fitted zeta0")
-    sensitivity: dict[str, Any] | None = field(
-        "derivatives with respect to the parameters (--sensitivity)", default=None
-    )
+    sensitivity: Sensitivity | None = field("derivatives with respect to the parameters (--sensitivity)", default=None)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
@@ -112,9 +152,7 @@ class SteadyResult(EngineRun, _HcsAverages):
     times: list[float] = field("times of the temperature trace")
     temperature_trace: Series = field("T(t), mean over the replicas")
     temperature_trace_err: Series = field("standard error of T(t)")
-    sensitivity: dict[str, Any] | None = field(
-        "derivatives with respect to the parameters (--sensitivity)", default=None
-    )
+    sensitivity: Sensitivity | None = field("derivatives with respect to the parameters (--sensitivity)", default=None)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
