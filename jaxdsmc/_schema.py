@@ -128,12 +128,11 @@ def _check(value, hint, where: str) -> None:
     if hint is Any:
         return
     if _is_union(hint):
-        errors = []
         for h in _args(hint):
             try:
                 return _check(value, h, where)
-            except TypeError as exc:
-                errors.append(str(exc))
+            except TypeError:
+                continue
         raise TypeError(f"{where}: {value!r:.60} is none of {hint}")
     origin = typing.get_origin(hint)
     if hint is type(None):

@@ -15,3 +15,14 @@ ESTIMATOR = "plain"
 #: The time origins of the Green-Kubo correlations: the run's own states (J'(t), Eq. 26 of the seed paper) or
 #: states without velocity correlations (J(t), Eq. 25; ``jaxdsmc.origins``).
 ORIGINS = ("natural", "decorrelated")
+
+
+def components(dim: int) -> tuple[tuple[int, int], ...]:
+    """The independent components (a, b), a <= b, of a symmetric d x d tensor: xx, xy, yy (d = 2) or
+    xx, xy, xz, yy, yz, zz (d = 3)."""
+    return tuple((a, b) for a in range(dim) for b in range(a, dim))
+
+
+def stress_names(dim: int) -> list[str]:
+    """The names of ``components``: "xx", "xy", ... (the P*_ab keys of ``jaxdsmc shear``)."""
+    return ["xyz"[a] + "xyz"[b] for a, b in components(dim)]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+from jaxdsmc.defaults import stress_names
+
 
 def fmt(value, err=None, digits=5, with_err=True) -> str:
     """``value +- err``; "n/a" for a quantity that could not be measured (None), "+- n/a" for its error."""
@@ -183,7 +185,7 @@ def report_shear(r: dict) -> str:
         ]
         return "\n".join(lines)
     bal = r["energy_balance"]
-    names = [f"P{'xyz'[a]}{'xyz'[b]}_star" for a in range(r["dim"]) for b in range(a, r["dim"])]
+    names = [f"P{n}_star" for n in stress_names(r["dim"])]
     grad = r["grad"] or {}
     ref = lambda k: f"   ({grad[k]:.4f})" if k in grad else ""  # noqa: E731
     lines = [

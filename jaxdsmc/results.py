@@ -25,7 +25,12 @@ _ERR = "standard error of {} (scatter between replicas)"
 
 
 def _err(name: str, csv: bool = False) -> float | None:
-    return field(_ERR.format(name), measured=True, csv=csv)
+    return _measured(_ERR.format(name), csv=csv)
+
+
+def _measured(doc: str, csv: bool = False):
+    """A field that is null when the run cannot measure it (``Result.unmeasured``)."""
+    return field(doc, measured=True, csv=csv)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
@@ -172,10 +177,6 @@ class Distribution(Result):
     tail_rate_derived: Number = field("the tail rate 2 beta_d / zeta0 derived for the HCS", default=None)
 
 
-def _gk(doc: str, csv: bool = False) -> float | None:
-    return field(doc, measured=True, csv=csv)
-
-
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
 class ViscosityResult(EngineRun):
     """``jaxdsmc viscosity``: the Green-Kubo shear viscosity of the homogeneous cooling state (Eqs. 24-29 of
@@ -183,31 +184,31 @@ class ViscosityResult(EngineRun):
 
     SCHEMA = "viscosity"
     omega0: float = field("rate omega0 of the accelerating streaming (Eq. 11)", csv=True)
-    v0: Number = _gk("steady thermal speed v0_st = sqrt(2 T_st)", csv=True)
+    v0: Number = _measured("steady thermal speed v0_st = sqrt(2 T_st)", csv=True)
     v0_err: Number = _err("v0_st", csv=True)
-    temperature: Number = _gk("steady temperature T_st")
+    temperature: Number = _measured("steady temperature T_st")
     temperature_err: Number = _err("T_st")
-    zeta0: Number = _gk("zeta0 = 2 omega0 / v0_st (Eq. 10)", csv=True)
+    zeta0: Number = _measured("zeta0 = 2 omega0 / v0_st (Eq. 10)", csv=True)
     zeta0_err: Number = _err("zeta0", csv=True)
     a2: Number = field("kurtosis coefficient a2 (Eq. 6)", csv=True)
     a2_err: Number = field(_ERR.format("a2"), csv=True)
-    j_prime_0: Number = _gk("J'(0), in units of v0_st^2 (Eq. 26)", csv=True)
+    j_prime_0: Number = _measured("J'(0), in units of v0_st^2 (Eq. 26)", csv=True)
     j_prime_0_err: Number = _err("J'(0)", csv=True)
-    j1_0: Number = _gk("J1(0), the one-particle part (exactly v0_st^2 / 2)", csv=True)
+    j1_0: Number = _measured("J1(0), the one-particle part (exactly v0_st^2 / 2)", csv=True)
     j1_0_err: Number = _err("J1(0)", csv=True)
-    j1_0_deviation: Number = _gk("J1(0) - v0_st^2 / 2 (exactly 0)")
+    j1_0_deviation: Number = _measured("J1(0) - v0_st^2 / 2 (exactly 0)")
     j1_0_deviation_err: Number = _err("the J1(0) deviation")
-    j2_0: Number = _gk("J2(0) = J'(0) - J1(0), the velocity correlations", csv=True)
+    j2_0: Number = _measured("J2(0) = J'(0) - J1(0), the velocity correlations", csv=True)
     j2_0_err: Number = _err("J2(0)", csv=True)
-    j_prime_0_fit: Number = _gk("J'(0) of the exponential fit (Eq. 27)")
+    j_prime_0_fit: Number = _measured("J'(0) of the exponential fit (Eq. 27)")
     j_prime_0_fit_err: Number = _err("the fitted J'(0)")
-    lambda_eta: Number = _gk("decay rate lambda of J'(t), units v0_st / l (Eq. 27)", csv=True)
+    lambda_eta: Number = _measured("decay rate lambda of J'(t), units v0_st / l (Eq. 27)", csv=True)
     lambda_eta_err: Number = _err("lambda", csv=True)
-    eta_star: Number = _gk("eta* by the direct integral (Eq. 24)", csv=True)
+    eta_star: Number = _measured("eta* by the direct integral (Eq. 24)", csv=True)
     eta_star_err: Number = _err("eta*", csv=True)
-    eta_star_fit: Number = _gk("eta* of the exponential fit (Eq. 27), the paper's estimator", csv=True)
+    eta_star_fit: Number = _measured("eta* of the exponential fit (Eq. 27), the paper's estimator", csv=True)
     eta_star_fit_err: Number = _err("eta* (fit)", csv=True)
-    eta_star_thermostat: Number = _gk("eta* of the thermostatted gas (the unweighted integral)")
+    eta_star_thermostat: Number = _measured("eta* of the thermostatted gas (the unweighted integral)")
     eta_star_thermostat_err: Number = _err("eta* (thermostat)")
     eta_star_sonine: float = field("first Sonine eta* (standard)", csv=True)
     eta_star_modified_sonine: float = field("first Sonine eta* (modified)", csv=True)
@@ -228,37 +229,33 @@ class ViscosityResult(EngineRun):
     origins: str = field("time origins: natural (Eq. 26) or decorrelated (the one-particle J, Eq. 25)")
 
 
-def _heat(doc: str, csv: bool = True) -> float | None:
-    return field(doc, measured=True, csv=csv)
-
-
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
 class TransportResult(ViscosityResult):
     """``jaxdsmc transport``: eta*, the thermal conductivity kappa* and the diffusive heat conductivity mu* by
     Green-Kubo from one run (docs/physics.md, "Green-Kubo for the heat flux")."""
 
     SCHEMA = "transport"
-    kappa_star: Number = _heat("kappa* by the direct integral")
+    kappa_star: Number = _measured("kappa* by the direct integral", csv=True)
     kappa_star_err: Number = _err("kappa*", csv=True)
-    kappa_star_fit: Number = _heat("kappa* of the exponential fit")
+    kappa_star_fit: Number = _measured("kappa* of the exponential fit", csv=True)
     kappa_star_fit_err: Number = _err("kappa* (fit)", csv=True)
-    mu_star: Number = _heat("mu* by the direct integral")
+    mu_star: Number = _measured("mu* by the direct integral", csv=True)
     mu_star_err: Number = _err("mu*", csv=True)
-    mu_star_fit: Number = _heat("mu* of the exponential fit")
+    mu_star_fit: Number = _measured("mu* of the exponential fit", csv=True)
     mu_star_fit_err: Number = _err("mu* (fit)", csv=True)
-    lambda_kappa: Number = _heat("decay rate of G_kappa(t), units v0_st / l")
+    lambda_kappa: Number = _measured("decay rate of G_kappa(t), units v0_st / l", csv=True)
     lambda_kappa_err: Number = _err("lambda_kappa", csv=True)
-    kappa_star_fit_minus_direct: Number = _heat("kappa* fit minus direct (the fit's bias)")
+    kappa_star_fit_minus_direct: Number = _measured("kappa* fit minus direct (the fit's bias)", csv=True)
     kappa_star_fit_minus_direct_err: Number = _err("the kappa* difference", csv=True)
-    mu_star_fit_minus_direct: Number = _heat("mu* fit minus direct")
+    mu_star_fit_minus_direct: Number = _measured("mu* fit minus direct", csv=True)
     mu_star_fit_minus_direct_err: Number = _err("the mu* difference", csv=True)
-    g_kappa_self_0: Number = _heat("<S_x Phi_kappa,x>(0), one-particle part")
+    g_kappa_self_0: Number = _measured("<S_x Phi_kappa,x>(0), one-particle part", csv=True)
     g_kappa_self_0_err: Number = _err("g_kappa_self_0", csv=True)
-    g_kappa_self_0_deviation: Number = _heat("g_kappa_self_0 minus its exact value (d+2)(1 + 2 a2)/4")
+    g_kappa_self_0_deviation: Number = _measured("g_kappa_self_0 minus its exact value (d+2)(1 + 2 a2)/4", csv=True)
     g_kappa_self_0_deviation_err: Number = _err("the g_kappa_self_0 deviation", csv=True)
-    g_mu_self_0: Number = _heat("<S_x Phi_mu,x>(0), one-particle part")
+    g_mu_self_0: Number = _measured("<S_x Phi_mu,x>(0), one-particle part", csv=True)
     g_mu_self_0_err: Number = _err("g_mu_self_0", csv=True)
-    g_mu_self_0_deviation: Number = _heat("g_mu_self_0 minus its exact value (d+2) a2/4")
+    g_mu_self_0_deviation: Number = _measured("g_mu_self_0 minus its exact value (d+2) a2/4", csv=True)
     g_mu_self_0_deviation_err: Number = _err("the g_mu_self_0 deviation", csv=True)
     kappa_star_sonine: float = field("first Sonine kappa* (standard)", csv=True)
     kappa_star_modified_sonine: float = field("first Sonine kappa* (modified)", csv=True)
@@ -266,26 +263,26 @@ class TransportResult(ViscosityResult):
     mu_star_modified_sonine: float = field("first Sonine mu* (modified)", csv=True)
     lambda_kappa_sonine: float = field("first Sonine decay rate of G_kappa(t)")
     heat_fit_window: float = field("the G_kappa fit uses 0 <= t <= heat_fit_window")
-    g_kappa_0_fit: Number = _heat("G_kappa(0) of the exponential fit", csv=False)
+    g_kappa_0_fit: Number = _measured("G_kappa(0) of the exponential fit")
     g_kappa_0_fit_err: Number = _err("G_kappa(0) (fit)")
-    heat_cutoff: Number = _heat("the direct integrals end at t = heat_cutoff, the fitted tail beyond", csv=False)
+    heat_cutoff: Number = _measured("the direct integrals end at t = heat_cutoff, the fitted tail beyond")
     heat_cutoff_err: Number = _err("the cut-off")
-    g_kappa_0: Number = _heat("G_kappa(0)", csv=False)
+    g_kappa_0: Number = _measured("G_kappa(0)")
     g_kappa_0_err: Number = _err("G_kappa(0)")
-    g_mu_0: Number = _heat("G_mu(0)", csv=False)
+    g_mu_0: Number = _measured("G_mu(0)")
     g_mu_0_err: Number = _err("G_mu(0)")
-    a2_origins: Number = _heat("a2 of the distribution the time origins sampled", csv=False)
+    a2_origins: Number = _measured("a2 of the distribution the time origins sampled")
     a2_origins_err: Number = _err("a2_origins")
-    g_kappa_self_0_exact: Number = _heat("(d+2)(1 + 2 a2)/4 for the sampled distribution", csv=False)
+    g_kappa_self_0_exact: Number = _measured("(d+2)(1 + 2 a2)/4 for the sampled distribution")
     g_kappa_self_0_exact_err: Number = _err("the exact g_kappa_self_0")
-    g_mu_self_0_exact: Number = _heat("(d+2) a2/4 for the sampled distribution", csv=False)
+    g_mu_self_0_exact: Number = _measured("(d+2) a2/4 for the sampled distribution")
     g_mu_self_0_exact_err: Number = _err("the exact g_mu_self_0")
-    g_kappa: Series | None = _heat("G_kappa(t) at the lags", csv=False)
-    g_kappa_err: Series | None = _heat("standard error of G_kappa(t)", csv=False)
-    g_mu: Series | None = _heat("G_mu(t) at the lags", csv=False)
-    g_mu_err: Series | None = _heat("standard error of G_mu(t)", csv=False)
-    kappa_running: Series | None = _heat("running kappa* integral without a tail", csv=False)
-    kappa_running_err: Series | None = _heat("its standard error", csv=False)
+    g_kappa: Series | None = _measured("G_kappa(t) at the lags")
+    g_kappa_err: Series | None = _measured("standard error of G_kappa(t)")
+    g_mu: Series | None = _measured("G_mu(t) at the lags")
+    g_mu_err: Series | None = _measured("standard error of G_mu(t)")
+    kappa_running: Series | None = _measured("running kappa* integral without a tail")
+    kappa_running_err: Series | None = _measured("its standard error")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
@@ -468,9 +465,10 @@ def schema(name: str) -> dict:
 
 
 def write_schemas(folder: str) -> None:
-    """Write every JSON Schema to ``folder``/NAME.json."""
+    """Write every JSON Schema to ``folder``/NAME.json (the folder is created if it does not exist)."""
     from jaxdsmc import _io
 
+    os.makedirs(folder, exist_ok=True)
     for name in SCHEMAS:
         _io.write_atomic(os.path.join(folder, f"{name}.json"), json.dumps(schema(name), indent=1) + "\n")
 

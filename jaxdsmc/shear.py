@@ -24,17 +24,12 @@ import numpy as np
 
 from jaxdsmc import _validate, dynamics, theory
 from jaxdsmc.analysis import Unmeasurable, mean_sem, observable
+from jaxdsmc.defaults import components, stress_names
 from jaxdsmc.results import ShearResult
 from jaxdsmc.runner import Run, simulate
 from jaxdsmc.scene import Params, Scene
 
 F64 = jnp.float64
-
-
-def components(dim: int) -> tuple[tuple[int, int], ...]:
-    """The independent components (a, b), a <= b, of a symmetric d x d tensor: xx, xy, yy (d = 2) or
-    xx, xy, xz, yy, yz, zz (d = 3)."""
-    return tuple((a, b) for a in range(dim) for b in range(a, dim))
 
 
 def _moments(u: jnp.ndarray, dim: int) -> jnp.ndarray:
@@ -260,7 +255,7 @@ def steady(
     warnings = experiments._run_warnings(run)
     flow = experiments._measured(warnings, "the steady shear flow", steady_flow, run, transient)
     out = experiments._common(run)
-    keys = ["a_star", "eta_star", *(f"P{n}_star" for n in _names(scene.dim)), "zeta_star", "temperature"]
+    keys = ["a_star", "eta_star", *(f"P{n}_star" for n in stress_names(scene.dim)), "zeta_star", "temperature"]
     out.update({"law": scene.restitution.name, "g_c": g_c if scene.restitution.name != "constant" else None})
     out.update({"shear_rate": rate, "transient": None if flow is None else flow["transient"]})
     for k in keys:
@@ -274,7 +269,3 @@ def steady(
     out["grad"] = {k: float(v) for k, v in theory.usf_grad(alpha, scene.dim).items()} if constant else None
     out["warnings"] = warnings
     return ShearResult.build(out)
-
-
-def _names(dim: int) -> list[str]:
-    return ["xyz"[a] + "xyz"[b] for a, b in components(dim)]
