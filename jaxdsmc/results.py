@@ -164,14 +164,16 @@ class SteadyResult(EngineRun, _HcsAverages):
 class Distribution(Result):
     """The scaled speed distribution chi(c), c = v / v0_st, sampled at the time origins (Fig. 1)."""
 
-    c: list[float] = field("bin centres in c")
+    c: Series = field("bin centres in c (null without a measured v0_st)")
     chi: Series = field("chi(c) per unit volume of velocity space")
-    c_derivative: list[float] = field("points of the numerical derivative")
+    c_derivative: Series = field("points of the numerical derivative")
     dlnchi: Series = field("numerical d ln chi / dc (null where a bin or its neighbour is empty)")
     dlnchi_err: Series = field("its standard error")
     maxwellian: bool = field("alpha = 1: chi is the Maxwellian, nothing fitted")
     fit: Series | None = field("fitted d ln chi / dc at c (null at alpha = 1)", default=None)
-    fit_params_velocity_units: list[float] | None = field("parameters of the fit, velocity units", default=None)
+    fit_params_velocity_units: Series | None = field(
+        "parameters of the fit, velocity units (null where the fit failed)", default=None
+    )
     kappa: Number = field("curvature parameter of the fit, in units of v0_st^-2", default=None)
     tail_rate: Number = field("fitted rate of the exponential tail, in units of 1/v0_st", default=None)
     tail_rate_derived: Number = field("the tail rate 2 beta_d / zeta0 derived for the HCS", default=None)

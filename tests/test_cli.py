@@ -147,8 +147,12 @@ def test_reproduce_writes_figures_and_tables(tmp_path, capsys):
     for name in ("fig1_dlnchi.png", "fig2_eta.png", "fig3_j0.png", "results.csv", "results.json"):
         assert (out / name).stat().st_size > 0, name
     rows = (out / "results.csv").read_text().splitlines()
-    assert len(rows) == 4 and rows[0].split(",") == list(ViscosityResult.csv_columns())
-    assert [float(r.split(",")[0]) for r in rows[1:]] == [1.0, 0.6, 0.2]
+    assert rows[0].split(",") == list(ViscosityResult.csv_columns())
+    data = json.loads((out / "results.json").read_text())
+    for row, r in zip(rows[1:], data, strict=True):  # each CSV row is its JSON row's numbers, 6 digits
+        cells = dict(zip(rows[0].split(","), row.split(","), strict=True))
+        assert all(cells[k] == ("" if r[k] is None else f"{r[k]:.6g}") for k in cells), (row, r["alpha"])
+    assert [r["alpha"] for r in data] == [1.0, 0.6, 0.2]
     assert "eta*" in capsys.readouterr().out
     conforms(json.loads((out / "results.json").read_text()), "reproduce")
 

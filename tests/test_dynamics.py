@@ -69,7 +69,7 @@ def test_a_bound_below_the_fastest_speed_is_detected_and_raised():
         violations += int(info.violations)
     assert violations >= 10 and int(state.violations) == violations
     speeds2 = np.sum(np.asarray(state.velocities, np.float64) ** 2, axis=1)
-    assert float(state.vmax2) >= 0.99 * speeds2.max() > 0.05 * top
+    assert speeds2.max() <= float(state.vmax2) * (1 + 1e-6)  # a bound again, as in every normal step
 
 
 @pytest.mark.parametrize("dim", [2, 3])

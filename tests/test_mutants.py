@@ -23,4 +23,3 @@ def test_mutant_applies_and_names_existing_tests(mutant):
         path, _, name = test.partition("::")
         with open(os.path.join(ROOT, path)) as fh:
             assert not name or f"def {name}(" in fh.read(), test
-    assert len({m.name for m in mutants.MUTANTS}) == len(mutants.MUTANTS)

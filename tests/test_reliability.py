@@ -10,6 +10,7 @@ import sys
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import conforms
 
 import jaxdsmc as jd
 from jaxdsmc import cli, commands, experiments
@@ -334,6 +335,7 @@ def test_extreme_transport_and_cool_sensitivity_end_cleanly(tmp_path, capsys):
     text = out.read_text()
     assert "NaN" not in text and json.loads(text)["kappa_star"] is None
     assert json.loads(text)["kappa_star_sonine"] > 0
+    conforms(json.loads(text), "transport")  # its failed distribution fit: null parameters, still valid
     assert "kappa* (direct integral) = n/a" in capsys.readouterr().out
     args = ["cool", "--alpha", "0.5", "--particles", "2", "--replicas", "2", "--time", "1", "--sensitivity", "--quiet"]
     assert cli.main(args) == 2
