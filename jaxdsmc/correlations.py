@@ -1,28 +1,16 @@
 """Green-Kubo flux correlations, with the modified flux left open until the analysis: the collective
-correlation (J'(t), Eq. 26 of the seed paper), its self part (J1(t), Eq. 29) and the speed histogram,
-for every flux the scene asks for.
+correlation (J'(t), Eq. 26 of the seed paper), its self part (J1(t), Eq. 29) and the speed histogram, for
+every flux the scene asks for (``jaxdsmc.fluxes``: a flux is a small spec, a(v) and the origin features b_f(v)).
 
-A flux is a small spec (``Flux``): the per-particle flux a(v) whose particle sum A is correlated, and the
-features b_f(v) of the time origin from which the modified flux is built once the distribution chi is
-known, Phi(c) = sum_f w_f(|c|) b_f(v) with weights w_f that depend only on the speed (through
-psi(c) = (ln chi)'(c) / c, fitted after the run, Fig. 1):
-
-- ``SHEAR``, the traceless momentum flux (Eq. 1): a = Q(v), the orthonormal traceless quadratic forms
-  (2 in 2-D, 5 in 3-D, all giving the same correlation by isotropy); Phi_ab(c) = -Q_ab(c) psi(c), so one
-  feature, b = Q(v), with w = -psi / v0^2.
-- ``HEAT``, the heat flux S(c) = (c^2 - (d+2)/2) c (docs/physics.md, "Green-Kubo for the heat flux"):
-  a = |v|^2 v (the linear part sums to the total momentum, which is zero), d components;
-  Phi_kappa,x(c) = (1/2)[psi(c) c_x - c_x (d + c^2 psi(c))] and Phi_mu,x(c) = c_x (1 + psi(c)/2) are combinations
-  of b_0 = v and b_1 = |v|^2 v.
-
-Because psi is only known after the run, the time origins are recorded *per speed bin*,
+Because the modified flux Phi(c) = sum_f w_f(|c|) b_f(v) is only known after the run (the weights depend on the
+fitted distribution), the time origins are recorded *per speed bin*,
 
     C_bf(t) = < sum_comp A_comp(t) B_comp,bf(0) >,   A = sum_i a(v_i),   B_bf = sum_{i: |v_i| in bin b} b_f(v_i),
 
 so that <A(t) sum_j Phi(c_j(0))> = sum_bf w_f(c_b) C_bf(t) for any psi chosen afterwards. The self part
-needs the one-particle flux with its parts that sum to zero, the features ``own`` g_h(v) (for the heat
-flux |v|^2 v and v): C1_bhf(t) = < sum_{i in b} sum_comp g_h(v_i(t)) b_f(v_i(0)) >, and at t = 0 the
-equal-time sums S0_bhf (the exact identities J1(0) = v0^2 / 2 and <S_x Phi_kappa,x> = (d+2)(1 + 2 a2)/4).
+(``jaxdsmc._self_part``) needs the one-particle flux features ``own`` g_h(v); at t = 0 the equal-time sums
+S0_bhf = < sum_{i in b} sum_comp g_h(v_i) b_f(v_i) > use every particle (the exact identities J1(0) = v0^2 / 2
+and <S_x Phi_kappa,x> = (d+2)(1 + 2 a2)/4).
 
 Sampling is exact in real time: A is kept current in O(K) per step from the colliding pairs (the step
 sums named ``flux:<name>``), each step's collision instant and A are recorded, and at every fold the lag
@@ -30,15 +18,12 @@ points t_o + k dt of all active time origins that fell in the sweep read A from 
 are the folded states (O(N) work there), at the fold instant, each weighted by its holding time so that the
 origins weigh states by time. An origin keeps its A(t_o + k dt) series in the ring and is
 contracted with its B once, when its slot is reused (``contract``); the analysis contracts the origins
-still in the ring. The self part needs per-particle memory and is measured at the folds of a few origins
-(every ``self_every``-th), in lag bins. Memory is fixed (ring buffers), accumulators are float64. The
-ring, the histogram and the self-part timing are shared by the fluxes.
+still in the ring. Memory is fixed (ring buffers), accumulators are float64. The ring, the histogram and the
+self-part timing are shared by the fluxes.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from dataclasses import replace as _replace
 
@@ -47,79 +32,31 @@ import jax.numpy as jnp
 from jax import lax
 
 from jaxdsmc import _pairs, _validate, dynamics
+from jaxdsmc._self_part import SelfCorrelation, SelfFlux, SelfPart
 from jaxdsmc._validate import BadInput
+from jaxdsmc.fluxes import HEAT, SHEAR, Flux, components, cubic, traceless, traceless_components
+
+__all__ = [
+    "HEAT",
+    "SHEAR",
+    "Collective",
+    "CorrelationCarry",
+    "Flux",
+    "FluxCorrelation",
+    "Origins",
+    "SelfFlux",
+    "SelfPart",
+    "components",
+    "cubic",
+    "traceless",
+    "traceless_components",
+]
 
 F64 = jnp.float64
 
 
 def _pytree(cls):
     return jax.tree_util.register_dataclass(dataclass(frozen=True)(cls))
-
-
-def traceless_components(v: jax.Array) -> list[jax.Array]:
-    """The orthonormal traceless quadratic forms Q(v) as a list of arrays (...): d = 2: v_x v_y,
-    (v_x^2 - v_y^2)/2; d = 3: v_x v_y, v_x v_z, v_y v_z, (v_x^2 - v_y^2)/2, (v_x^2 + v_y^2 - 2 v_z^2)/(2 sqrt 3)."""
-    x, y = v[..., 0], v[..., 1]
-    if v.shape[-1] == 2:
-        return [x * y, (x * x - y * y) / 2]
-    z = v[..., 2]
-    return [x * y, x * z, y * z, (x * x - y * y) / 2, (x * x + y * y - 2 * z * z) / (2 * math.sqrt(3))]
-
-
-def traceless(v: jax.Array) -> jax.Array:
-    """``traceless_components`` stacked on a last axis: (..., n_comp)."""
-    return jnp.stack(traceless_components(v), axis=-1)
-
-
-def cubic(v: jax.Array) -> jax.Array:
-    """|v|^2 v, the part of the heat flux S whose particle sum does not vanish: (..., d)."""
-    return dynamics.squared_norm(v)[..., None] * v
-
-
-@dataclass(frozen=True)
-class Flux:
-    """A flux of Green-Kubo: what is correlated and what the time origins record; see the module docstring.
-
-    ``degree``: a(v) is homogeneous of this degree (the streaming scale s enters as s^degree);
-    ``flux``: v (..., d) -> a(v) (..., n_comp); ``origin``: v -> the features b_f(v) (..., F, n_comp);
-    ``own``: v -> the one-particle flux features g_h(v) (..., H, n_comp) of the self part.
-    """
-
-    name: str
-    degree: int
-    flux: Callable
-    origin: Callable
-    own: Callable
-
-    @property
-    def row(self) -> str:
-        """The name of its step sums (``PairUpdate.sums``)."""
-        return f"flux:{self.name}"
-
-
-def _shear_features(v):
-    return traceless(v)[..., None, :]
-
-
-def _heat_origin(v):
-    return jnp.stack([v, cubic(v)], axis=-2)
-
-
-def _heat_own(v):
-    return jnp.stack([cubic(v), v], axis=-2)
-
-
-SHEAR = Flux("shear", 2, traceless, _shear_features, _shear_features)
-HEAT = Flux("heat", 3, cubic, _heat_origin, _heat_own)
-
-
-def components(dim: int, flux: Flux = SHEAR) -> int:
-    """Components of ``flux`` in d dimensions (2 or 5 for the shear flux, d for the heat flux)."""
-    return jax.eval_shape(flux.flux, jax.ShapeDtypeStruct((dim,), jnp.float32)).shape[-1]
-
-
-def _features(dim: int, fn: Callable) -> int:
-    return jax.eval_shape(fn, jax.ShapeDtypeStruct((dim,), jnp.float32)).shape[-2]
 
 
 @_pytree
@@ -163,28 +100,6 @@ class Collective:
 
 
 @_pytree
-class SelfPart:
-    """The self part, measured at the folds of every ``self_every``-th origin (``m`` of them in a ring),
-    followed on ``ns`` particles: their speed bins, origin time, weight and whether still inside the
-    window; per lag bin the weights W1 and weighted lags T1. The per-flux parts are ``SelfFlux``."""
-
-    bin: jax.Array
-    t: jax.Array
-    w: jax.Array
-    on: jax.Array
-    W1: jax.Array
-    T1: jax.Array
-
-
-@_pytree
-class SelfFlux:
-    """b: the origin features of the followed particles (m, ns, F, n_comp); C1[lag bin, b, h, f]."""
-
-    b: jax.Array
-    C1: jax.Array
-
-
-@_pytree
 class CorrelationCarry:
     """The carry of ``FluxCorrelation``: settings (window start, bin width ``dv``), the step records
     (fold time t0, steps since, collision times), the origin ring, the speed histogram H of the origins
@@ -202,6 +117,15 @@ class CorrelationCarry:
     collective: tuple
     own: SelfPart | None
     own_fluxes: tuple
+
+
+def _holding_time(scene, state, omega0):
+    """The weight of a time origin at a fold: the holding time of the folded state, proportional to the step's
+    d tau (with the processed candidates at the run's average), so that origins weigh states by the time they
+    last, not by the steps they last (a step of a fast state is short)."""
+    k_eff = state.candidates.astype(F64) / jnp.maximum(state.steps, 1)
+    dtau = 2 * k_eff / (scene.particles * scene.beta * 2 * jnp.sqrt(state.vmax2.astype(F64)))
+    return dynamics.elapsed(scene, dtau / 2, omega0)
 
 
 @dataclass(frozen=True)
@@ -251,67 +175,57 @@ class FluxCorrelation:
     def window(self) -> float:
         return self.lags * self.lag_time
 
+    @property
+    def self_part(self) -> SelfCorrelation:
+        return SelfCorrelation(
+            self.self_every, self.self_origins, self.self_lags, self.self_particles, self.window, self.bins
+        )
+
     def index(self, flux: Flux) -> int:
         """Position of ``flux`` in ``fluxes`` (and in the carry's tuples)."""
         return self.fluxes.index(flux)
 
-    def init(self, scene, state, settings) -> CorrelationCarry:
-        d, b, f, L = scene.dim, self.bins, scene.steps_per_fold, self.origins
+    def _collective_init(self, scene, state, flux) -> Collective:
+        d, f, L = scene.dim, scene.steps_per_fold, self.origins
+        c, nf, nh = flux.components(d), flux.origin_features(d), flux.own_features(d)
+        a = dynamics.particle_sum(flux.flux(state.velocities))
         zeros = lambda *shape: jnp.zeros(shape, F64)  # noqa: E731
+        return Collective(
+            a=a,
+            a0=a,
+            rec_a=zeros(f, c),
+            o_a=zeros(L, self.lags, c),
+            o_b=zeros(L, self.bins, nf, c),
+            C=zeros(self.lags, self.bins, nf),
+            SA=zeros(self.lags, c),
+            SB=zeros(self.bins, nf, c),
+            S0=zeros(self.bins, nh, nf),
+        )
 
-        def collective(flux):
-            c, nf, nh = components(d, flux), _features(d, flux.origin), _features(d, flux.own)
-            a = dynamics.particle_sum(flux.flux(state.velocities))
-            return Collective(
-                a=a,
-                a0=a,
-                rec_a=zeros(f, c),
-                o_a=zeros(L, self.lags, c),
-                o_b=zeros(L, b, nf, c),
-                C=zeros(self.lags, b, nf),
-                SA=zeros(self.lags, c),
-                SB=zeros(b, nf, c),
-                S0=zeros(b, nh, nf),
-            )
-
-        m, ns = self.self_origins, min(scene.particles, self.self_particles)
-        own, own_fluxes = None, ()
-        if self.self_every:
-            own = SelfPart(
-                bin=jnp.zeros((m, ns), jnp.int32),
-                t=zeros(m),
-                w=zeros(m),
-                on=jnp.zeros((m,), bool),
-                W1=zeros(self.self_lags),
-                T1=zeros(self.self_lags),
-            )
-            own_fluxes = tuple(
-                SelfFlux(
-                    b=jnp.zeros((m, ns, _features(d, fl.origin), components(d, fl)), scene.jnp_dtype),
-                    C1=zeros(self.self_lags, b, _features(d, fl.own), _features(d, fl.origin)),
-                )
-                for fl in self.fluxes
-            )
+    def init(self, scene, state, settings) -> CorrelationCarry:
+        L, f = self.origins, scene.steps_per_fold
+        own, own_fluxes = self.self_part.init(scene, self.fluxes) if self.self_every else (None, ())
         i32 = jnp.zeros((), jnp.int32)
+        zero = jnp.zeros((), F64)
         return CorrelationCarry(
             start=settings["start"],
-            dv=settings["speed"] * self.max_speed / b,
+            dv=settings["speed"] * self.max_speed / self.bins,
             t0=state.time,
             step=i32,
-            rec_t=zeros(f),
+            rec_t=jnp.zeros(f, F64),
             origins=Origins(
-                t=zeros(L),
-                w=zeros(L),
+                t=jnp.zeros(L, F64),
+                w=jnp.zeros(L, F64),
                 k=jnp.zeros((L,), jnp.int32),
                 on=jnp.zeros((L,), bool),
                 count=i32,
                 overflow=i32,
-                W=zeros(self.lags),
-                SW=zeros(),
+                W=jnp.zeros(self.lags, F64),
+                SW=zero,
             ),
-            H=zeros(b),
-            F=zeros(),
-            collective=tuple(collective(fl) for fl in self.fluxes),
+            H=jnp.zeros(self.bins, F64),
+            F=zero,
+            collective=tuple(self._collective_init(scene, state, fl) for fl in self.fluxes),
             own=own,
             own_fluxes=own_fluxes,
         )
@@ -363,37 +277,6 @@ class FluxCorrelation:
         c = lax.fori_loop(1, wa.shape[0], lambda i, acc: acc + term(i), term(0))
         return c, jnp.sum(reached, axis=0), jnp.sum(wa, axis=0)
 
-    def _self_part(self, scene, carry, state, own_v, origin_v, inside, weight, t_origin, bins):
-        m, nb, own = self.self_origins, self.bins, carry.own
-        width = self.window / self.self_lags
-        lag = state.time - own.t
-        lbin = jnp.floor(lag / width).astype(jnp.int32)
-        ok = own.on & (lbin < self.self_lags)
-        ns = own.bin.shape[1]
-        flat = (jnp.arange(m, dtype=jnp.int32)[:, None] * nb + own.bin).reshape(-1)
-        w = jnp.where(ok, own.w, 0.0)
-        rows = jnp.where(ok, lbin, self.self_lags)
-        # a new self origin every self_every-th origin
-        new = inside & (carry.origins.count % self.self_every == 0)
-        slot = (carry.origins.count // self.self_every) % m
-        put = lambda old, val: old.at[slot].set(jnp.where(new, val, old[slot]))  # noqa: E731
-        parts = []
-        for part, g, b in zip(carry.own_fluxes, own_v, origin_v, strict=True):
-            x = dynamics.dot_last(g[:ns][None, :, :, None], part.b[:, :, None])  # (m, ns, h, f), scene dtype
-            nh, nf = x.shape[-2:]
-            per_bin = _pairs.segment_sum(x.reshape(m * ns, nh * nf), flat, m * nb).reshape(m, nb, nh, nf).astype(F64)
-            c1 = part.C1.at[rows].add(per_bin * w[:, None, None, None], mode="drop")
-            parts.append(SelfFlux(b=put(part.b, b[:ns]), C1=c1))
-        own = SelfPart(
-            bin=put(own.bin, bins[:ns]),
-            t=put(own.t, t_origin),
-            w=put(own.w, weight),
-            on=put(ok, True),
-            W1=own.W1.at[rows].add(w, mode="drop"),
-            T1=own.T1.at[rows].add(w * lag, mode="drop"),
-        )
-        return _replace(carry, own=own, own_fluxes=tuple(parts))
-
     def on_fold(self, scene, carry, state, params):
         return self._fold(scene, carry, state, params, take=not self.renewed)
 
@@ -410,23 +293,56 @@ class FluxCorrelation:
             carry = _replace(carry, own=_replace(carry.own, on=jnp.zeros_like(carry.own.on)))
         return self._fold(scene, carry, state, params, take=True)
 
+    def _binned(self, v, bins):
+        """Per speed bin, in one scatter-add per particle (float32 within a bin, float64 from there on): every
+        flux's origin features B_bf, the particle count and the equal-time self products S0_bhf. Also returns
+        the per-particle features, which the self part reuses."""
+        origin_v = [fl.origin(v) for fl in self.fluxes]
+        own_v = [fl.own(v) for fl in self.fluxes]
+        n = v.shape[0]
+        # (the products written out, ``dynamics.dot_last``: the same rounding for any walkers per device)
+        products = [dynamics.dot_last(g[:, :, None], b[:, None]) for g, b in zip(own_v, origin_v, strict=True)]
+        stats = [b.reshape(n, -1) for b in origin_v] + [jnp.ones((n, 1), v.dtype)]
+        stats += [p.reshape(n, -1) for p in products]
+        per_bin = _pairs.segment_sum(jnp.concatenate(stats, axis=1), bins, self.bins).astype(F64)
+        sizes = [s.shape[1] for s in stats]
+        pieces = jnp.split(per_bin, [sum(sizes[: i + 1]) for i in range(len(sizes) - 1)], axis=1)
+        nfl = len(self.fluxes)
+        return origin_v, own_v, pieces[:nfl], pieces[nfl][:, 0], pieces[nfl + 1 :]
+
+    def _fold_collective(self, flux, part, b, s0, v, o, slot, keep, w, put):
+        """One flux at a fold: the origin leaving ``slot`` contracted into C, SA (``keep``: 1 if one leaves), the
+        new origin's B and equal-time sums in, A recomputed from the state. Also returns the lag weights."""
+        b = b.reshape(part.o_b.shape[1:])
+        dc, dw, dsa = self.contract(
+            part.o_a[slot][None], part.o_b[slot][None], o.w[slot][None], o.k[slot][None], self.lags
+        )
+        a = dynamics.particle_sum(flux.flux(v))
+        new = Collective(
+            a=a,
+            a0=a,
+            rec_a=part.rec_a,
+            o_a=put(part.o_a, jnp.zeros_like(part.o_a[slot])),
+            o_b=put(part.o_b, b),
+            C=part.C + keep * dc,
+            SA=part.SA + keep * dsa,
+            SB=part.SB + w * b,
+            S0=part.S0 + w * s0.reshape(part.S0.shape),
+        )
+        return new, dw
+
     def _fold(self, scene, carry, state, params, take: bool):
         omega0 = jnp.asarray(params.omega0, F64)
         carry = self._lag_points(scene, carry, state.time, omega0)
         v = state.velocities
-        speed = jnp.sqrt(dynamics.squared_norm(v))
-        bin_of = jnp.floor(speed / carry.dv.astype(v.dtype)).astype(jnp.int32)
+        bin_of = jnp.floor(jnp.sqrt(dynamics.squared_norm(v)) / carry.dv.astype(v.dtype)).astype(jnp.int32)
         bins = jnp.clip(bin_of, 0, self.bins - 1)
-        # the origin's weight: the holding time of the folded state, proportional to the step's d tau (with the
-        # processed candidates at the run's average), so that origins weigh states by the time they last, not
-        # by the steps they last (a step of a fast state is short). The origin sits at the fold instant, where
-        # the state is exact: placed at the middle of its remaining half-step (the former rule) it read every
-        # lag d tau / 4 late, and J'(t) decayed faster than any reversible dynamics allows at short times
-        # (J'(h)/J'(0) 0.5% below exp(-lambda_S h) for elastic spheres at K = N/20; eta* 0.5-0.7% low)
-        k_eff = state.candidates.astype(F64) / jnp.maximum(state.steps, 1)
-        dtau = 2 * k_eff / (scene.particles * scene.beta * 2 * jnp.sqrt(state.vmax2.astype(F64)))
-        hold = dynamics.elapsed(scene, dtau / 2, omega0)
+        # The origin sits at the fold instant, where the state is exact: placed at the middle of its remaining
+        # half-step (the former rule) it read every lag d tau / 4 late, and J'(t) decayed faster than any
+        # reversible dynamics allows at short times (J'(h)/J'(0) 0.5% below exp(-lambda_S h) for elastic spheres
+        # at K = N/20; eta* 0.5-0.7% low)
         inside = (state.time >= carry.start) & take
+        hold = _holding_time(scene, state, omega0)
         w = jnp.where(inside, hold, 0.0)
         t_origin = state.time
         o = carry.origins
@@ -435,48 +351,17 @@ class FluxCorrelation:
         leaving = inside & (o.w[slot] > 0)
         keep = jnp.where(leaving, 1.0, 0.0)
         put = lambda old, val: old.at[slot].set(jnp.where(inside, val, old[slot]))  # noqa: E731
-        # one scatter-add per particle of every flux's origin features, a 1 and the equal-time self products;
-        # float32 within a bin, float64 from there on
-        origin_v = [fl.origin(v) for fl in self.fluxes]
-        own_v = [fl.own(v) for fl in self.fluxes]
-        n = v.shape[0]
-        stats = [b.reshape(n, -1) for b in origin_v] + [jnp.ones((n, 1), v.dtype)]
-        # (the products written out, ``dynamics.dot_last``: the same rounding for any walkers per device)
-        stats += [
-            dynamics.dot_last(g[:, :, None], b[:, None]).reshape(n, -1) for g, b in zip(own_v, origin_v, strict=True)
-        ]
-        per_bin = _pairs.segment_sum(jnp.concatenate(stats, axis=1), bins, self.bins).astype(F64)
-        sizes = [s.shape[1] for s in stats]
-        cuts = [sum(sizes[: i + 1]) for i in range(len(sizes) - 1)]
-        pieces = jnp.split(per_bin, cuts, axis=1)
-        nfl = len(self.fluxes)
-        b_bins, counts, s0_bins = pieces[:nfl], pieces[nfl][:, 0], pieces[nfl + 1 :]
+        origin_v, own_v, b_bins, counts, s0_bins = self._binned(v, bins)
         parts, dw = [], None
         for fl, part, b, s0 in zip(self.fluxes, carry.collective, b_bins, s0_bins, strict=True):
-            b = b.reshape(part.o_b.shape[1:])
-            dc, dw, dsa = self.contract(
-                part.o_a[slot][None], part.o_b[slot][None], o.w[slot][None], o.k[slot][None], self.lags
-            )
-            a = dynamics.particle_sum(fl.flux(v))
-            parts.append(
-                Collective(
-                    a=a,
-                    a0=a,
-                    rec_a=part.rec_a,
-                    o_a=put(part.o_a, jnp.zeros_like(part.o_a[slot])),
-                    o_b=put(part.o_b, b),
-                    C=part.C + keep * dc,
-                    SA=part.SA + keep * dsa,
-                    SB=part.SB + w * b,
-                    S0=part.S0 + w * s0.reshape(part.S0.shape),
-                )
-            )
+            part, dw = self._fold_collective(fl, part, b, s0, v, o, slot, keep, w, put)
+            parts.append(part)
         origins = Origins(
             t=put(o.t, t_origin),
             w=put(o.w, w),
             k=put(o.k, 0),
             on=put(o.on, True),
-            count=o.count,
+            count=o.count + inside,
             overflow=o.overflow + (leaving & o.on[slot]),
             W=o.W + keep * dw,
             SW=o.SW + w,
@@ -491,5 +376,8 @@ class FluxCorrelation:
             collective=tuple(parts),
         )
         if self.self_every:
-            new = self._self_part(scene, new, state, own_v, origin_v, inside, w, t_origin, bins)
-        return _replace(new, origins=_replace(new.origins, count=o.count + inside))
+            own, own_fluxes = self.self_part.fold(
+                carry.own, carry.own_fluxes, state.time, t_origin, o.count, inside, w, bins, own_v, origin_v
+            )
+            new = _replace(new, own=own, own_fluxes=own_fluxes)
+        return new

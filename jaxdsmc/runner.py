@@ -268,6 +268,75 @@ def _per_point(name: str, value, points: int, lo: float, lo_open: bool) -> np.nd
     return np.broadcast_to(np.asarray(vals, np.float64), (points,)).copy()
 
 
+def _point_settings(window, speed, temperature: float, points: int, t_end: float):
+    """The averaging window (start, end) and the expected thermal speed, one value per point."""
+    lo, hi = (0.0, t_end) if window is None else window
+    window = (_per_point("window start", lo, points, 0.0, False), _per_point("window end", hi, points, 0.0, True))
+    if not np.all(window[0] < window[1]):
+        raise BadInput(f"window must satisfy 0 <= start < end, got {window}")
+    speed = _per_point("speed", math.sqrt(2 * temperature) if speed is None else speed, points, 0.0, True)
+    return window, speed
+
+
+def _progress_bar(t_end: float, show: bool):
+    """A bar of the simulated time on stderr, shown after 3 s (on process 0 only)."""
+    from tqdm.auto import tqdm
+
+    return tqdm(
+        total=t_end,
+        delay=3.0,
+        disable=not (show and distributed.is_main()),
+        file=sys.stderr,
+        leave=False,
+        bar_format="{l_bar}{bar}| t = {n:.1f} / {total:g} [{elapsed}<{remaining}]",
+    )
+
+
+class _Checkpoints:
+    """The run's checkpoint file (``jaxdsmc.checkpoint``, one shard per process): resumed from if present, saved
+    every ``every`` seconds of wall time, on an interrupt and at the end. Saves alternate between two
+    generations, so that a kill during one leaves the other whole."""
+
+    def __init__(self, path, every: float, settings: dict, kernel: Sweep):
+        self.path, self.every, self.settings, self.kernel = path, every, settings, kernel
+        self.generation = 0
+        self.saved_at = _time.perf_counter()
+
+    def load(self, states, sharding):
+        """``(states, progress)`` from the file, or None where there is none (or no file is asked for)."""
+        loaded = None
+        if self.path is not None:
+            loaded = distributed.load_checkpoint(self.path, self.settings, jax.device_get(states), sharding)
+        if loaded is not None:
+            # the next save writes the other generation: a kill during it leaves the loaded one whole
+            self.generation = int(loaded[1].get("generation", -1)) + 1
+        return loaded
+
+    def restart_clock(self) -> None:
+        self.saved_at = _time.perf_counter()
+
+    def due(self) -> bool:
+        """Whether ``every`` seconds have passed since the last save (process 0's clock decides)."""
+        return self.path is not None and distributed.agree(_time.perf_counter() - self.saved_at >= self.every)
+
+    def save(self, states, sweeps: int, target: float) -> None:
+        """Save ``states`` (global arrays: each process writes its shard), stopped at or before ``target``."""
+        if self.path is None:
+            return
+        reached = float(np.min(distributed.gather(self.kernel.state(states).time)))
+        progress = {"sweeps": sweeps, "target": target, "time": reached}
+        distributed.save_checkpoint(self.path, self.settings, states, progress, self.generation)
+        self.generation += 1
+        self.restart_clock()
+
+
+def _keys(seed: int, points: int, replicas: int, common: bool) -> np.ndarray:
+    """One key per walker; with ``common`` random numbers replica r of every point gets the same key."""
+    if common:
+        return np.tile(jax.random.key_data(jax.random.split(jax.random.key(seed), replicas)), (points, 1))
+    return jax.random.key_data(jax.random.split(jax.random.key(seed), points * replicas))
+
+
 def simulate(
     scene: Scene,
     params: Params,
@@ -352,19 +421,12 @@ def simulate(
     tiny, huge = (1e-30, 1e30) if scene.dtype == "float32" else (1e-290, 1e290)  # |v|^2 stays normal
     temperature = _validate.real(f"temperature (for {scene.dtype})", temperature, tiny, huge)
     pparams, points = _walker_params(params)
-    lo, hi = (0.0, t_end) if window is None else window
-    window = (_per_point("window start", lo, points, 0.0, False), _per_point("window end", hi, points, 0.0, True))
-    if not np.all(window[0] < window[1]):
-        raise BadInput(f"window must satisfy 0 <= start < end, got {window}")
-    speed = _per_point("speed", math.sqrt(2 * temperature) if speed is None else speed, points, 0.0, True)
+    window, speed = _point_settings(window, speed, temperature, points, t_end)
     walkers = points * scene.replicas
     wparams = jax.tree.map(lambda x: np.repeat(x, scene.replicas), pparams)
     mesh = _mesh(walkers)
     sharding = NamedSharding(mesh, P(AXIS))
-    if common_random_numbers:
-        key_data = np.tile(jax.random.key_data(jax.random.split(jax.random.key(seed), scene.replicas)), (points, 1))
-    else:
-        key_data = jax.random.key_data(jax.random.split(jax.random.key(seed), walkers))
+    key_data = _keys(seed, points, scene.replicas, common_random_numbers)
     every = t_end / 20 if monitor_every is None else float(monitor_every)
     grids = [g for g, on in ((every, monitor is not None), (renew_every, renew is not None)) if on]
     target = _next_target(0.0, t_end, grids)
@@ -390,14 +452,11 @@ def simulate(
             **({"renew_every": renew_every} if renew is not None else {}),
         }
     )
-    resumed_at, generation = None, 0
-    if checkpoint is not None:
-        loaded = distributed.load_checkpoint(checkpoint, run_settings, jax.device_get(states), sharding)
-        if loaded is not None:
-            states, saved = loaded
-            target, resumed_at = float(saved["target"]), float(saved["time"])
-            # the next save writes the other generation: a kill during it leaves the loaded one whole
-            generation = int(saved.get("generation", -1)) + 1
+    checkpoints = _Checkpoints(checkpoint, checkpoint_every, run_settings, kernel)
+    resumed_at, loaded = None, checkpoints.load(states, sharding)
+    if loaded is not None:
+        states, saved = loaded
+        target, resumed_at = float(saved["target"]), float(saved["time"])
     states, wp, kd = distributed.put((states, wparams, key_data), sharding)
     chunk = _chunk_fn(scene, mesh, _host.cpu_kernels(), kernel)
     stops = _Stops(walkers)
@@ -429,16 +488,7 @@ def simulate(
     done = int(steps.max()) // scene.steps_per_fold  # sweeps of the furthest walker
     compile_time = _time.perf_counter() - start
 
-    from tqdm.auto import tqdm
-
-    bar = tqdm(
-        total=t_end,
-        delay=3.0,
-        disable=not (progress and distributed.is_main()),
-        file=sys.stderr,
-        leave=False,
-        bar_format="{l_bar}{bar}| t = {n:.1f} / {total:g} [{elapsed}<{remaining}]",
-    )
+    bar = _progress_bar(t_end, progress)
     interrupted = False
     bar.update(reached)
 
@@ -457,15 +507,9 @@ def simulate(
             resumed_at=resumed_at,
         )
 
-    def save(states_now) -> None:
-        nonlocal generation
-        reached_now = float(np.min(distributed.gather(kernel.state(states_now).time)))
-        progress_now = {"sweeps": done, "target": target, "time": reached_now}
-        distributed.save_checkpoint(checkpoint, run_settings, states_now, progress_now, generation)
-        generation += 1
-
     # the first sweep ran with the compilation: a safe first pace (a resumed run: the compilation alone)
-    timer, timed, saved_at = start, 0 if resumed_at is None else done, _time.perf_counter()
+    timer, timed = start, 0 if resumed_at is None else done
+    checkpoints.restart_clock()
     signals = _DeferredInterrupt()
     try:
         while not signals.received:
@@ -492,9 +536,8 @@ def simulate(
             done = int(steps.max()) // scene.steps_per_fold
             bar.update(new - reached)
             reached = new
-            if checkpoint is not None and distributed.agree(_time.perf_counter() - saved_at >= checkpoint_every):
-                save(distributed.put(stops.merged(states), sharding))  # global arrays: each process its shard
-                saved_at = _time.perf_counter()
+            if checkpoints.due():
+                checkpoints.save(distributed.put(stops.merged(states), sharding), done, target)
     except KeyboardInterrupt:  # a monitor's, or Ctrl-C outside the main thread
         if distributed.processes() > 1:  # the others may be a chunk ahead or behind: no common state to keep
             raise
@@ -505,5 +548,5 @@ def simulate(
     interrupted = interrupted or signals.received
     host = stops.merged(states)
     if checkpoint is not None:
-        save(distributed.put(host, sharding))
+        checkpoints.save(distributed.put(host, sharding), done, target)
     return result(host)
