@@ -1,9 +1,11 @@
 """The distribution fit of the Green-Kubo analysis (``jaxdsmc.distribution.fit_log_chi``: optax Adam, then a
 hand-written Levenberg-Marquardt, jitted and vmapped over the jackknife curves) against
 ``scipy.optimize.least_squares`` (Levenberg-Marquardt, MINPACK) on the same residuals, Jacobian by
-``jax.jacfwd``, from the same start, curve by curve: wall time after compilation and the final chi^2 of
-every curve (docs/performance.md, "Library choices").
+``jax.jacfwd``, from the same start, curve by curve, and against ``optimistix.least_squares`` (its
+Levenberg-Marquardt, jitted and vmapped like the project's own, where optimistix is installed): wall time after
+compilation and the final chi^2 of every curve (docs/performance.md, "Library choices").
 
+    pip install optimistix   # optional: without it that column is skipped
     python benchmarks/fit_libraries.py [--curves 17] [--repeats 3]
 
 The curves: a distribution with an exponential tail (that of tests/test_greenkubo.py), counting noise of
@@ -55,6 +57,36 @@ def _inputs(c, chi, err):
     return log_chi, weight, start
 
 
+def _optimistix(res, start, log_chi, weight, repeats):
+    """optimistix's Levenberg-Marquardt on every curve at once (jit and vmap), or None without optimistix."""
+    try:
+        import optimistix
+    except ImportError:
+        print("optimistix is not installed: its column is skipped")
+        return None
+    solver = optimistix.LevenbergMarquardt(rtol=1e-10, atol=1e-10)
+
+    def one(lc, w):
+        sol = optimistix.least_squares(
+            lambda p, _: res(p, lc, w), solver, jnp.asarray(start), max_steps=2000, throw=False
+        )
+        return sol.value, sol.result == optimistix.RESULTS.successful, sol.stats["num_steps"]
+
+    fit = jax.jit(jax.vmap(one))
+    x, ok, steps = jax.block_until_ready(fit(jnp.asarray(log_chi), jnp.asarray(weight)))  # compile
+    wall = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        x, ok, steps = jax.block_until_ready(fit(jnp.asarray(log_chi), jnp.asarray(weight)))
+        wall.append(time.perf_counter() - t0)
+    return {
+        "wall_s": float(np.median(wall)),
+        "x": np.asarray(x),
+        "steps": np.asarray(steps).tolist(),
+        "converged": np.asarray(ok).tolist(),
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--curves", type=int, default=17, help="curves fitted at once (R + 1 jackknife subsets)")
@@ -102,6 +134,11 @@ def main() -> None:
         fits = [scipy_fit(i) for i in range(args.curves)]
         sp_t.append(time.perf_counter() - t0)
     sp_chi2 = [chi2_of(f.x, i) for i, f in enumerate(fits)]
+    optx = _optimistix(res, start, log_chi, weight, args.repeats)
+    if optx is not None:
+        optx["chi2"] = [chi2_of(x, i) for i, x in enumerate(optx.pop("x"))]
+        optx["chi2_minus_own_max"] = float(np.max(np.array(optx["chi2"]) - np.array(own_chi2)))
+        optx["chi2_minus_own_min"] = float(np.min(np.array(optx["chi2"]) - np.array(own_chi2)))
     out = {
         "curves": args.curves,
         "fit_log_chi": {"wall_s": float(np.median(own_t)), "chi2": own_chi2},
@@ -111,6 +148,7 @@ def main() -> None:
             "evaluations": [int(f.nfev) for f in fits],
             "converged": [bool(f.success) for f in fits],
         },
+        "optimistix_levenberg_marquardt": optx,
         "chi2_scipy_minus_own_max": float(np.max(np.array(sp_chi2) - np.array(own_chi2))),
         "chi2_scipy_minus_own_min": float(np.min(np.array(sp_chi2) - np.array(own_chi2))),
     }

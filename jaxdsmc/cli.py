@@ -14,7 +14,8 @@ with the reason in its "warnings" and on stderr.
 import argparse
 import sys
 
-from jaxdsmc import defaults
+from jaxdsmc import _supervisor, defaults
+from jaxdsmc._validate import BadInput
 
 #: Exit codes: bad input (argparse's convention), a numerical or internal failure, an interrupt outside the
 #: run loop; a multi-process run that lost a peer ends with 1.
@@ -201,6 +202,16 @@ def main(argv: list[str] | None = None) -> int:
     parsed (and ``--help`` answered) before JAX is imported; then ``jaxdsmc.configure`` sets up JAX."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
+    # a multi-process run: this process supervises a child that runs the command, started before JAX is
+    # imported here (in that child, ``as_worker`` sends its output to the supervisor's)
+    if not _supervisor.as_worker():
+        try:
+            where = _supervisor.cluster(args)
+        except BadInput as exc:
+            print(f"jaxdsmc: error: {exc}", file=sys.stderr)
+            return BAD_INPUT
+        if where is not None:
+            return _supervisor.supervise(argv, _supervisor.label(args))
     import jaxdsmc
 
     jaxdsmc.configure()

@@ -8,7 +8,8 @@ import sys
 
 import numpy as np
 
-from jaxdsmc import _host, _io, _validate, distributed, experiments, response, restitution, shear
+from jaxdsmc import _io, _validate, distributed, experiments, response, restitution, shear
+from jaxdsmc._supervisor import cluster
 from jaxdsmc._validate import BadInput
 from jaxdsmc.cli import (
     ALPHAS,
@@ -36,30 +37,6 @@ from jaxdsmc.reports import (
 from jaxdsmc.results import Sensitivity
 from jaxdsmc.runner import SimulationError
 from jaxdsmc.scene import DTYPES, Scene
-
-
-def cluster(args) -> dict | None:
-    """The validated arguments of ``distributed.initialize``, or None for a single-process run: all three
-    of --coordinator, --num-processes, --process-id, or --distributed with any of them (detected: the rest).
-    Also checks the environment's JAXDSMC_KERNELS."""
-    _host.kernels()
-    given = {"coordinator": args.coordinator, "num_processes": args.num_processes, "process_id": args.process_id}
-    if not args.distributed and all(v is None for v in given.values()):
-        return None
-    if not args.distributed and any(v is None for v in given.values()):
-        raise BadInput("--coordinator, --num-processes and --process-id go together (or use --distributed)")
-    out = {"coordinator": None, "num_processes": None, "process_id": None}
-    if args.coordinator is not None:
-        host, _, port = args.coordinator.rpartition(":")
-        if not host:
-            raise BadInput(f"coordinator must be HOST:PORT, got {args.coordinator!r}")
-        out["coordinator"] = f"{host}:{_validate.integer('coordinator port', port, 1, 65535)}"
-    if args.num_processes is not None:
-        out["num_processes"] = _validate.integer("num_processes", args.num_processes, 1)
-    if args.process_id is not None:
-        hi = None if out["num_processes"] is None else out["num_processes"] - 1
-        out["process_id"] = _validate.integer("process_id", args.process_id, 0, hi)
-    return out
 
 
 def _join(args, argv: list[str], walkers: int) -> int | None:

@@ -11,36 +11,28 @@ alone prints and writes result files; checkpoints are written by every process (
 On CPUs the cross-process collectives are Gloo's (``jax_cpu_collectives_implementation``, JAX's default).
 A failure in one process ends all of them: a collective with a dead peer raises, and the coordination
 service's heartbeats (``HEARTBEAT_S``) catch a process that stops answering; the runtime then aborts the
-others itself. ``supervise`` runs the command in a child process (``as_worker``) so that such an abort, like any other
-failure, ends in one line on stderr and a non-zero exit code rather than the runtime's log. The child hands its
-error line to the supervisor (``fail``), which prints it or, if the child died first, its own: exactly one line
-even when the runtime's abort races the child's own report of the same failure.
+others itself. ``supervise`` (``jaxdsmc._supervisor``, free of JAX) runs the command in a child process
+(``as_worker``) so that such an abort, like any other failure, ends in one line on stderr and a non-zero exit code.
 """
 
 from __future__ import annotations
 
 import os
-import signal
-import subprocess
-import sys
-import threading
-import time
 
 import jax
 import numpy as np
 from jax.experimental import multihost_utils
 
-from jaxdsmc import checkpoint
+from jaxdsmc import _supervisor, checkpoint
+from jaxdsmc._supervisor import STARTUP_S as STARTUP_S  # re-exported: the failure handling of a run
+from jaxdsmc._supervisor import as_worker as as_worker
+from jaxdsmc._supervisor import fail as fail
+from jaxdsmc._supervisor import supervise as supervise
 from jaxdsmc._validate import BadInput
 
 #: Seconds without a heartbeat after which the coordination service declares a process dead.
 HEARTBEAT_S = 10
-#: Seconds that processes wait for each other at start-up (a batch scheduler may start them apart).
-STARTUP_S = 300
-#: In the child that ``supervise`` starts: the file descriptors of its Python stdout and stderr and of the
-#: pipe that takes its error line to the supervisor. ``JAXDSMC_RUNTIME_LOG=1`` shows the runtime's own log.
-WORKER_ENV, LOG_ENV = "JAXDSMC_WORKER", "JAXDSMC_RUNTIME_LOG"
-_label, _joined, _report = "this process", False, None
+_joined = False
 
 
 def initialize(coordinator: str | None = None, num_processes: int | None = None, process_id: int | None = None) -> None:
@@ -56,8 +48,9 @@ def initialize(coordinator: str | None = None, num_processes: int | None = None,
         initialization_timeout=STARTUP_S,
         heartbeat_timeout_seconds=HEARTBEAT_S,
     )
-    global _label, _joined
-    _label, _joined = f"process {jax.process_index()} of {jax.process_count()}", True
+    global _joined
+    _joined = True
+    _supervisor.set_label(f"process {jax.process_index()} of {jax.process_count()}")
 
 
 def joined() -> bool:
@@ -192,89 +185,3 @@ def _shard_settings(settings: dict) -> dict:
 
 def _shard(path, generation: int) -> str:
     return f"{os.fspath(path)}.{jax.process_index()}-of-{jax.process_count()}.{generation}"
-
-
-def as_worker() -> bool:
-    """In the child of ``supervise``: point Python's stdout and stderr at the supervisor's (the runtime
-    keeps file descriptors 1 and 2). Returns whether this process is such a child."""
-    fds = os.environ.get(WORKER_ENV)
-    if fds is None:
-        return False
-    global _report
-    out, err, _report = (int(f) for f in fds.split(","))
-    sys.stdout = open(out, "w", buffering=1, closefd=False)  # noqa: SIM115 (the process's stdout)
-    sys.stderr = open(err, "w", buffering=1, closefd=False)  # noqa: SIM115
-    parent = os.getppid()
-
-    def orphaned():  # the supervisor was killed: do not run on without it
-        while os.getppid() == parent:
-            time.sleep(1.0)
-        fail("its supervising process is gone")
-
-    threading.Thread(target=orphaned, daemon=True).start()
-    return True
-
-
-def fail(message: str, code: int = 1) -> None:
-    """End this process at once with one line on stderr, skipping the runtime's shutdown barrier (which
-    would wait for, and then report on, the processes that are gone). In the child of ``supervise`` the line
-    goes to the supervisor in one write (atomic on a pipe): if the runtime aborts this process a moment
-    later for the same lost peer, the supervisor still prints this line alone, not a second one."""
-    line = f"\rjaxdsmc: error: {_label}: {message}\n"  # \r: over a progress bar
-    sys.stdout.flush()
-    sys.stderr.flush()
-    if _report is not None:
-        try:
-            os.write(_report, line.encode())
-            os._exit(code)
-        except OSError:  # the supervisor is gone
-            pass
-    sys.stderr.write(line)
-    sys.stderr.flush()
-    os._exit(code)
-
-
-def supervise(argv: list[str], label: str) -> int:
-    """Run ``python -m jaxdsmc.cli argv`` as a child and return its exit code; if the child dies from a
-    signal (the runtime aborts a process whose peers or coordinator are gone), say so in one line.
-
-    The child's Python output goes to our stdout and stderr; its file descriptors 1 and 2, where the
-    runtime writes its log, are discarded (``JAXDSMC_RUNTIME_LOG=1``: shown). Its error line (``fail``)
-    comes through a pipe and is printed here, whatever killed the child afterwards.
-    """
-    show = os.environ.get(LOG_ENV) == "1"
-    report, theirs = os.pipe()
-    ours = (os.dup(sys.stdout.fileno()), os.dup(sys.stderr.fileno()), theirs)  # stdout, stderr, report
-    quiet = None if show else subprocess.DEVNULL
-    child = subprocess.Popen(
-        [sys.executable, "-m", "jaxdsmc.cli", *argv],
-        env=dict(os.environ, **{WORKER_ENV: ",".join(map(str, ours))}),
-        stdout=quiet,
-        stderr=quiet,
-        pass_fds=ours,
-    )
-    for fd in ours:
-        os.close(fd)
-    forward = lambda sig, _frame: child.send_signal(sig)  # noqa: E731
-    signal.signal(signal.SIGTERM, forward)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a terminal's Ctrl-C reaches the child directly
-    code = child.wait()
-    os.set_blocking(report, False)  # the child is gone: what it reported is in the pipe
-    try:
-        said = os.read(report, 65536).decode(errors="replace")
-    except BlockingIOError:
-        said = ""
-    os.close(report)
-    if said:
-        sys.stderr.write(said)
-        sys.stderr.flush()
-        return code if code > 0 else 1
-    if code < 0:
-        name = signal.Signals(-code).name
-        print(
-            f"\rjaxdsmc: error: {label} ended by {name}: another process failed (or did not start within "
-            f"{STARTUP_S} s) or the coordinator was lost (set {LOG_ENV}=1 to see the JAX runtime's log)",
-            file=sys.stderr,
-        )
-        return 1
-    return code

@@ -250,6 +250,20 @@ def test_bad_flags_one_line_exit_2(capsys):
         assert err.count("\n") == 1 and err.startswith("jaxdsmc: error:") and name in err, err
 
 
+def test_the_supervisor_starts_its_child_before_importing_jax():
+    """The supervisor of a multi-process run's process imports only the standard library (docs/distributed.md:
+    0.04 s of CPU against 2 s with JAX): ``supervise`` is reached with JAX not imported."""
+    probe = (
+        "import sys; from jaxdsmc import _supervisor, cli\n"
+        "_supervisor.supervise = lambda argv, label: print('jax' in sys.modules, label) or 0\n"
+        "sys.exit(cli.main(['cool', '--alpha', '0.8', '--coordinator', '127.0.0.1:5000', "
+        "'--num-processes', '2', '--process-id', '1']))"
+    )
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    done = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=120)
+    assert (done.returncode, done.stdout, done.stderr) == (0, "False process 1\n", "")
+
+
 def test_walkers_must_divide_over_processes():
     port = _port()
     procs = [_start(["cool", "--alpha", "0.8", "--replicas", "3"], devices=1, port=port, pid=i) for i in (0, 1)]
