@@ -74,7 +74,8 @@ def _written_when_printed(monkeypatch, path) -> list:
             seen.append(path.read_text() if path.exists() else None)
         print(*args, **kwargs)
 
-    monkeypatch.setattr(commands, "print", spy, raising=False)
+    for module in (commands.single, commands.calibrate, commands.reproduce):  # the modules that report
+        monkeypatch.setattr(module, "print", spy, raising=False)
     return seen
 
 
@@ -103,20 +104,26 @@ def test_output_goes_through_the_atomic_writer():
     ``json.dump`` to a file, ``Path.write_text``): all go through ``jaxdsmc._io``."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     found = []
-    for folder in ("jaxdsmc", "benchmarks"):
-        for name in sorted(os.listdir(os.path.join(root, folder))):
-            if not name.endswith(".py") or (folder, name) == ("jaxdsmc", "_io.py"):
+    files = [
+        os.path.relpath(os.path.join(where, name), root)
+        for folder in ("jaxdsmc", "benchmarks")
+        for where, _, names in os.walk(os.path.join(root, folder))
+        for name in sorted(names)
+        if name.endswith(".py")
+    ]
+    assert "jaxdsmc/commands/single.py" in files
+    for path in files:
+        if path == os.path.join("jaxdsmc", "_io.py"):
+            continue
+        for node in ast.walk(ast.parse(open(os.path.join(root, path)).read())):
+            if not isinstance(node, ast.Call):
                 continue
-            tree = ast.parse(open(os.path.join(root, folder, name)).read())
-            for node in ast.walk(tree):
-                if not isinstance(node, ast.Call):
-                    continue
-                fn = ast.unparse(node.func)
-                mode = node.args[1] if fn == "open" and len(node.args) > 1 else None
-                mode = next((k.value for k in node.keywords if k.arg == "mode"), mode)
-                writes = isinstance(mode, ast.Constant) and any(c in str(mode.value) for c in "wax+")
-                stream = any(k.arg == "closefd" for k in node.keywords)  # a process's stdout or stderr
-                dumps = fn == "json.dump" and not (len(node.args) > 1 and ast.unparse(node.args[1]) == "sys.stdout")
-                if (writes and not stream) or dumps or fn.endswith((".write_text", ".write_bytes")):
-                    found.append(f"{folder}/{name}:{node.lineno}: {ast.unparse(node)[:60]}")
+            fn = ast.unparse(node.func)
+            mode = node.args[1] if fn == "open" and len(node.args) > 1 else None
+            mode = next((k.value for k in node.keywords if k.arg == "mode"), mode)
+            writes = isinstance(mode, ast.Constant) and any(c in str(mode.value) for c in "wax+")
+            stream = any(k.arg == "closefd" for k in node.keywords)  # a process's stdout or stderr
+            dumps = fn == "json.dump" and not (len(node.args) > 1 and ast.unparse(node.args[1]) == "sys.stdout")
+            if (writes and not stream) or dumps or fn.endswith((".write_text", ".write_bytes")):
+                found.append(f"{path}:{node.lineno}: {ast.unparse(node)[:60]}")
     assert found == [], found

@@ -13,7 +13,7 @@ import pytest
 from conftest import conforms
 
 import jaxdsmc as jd
-from jaxdsmc import cli, commands, experiments
+from jaxdsmc import cli, commands, experiments, reports
 from jaxdsmc.correlations import FluxCorrelation
 
 # --- bad input on the command line: one line on stderr, exit 2, no file ---------------------------------
@@ -259,7 +259,7 @@ def test_an_internal_failure_is_one_line_with_its_own_exit_code(monkeypatch, cap
     def broken(*args, **kwargs):
         raise RuntimeError("a bug")
 
-    monkeypatch.setitem(commands.COMMANDS, "cool", (broken, commands.report_cool))
+    monkeypatch.setitem(commands.single.COMMANDS, "cool", (broken, reports.report_cool))
     assert cli.main(["cool", "--alpha", "0.5"]) == cli.INTERNAL == 3
     err = capsys.readouterr().err
     assert err == "jaxdsmc: error: internal failure: RuntimeError: a bug; please report it with the command line\n"
@@ -283,7 +283,7 @@ def test_a_failure_after_the_run_is_not_bad_input(tmp_path, monkeypatch, capsys,
         experiments.cool(*args, **kwargs)
         raise error
 
-    monkeypatch.setitem(commands.COMMANDS, "cool", (fails_after_the_run, commands.report_cool))
+    monkeypatch.setitem(commands.single.COMMANDS, "cool", (fails_after_the_run, reports.report_cool))
     args = ["cool", "--alpha", "0.5", "--particles", "20", "--replicas", "2", "--time", "1", "--quiet"]
     assert cli.main([*args, "--checkpoint", str(ck), "--json", str(out)]) == cli.INTERNAL
     err = capsys.readouterr().err

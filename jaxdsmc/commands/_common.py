@@ -1,0 +1,118 @@
+"""What every command shares: the scene and settings from the common flags, joining a multi-process run,
+the strict JSON of a result, its warnings, and the checks of output paths."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+from jaxdsmc import _io, _validate, distributed, experiments, restitution
+from jaxdsmc._supervisor import cluster
+from jaxdsmc._validate import BadInput
+from jaxdsmc.scene import DTYPES, Scene
+
+
+def join_run(args, argv: list[str], walkers: int) -> int | None:
+    """Start or join the multi-process run that the flags ask for. In the process that the user started,
+    run the command in a supervised child and return its exit code; in that child (or without the flags)
+    join the run and return None, so that the caller runs the command."""
+    where = cluster(args)
+    if where is None:
+        return None
+    uneven = "replicas x points = {} must be a multiple of the {} processes"
+    if where["num_processes"] is not None and walkers % where["num_processes"]:  # known: before anyone waits
+        raise BadInput(uneven.format(walkers, where["num_processes"]))
+    if not distributed.as_worker():
+        label = "this process" if where["process_id"] is None else f"process {where['process_id']}"
+        return distributed.supervise(argv, label)
+    distributed.initialize(**where)
+    if walkers % distributed.processes():  # detected: every process fails alike, or by the runtime's abort
+        raise BadInput(uneven.format(walkers, distributed.processes()))
+    return None
+
+
+def scene_of(args) -> Scene:
+    dim = _validate.integer("dim", args.dim, 2, 3)
+    n = _validate.integer("particles", args.particles, 2)
+    pairs = None if args.pairs is None else _validate.integer("pairs", args.pairs, 1, n // 2)
+    name = getattr(args, "law", "constant")
+    law = restitution.law(name)
+    steady_shear = args.command == "shear" and not args.navier_stokes  # heated by the shear, not the streaming
+    if args.command != "cool" and not steady_shear and not law.steady:
+        raise BadInput(f"law: {name!r} has no steady representation (alpha depends on the impact speed); use cool")
+    return Scene(
+        restitution=law,
+        dim=dim,
+        particles=n,
+        replicas=_validate.integer("replicas", args.replicas, 1),
+        dtype=_validate.choice("dtype", args.dtype, DTYPES),
+        pairs=pairs,
+    )
+
+
+def settings_of(args) -> dict:
+    out = {"seed": _validate.integer("seed", args.seed, 0, 2**63 - 1)}
+    if args.time is not None:  # (shear --navier-stokes sets its own)
+        out["time"] = _validate.real("time", args.time, 0.0, lo_open=True)
+    if hasattr(args, "alpha"):
+        out["alpha"] = _validate.real("alpha", args.alpha, 0.0, 1.0)
+    if getattr(args, "target_error", None) is not None:
+        out["target_error"] = _validate.real("target_error", args.target_error, 0.0, 1.0, lo_open=True)
+    if getattr(args, "transient", None) is not None:
+        out["transient"] = _validate.real("transient", args.transient, 0.0, out["time"], hi_open=True)
+    if getattr(args, "origins", "natural") != "natural":
+        out["origins"] = _validate.choice("origins", args.origins, experiments.ORIGINS)  # replicas: origins.check
+    if getattr(args, "omega0", None) is not None:
+        out["omega0"] = _validate.real("omega0", args.omega0, 0.0)
+    every = _validate.real("checkpoint_every", args.checkpoint_every, 0.0, lo_open=True)
+    if args.checkpoint is not None:
+        check_out_file("checkpoint", args.checkpoint)
+        out |= {"checkpoint": args.checkpoint, "checkpoint_every": every}
+    if getattr(args, "law", "constant") == "exponential":
+        if args.g_c is None:
+            raise BadInput("g_c: the exponential law needs --g-c, a number in (0, inf)")
+        out["g_c"] = _validate.real("g_c", args.g_c, 0.0, lo_open=True)
+    elif getattr(args, "g_c", None) is not None:
+        raise BadInput("g_c: only the exponential law (--law exponential) has a speed scale")
+    if getattr(args, "sensitivity", False) and _validate.integer("replicas", args.replicas, 1) < 2:
+        raise BadInput("replicas: --sensitivity needs at least 2 replicas (baseline and error bars)")
+    return out
+
+
+def warn(results: list[dict]) -> None:
+    """Every warning of the results, once, on stderr."""
+    seen = []
+    for r in results:
+        seen += [w for w in r.get("warnings", []) if w not in seen]
+    for w in seen:
+        print(f"jaxdsmc: warning: {w}", file=sys.stderr)
+
+
+def strict(result) -> dict:
+    """``result`` as strict JSON data; values that are not finite become null, and say so in "warnings"
+    (also appended to the result's own, which the command prints)."""
+    nulled: list[str] = []
+    data = _io.to_strict(result, nulled=nulled)
+    if nulled:
+        shown = ", ".join(nulled[:5]) + (f" and {len(nulled) - 5} more" if len(nulled) > 5 else "")
+        note = f"{len(nulled)} values that could not be measured are null: {shown}"
+        data["warnings"].append(note)
+        result["warnings"].append(note)
+    return data
+
+
+def check_out_file(name: str, path: str) -> None:
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise BadInput(f"{name}: the folder of {path!r} does not exist")
+    if os.path.isdir(path):
+        raise BadInput(f"{name}: {path!r} is a folder, not a file")
+
+
+def make_out(out: str) -> None:
+    if distributed.is_main():  # files are process 0's business; the others stop at their first collective
+        if os.path.exists(out) and not os.path.isdir(out):
+            raise BadInput(f"out: {out!r} exists and is not a folder")
+        if not os.path.isdir(os.path.dirname(os.path.abspath(out))):
+            raise BadInput(f"out: the folder above {out!r} does not exist")
+        os.makedirs(out, exist_ok=True)

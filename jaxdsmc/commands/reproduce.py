@@ -1,0 +1,101 @@
+"""``jaxdsmc reproduce``: the paper's figures and tables over a list of alphas, or with --routes the table of
+the routes to eta* (``jaxdsmc.routes``)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from jaxdsmc import _io, _validate, distributed, experiments, response
+from jaxdsmc._validate import BadInput
+from jaxdsmc.cli import (
+    ALPHAS,
+    DEFAULT,
+    QUICK,
+)
+from jaxdsmc.commands._common import join_run, make_out, scene_of, settings_of, strict, warn
+from jaxdsmc.reports import (
+    fmt,
+    heat_table,
+    table,
+)
+
+
+def _alphas(text: str | None) -> np.ndarray:
+    """The --alphas list: comma-separated, each in [0, 1], no repeats."""
+    if text is None:
+        return np.array(ALPHAS)
+    values = [_validate.real("alphas", x.strip(), 0.0, 1.0) for x in text.split(",")]
+    if len(set(values)) != len(values):
+        raise BadInput(f"alphas must not repeat a value, got {text!r}")
+    return np.array(values)
+
+
+def _routes(args) -> int:
+    """``reproduce --routes``: the routes table (``jaxdsmc.routes``), N = 2000 and 16 replicas unless given."""
+    from jaxdsmc import routes
+
+    if args.heat or args.alphas is not None or args.dim is not None:
+        own = "has its own alphas and dimensions (docs/shear.md); drop --heat/--alphas/--dim"
+        raise BadInput(f"routes: --routes {own}")
+    size = {
+        "particles": _validate.integer("particles", args.particles or 2000, 2),
+        "replicas": _validate.integer("replicas", args.replicas or 16, response.MIN_REPLICAS),
+        "seed": _validate.integer("seed", args.seed or 0, 0, 2**62),
+    }
+    make_out(args.out)
+    rows = routes.reproduce(args.out, quick=args.quick, progress=not args.quiet, **size)
+    n, r, seed = size["particles"], size["replicas"], size["seed"]
+    print(f"jaxdsmc reproduce --routes: N={n}  replicas={r} per batch  seed={seed}")
+    keys = ("eta_star_response", "eta_star_gk_direct", "eta_star_gk1_direct", "j2_0", "j2_0_decorrelated")
+    print("  d  alpha   response            GK J' direct        GK J direct         J2(0)               J2(0) decorr.")
+    for r in rows:
+        cells = [fmt(r[k], r[k + "_err"], 4) for k in keys]
+        print(f"  {r['dim']}  {r['alpha']:5.2f}   " + "  ".join(f"{c:18s}" for c in cells))
+    print(f"table and figure in {args.out}")
+    return 0
+
+
+def run(args, argv: list[str]) -> int:
+    if args.routes:
+        return _routes(args)
+    base = QUICK if args.quick else DEFAULT
+    for key, value in base.items():
+        if getattr(args, key) is None:
+            setattr(args, key, value)
+    scene = scene_of(args)
+    settings = settings_of(args)
+    alphas = _alphas(args.alphas)
+    if (code := join_run(args, argv, scene.replicas * len(alphas))) is not None:
+        return code
+    make_out(args.out)
+    from jaxdsmc import figures
+
+    run = experiments.transport if args.heat else experiments.viscosity
+    results = run(scene, alphas, progress=not args.quiet, **settings)
+    if not distributed.is_main():
+        return 0
+    data = [strict(r) for r in results]
+    out = args.out
+    # Fig. 1 at the alpha nearest 0.6
+    figures.fig1_dlnchi(min(results, key=lambda r: abs(r["alpha"] - 0.6)), os.path.join(out, "fig1_dlnchi.png"))
+    figures.fig2_eta(results, os.path.join(out, "fig2_eta.png"))
+    figures.fig3_j0(results, os.path.join(out, "fig3_j0.png"))
+    figures.correlation(results[::2], os.path.join(out, "j_prime.png"))
+    if args.heat:
+        figures.fig4_kappa(results, os.path.join(out, "fig4_kappa.png"))
+        figures.fig5_mu(results, os.path.join(out, "fig5_mu.png"))
+    _io.write_json(os.path.join(out, "results.json"), [_io.stamped(r) for r in data])
+    _io.write_atomic(os.path.join(out, "results.csv"), type(results[0]).csv_text(data))
+    r = results[0]
+    print(
+        f"jaxdsmc reproduce: d={r['dim']}  N={r['particles']}  replicas={r['replicas']} per alpha  "
+        f"time={r['time']:g}  seed={r['seed']}  {r['dtype']}"
+    )
+    print(table(results))
+    if args.heat:
+        print(heat_table(results))
+    print(f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s); figures and tables in {out}")
+    warn(results)
+    return 0
