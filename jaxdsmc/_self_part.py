@@ -16,15 +16,12 @@ import jax
 import jax.numpy as jnp
 
 from jaxdsmc import _pairs, dynamics
+from jaxdsmc.state import pytree
 
 F64 = jnp.float64
 
 
-def _pytree(cls):
-    return jax.tree_util.register_dataclass(dataclass(frozen=True)(cls))
-
-
-@_pytree
+@pytree
 class SelfPart:
     """The followed particles of the ``m`` self origins: their speed bins, origin time, weight and whether still
     inside the window; per lag bin the weights W1 and weighted lags T1. The per-flux parts are ``SelfFlux``."""
@@ -37,7 +34,7 @@ class SelfPart:
     T1: jax.Array
 
 
-@_pytree
+@pytree
 class SelfFlux:
     """b: the origin features of the followed particles (m, ns, F, n_comp); C1[lag bin, b, h, f]."""
 

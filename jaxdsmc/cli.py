@@ -217,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
     jaxdsmc.configure()
     from jaxdsmc import commands
 
-    return commands.run(args, argv)
+    return commands.run(args)
 
 
 if __name__ == "__main__":

@@ -35,6 +35,7 @@ from jaxdsmc import _pairs, _validate, dynamics
 from jaxdsmc._self_part import SelfCorrelation, SelfFlux, SelfPart
 from jaxdsmc._validate import BadInput
 from jaxdsmc.fluxes import HEAT, SHEAR, Flux, components, cubic, traceless, traceless_components
+from jaxdsmc.state import pytree
 
 __all__ = [
     "HEAT",
@@ -55,11 +56,7 @@ __all__ = [
 F64 = jnp.float64
 
 
-def _pytree(cls):
-    return jax.tree_util.register_dataclass(dataclass(frozen=True)(cls))
-
-
-@_pytree
+@pytree
 class Origins:
     """The ring of time origins (shared by the fluxes) and the lag weights of the finished ones.
 
@@ -78,7 +75,7 @@ class Origins:
     SW: jax.Array
 
 
-@_pytree
+@pytree
 class Collective:
     """The collective correlation of one flux.
 
@@ -99,7 +96,7 @@ class Collective:
     S0: jax.Array
 
 
-@_pytree
+@pytree
 class CorrelationCarry:
     """The carry of ``FluxCorrelation``: settings (window start, bin width ``dv``), the step records
     (fold time t0, steps since, collision times), the origin ring, the speed histogram H of the origins

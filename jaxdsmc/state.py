@@ -7,11 +7,12 @@ from dataclasses import dataclass
 import jax
 
 
-def _pytree(cls):
+def pytree(cls):
+    """A frozen dataclass registered as a JAX pytree (its fields are the leaves)."""
     return jax.tree_util.register_dataclass(dataclass(frozen=True)(cls))
 
 
-@_pytree
+@pytree
 class State:
     """Everything one walker (one replica at one parameter point) carries from step to step.
 
@@ -66,7 +67,7 @@ class State:
     observables: tuple
 
 
-@_pytree
+@pytree
 class Draws:
     """The random input of one step: a fresh uniformly random pair for every slot (uint32[2, K]; used by
     the slots whose candidate was not deferred) and uniforms (dtype[d, K]: acceptance, then direction)."""
@@ -75,7 +76,7 @@ class Draws:
     uniforms: jax.Array
 
 
-@_pytree
+@pytree
 class StepInfo:
     """Diagnostics of one step (not carried).
 
@@ -98,7 +99,7 @@ class StepInfo:
     log_prob: jax.Array
 
 
-@_pytree
+@pytree
 class PairUpdate:
     """The candidate pairs of one step (not carried): velocities before and after, (2, K, d), in the
     stored units, unchanged where not accepted; and ``sums``, by name, the sums over the pairs of the rows

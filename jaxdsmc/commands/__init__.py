@@ -16,20 +16,20 @@ from jaxdsmc.commands import calibrate, reproduce, single
 from jaxdsmc.runner import SimulationError
 
 
-def _command(args, argv: list[str]) -> int:
+def _command(args) -> int:
     if args.command == "reproduce":
-        return reproduce.run(args, argv)
+        return reproduce.run(args)
     if args.command == "calibrate":
         return calibrate.run(args)
-    return single.run(args, argv)
+    return single.run(args)
 
 
-def run(args, argv: list[str]) -> int:
+def run(args) -> int:
     """Run the parsed command ``args`` (``jaxdsmc.cli.main``); every failure is one line on stderr with the
     exit code of ``cli.EXIT_CODES``. In a multi-process run the process ends at once (``distributed.fail``),
     and a failure that is neither bad input nor numerical is most likely a lost peer: exit 1."""
     try:
-        return _command(args, argv)
+        return _command(args)
     except BadInput as exc:
         return _end(f"jaxdsmc: error: {exc}", BAD_INPUT)
     except OSError as exc:

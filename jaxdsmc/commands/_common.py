@@ -12,23 +12,18 @@ from jaxdsmc._validate import BadInput
 from jaxdsmc.scene import DTYPES, Scene
 
 
-def join_run(args, argv: list[str], walkers: int) -> int | None:
-    """Start or join the multi-process run that the flags ask for. In the process that the user started,
-    run the command in a supervised child and return its exit code; in that child (or without the flags)
-    join the run and return None, so that the caller runs the command."""
+def join_run(args, walkers: int) -> None:
+    """Join the multi-process run that the flags ask for (nothing without them). This process is the child
+    that ``cli.main`` started under its supervisor (``jaxdsmc._supervisor``)."""
     where = cluster(args)
     if where is None:
-        return None
+        return
     uneven = "replicas x points = {} must be a multiple of the {} processes"
     if where["num_processes"] is not None and walkers % where["num_processes"]:  # known: before anyone waits
         raise BadInput(uneven.format(walkers, where["num_processes"]))
-    if not distributed.as_worker():
-        label = "this process" if where["process_id"] is None else f"process {where['process_id']}"
-        return distributed.supervise(argv, label)
     distributed.initialize(**where)
     if walkers % distributed.processes():  # detected: every process fails alike, or by the runtime's abort
         raise BadInput(uneven.format(walkers, distributed.processes()))
-    return None
 
 
 def scene_of(args) -> Scene:

@@ -57,7 +57,7 @@ def _routes(args) -> int:
     return 0
 
 
-def run(args, argv: list[str]) -> int:
+def run(args) -> int:
     if args.routes:
         return _routes(args)
     base = QUICK if args.quick else DEFAULT
@@ -67,8 +67,7 @@ def run(args, argv: list[str]) -> int:
     scene = scene_of(args)
     settings = settings_of(args)
     alphas = _alphas(args.alphas)
-    if (code := join_run(args, argv, scene.replicas * len(alphas))) is not None:
-        return code
+    join_run(args, scene.replicas * len(alphas))
     make_out(args.out)
     from jaxdsmc import figures
 

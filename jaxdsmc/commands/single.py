@@ -33,15 +33,14 @@ COMMANDS = {
 }
 
 
-def run(args, argv: list[str]) -> int:
+def run(args) -> int:
     """Run one of the one-result commands (``COMMANDS`` or ``shear``): settings, run, JSON, then the report."""
     points, execute = 1, None
     if args.command == "shear":
         execute, points = shear_command.setup(args)
     scene = scene_of(args)
     settings = settings_of(args)
-    if (code := join_run(args, argv, scene.replicas * points)) is not None:
-        return code
+    join_run(args, scene.replicas * points)
     if args.json and distributed.is_main():
         check_out_file("json", args.json)
     method = sensitivity.method_of(args)
