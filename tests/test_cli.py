@@ -11,6 +11,9 @@ import jaxdsmc
 from jaxdsmc import _io, cli
 from jaxdsmc.results import ViscosityResult
 
+#: Keys of a result that differ between two runs of the same settings (times, versions).
+TIMING = {"wall_time_s", "compile_time_s", "collisions_per_s", "convergence", "schema_version", "jaxdsmc_version"}
+
 
 def _run(*args):
     return subprocess.run([sys.executable, "-m", "jaxdsmc.cli", *args], capture_output=True, text=True, timeout=300)
@@ -131,8 +134,7 @@ def test_green_kubo_commands_are_the_library_experiments(tmp_path, capsys, comma
     data = json.loads(path.read_text())
     run = getattr(experiments, command)(Scene(particles=300, replicas=3), 0.7, time=60.0, seed=4, progress=False)
     ref = _io.to_strict(run[0])
-    timing = {"wall_time_s", "compile_time_s", "collisions_per_s", "convergence", "schema_version", "jaxdsmc_version"}
-    differ = sorted(k for k in set(data) | set(ref) if k not in timing and data.get(k) != ref.get(k))
+    differ = sorted(k for k in set(data) | set(ref) if k not in TIMING and data.get(k) != ref.get(k))
     assert differ == [], differ
     assert data["eta_star"] > 0 and data["alpha"] == 0.7 and data["seed"] == 4
     conforms(data, command)
@@ -152,7 +154,13 @@ def test_reproduce_writes_figures_and_tables(tmp_path, capsys):
     for row, r in zip(rows[1:], data, strict=True):  # each CSV row is its JSON row's numbers, 6 digits
         cells = dict(zip(rows[0].split(","), row.split(","), strict=True))
         assert all(cells[k] == ("" if r[k] is None else f"{r[k]:.6g}") for k in cells), (row, r["alpha"])
-    assert [r["alpha"] for r in data] == [1.0, 0.6, 0.2]
+    # the rows are the library's viscosity runs of those alphas (same settings and seed: equal numbers)
+    from jaxdsmc import experiments
+    from jaxdsmc.scene import Scene
+
+    ref = experiments.viscosity(Scene(particles=200, replicas=2), [1.0, 0.6, 0.2], time=60.0, seed=0, progress=False)
+    for r, want in zip(data, map(_io.to_strict, ref), strict=True):
+        assert sorted(k for k in set(r) | set(want) if k not in TIMING and r.get(k) != want.get(k)) == [], r["alpha"]
     assert "eta*" in capsys.readouterr().out
     conforms(json.loads((out / "results.json").read_text()), "reproduce")
 

@@ -124,7 +124,7 @@ def test_the_score_has_mean_zero():
     )
     score = sr.tangents["trace_log_prob"][0][:, 0, 1:]  # (replicas, times after t = 0)
     m, e = jd.analysis.mean_sem(score)
-    assert np.all(np.abs(m) < 4 * e) and np.all(e > 0), (m, e)
+    assert np.all(np.abs(m) < 4 * e), (m, e)
 
 
 def _fd_steady(n, replicas, time, h, seed, start):
