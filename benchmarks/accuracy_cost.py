@@ -16,13 +16,13 @@ Three measurements, all written to --out (PNG plots, results.json, and CSV table
     python benchmarks/accuracy_cost.py --out accuracy           # about 20 minutes on 2 cores
     python benchmarks/accuracy_cost.py --out accuracy --quick   # a few minutes
     python benchmarks/accuracy_cost.py --out accuracy --sections heat   # kappa* only, about 10 minutes
-    python benchmarks/accuracy_cost.py --out benchmarks/results/route_cost --sections routes   # about 12 minutes
+    python benchmarks/accuracy_cost.py --out benchmarks/results/route_cost --sections routes   # about 15 minutes
 
 5. Routes (section "routes", not in the default set): the wall time to a 1% eta* at alpha = 0.6 and 0.2
    (d = 2, N = 2000, 16 replicas per batch) by the shear response (jaxdsmc.response, its default estimator),
-   by Green-Kubo with J' (jaxdsmc viscosity --target-error 0.01) and, to 2%, by Green-Kubo with the
-   one-particle J (--origins decorrelated), one after the other on the same machine (jaxdsmc.routes.point);
-   docs/route_cost.png.
+   by Green-Kubo with J' (jaxdsmc viscosity --target-error 0.01) and by Green-Kubo with the one-particle J
+   (--origins decorrelated --target-error 0.01 --time 20000), one after the other on the same machine
+   (jaxdsmc.routes.point); docs/route_cost.png.
 """
 
 from __future__ import annotations
@@ -239,15 +239,20 @@ def plot_dependence(rows: list[dict], x: str, path: str, xlabel: str, logx: bool
     plt.close(fig)
 
 
+#: The one-particle route's time cap in the cost section: its error is checked every 5% of it, so the wall
+#: time it reports to 1% is late by at most the time of 1000 time units.
+ONE_PARTICLE_TIME = 20000.0
+
+
 def plot_route_cost(rows: list[dict], path: str) -> None:
-    """Wall time to a 1% eta* by each route, per alpha (bars), with the errors reached."""
+    """Wall time to a 1% eta* by each route, per alpha (bars)."""
     fig, ax = plt.subplots(figsize=(5, 3.5))
     x = np.arange(len(rows))
-    routes = (("response", "shear response"), ("gk", "Green-Kubo J'"), ("gk1", "Green-Kubo J, to 2% (Eq. 25)"))
+    routes = (("response", "shear response"), ("gk", "Green-Kubo J'"), ("gk1", "Green-Kubo J (Eq. 25)"))
     for k, (key, label) in enumerate(routes):
         ax.bar(x + (k - 1) * 0.27, [r[f"wall_time_{key}_s"] for r in rows], 0.27, label=label)
     ax.set_xticks(x, [f"alpha = {r['alpha']:g}" for r in rows])
-    ax.set_ylabel("wall time to 1% eta* (J: 2%) (s)")
+    ax.set_ylabel("wall time to a 1% eta* (s)")
     ax.set_ylim(0, 1.45 * max(r[f"wall_time_{key}_s"] for r in rows for key, _ in routes))
     ax.set_title("d = 2, N = 2000, 16 replicas per batch, 2 cores")
     ax.legend(fontsize=8, loc="upper left")
@@ -353,12 +358,22 @@ def main(argv=None) -> int:
 
         rows = []
         for alpha in (0.6, 0.2):
-            row, _, _ = routes.point(2, alpha, target_error=0.01, particles=2000, replicas=16, seed=0, progress=False)
+            row, _, _ = routes.point(
+                2,
+                alpha,
+                target_error=0.01,
+                particles=2000,
+                replicas=16,
+                seed=0,
+                progress=False,
+                one_particle_error=0.01,
+                one_particle_time=ONE_PARTICLE_TIME,
+            )
             rows.append(row)
             print(
                 f"# alpha={alpha}: 1% by response in {row['wall_time_response_s']:.0f} s, "
                 f"by Green-Kubo J' in {row['wall_time_gk_s']:.0f} s, "
-                f"2% by Green-Kubo J in {row['wall_time_gk1_s']:.0f} s",
+                f"by Green-Kubo J in {row['wall_time_gk1_s']:.0f} s",
                 flush=True,
             )
         results["routes"] = rows

@@ -42,6 +42,7 @@ __all__ = [
     "SHEAR",
     "Collective",
     "CorrelationCarry",
+    "EqualTimeBlocks",
     "Flux",
     "FluxCorrelation",
     "Origins",
@@ -97,6 +98,24 @@ class Collective:
 
 
 @pytree
+class EqualTimeBlocks:
+    """The equal-time sums of the decorrelated origins (``FluxCorrelation(renewed=True)``) per block of the
+    averaging window [start, end), ``FluxCorrelation.blocks`` blocks of equal length: their error bars come
+    from the scatter between time blocks of the whole ensemble, since the renewed replicas share particles
+    and are not independent of each other (docs/shear.md, "Verdict").
+
+    end: the window's end; SW[blk]: origin weights; H[blk, b]: the weighted speed histogram; per flux (in
+    the order of ``FluxCorrelation.fluxes``) a tuple (C0, SA0, SB, S0) of the lag-0 sums of ``Collective``:
+    C0[blk, b, f] = sum_o w_o sum_comp A_o(0) B_o,bf, SA0[blk] = sum_o w_o A_o(0), SB and S0 as there.
+    """
+
+    end: jax.Array
+    SW: jax.Array
+    H: jax.Array
+    parts: tuple
+
+
+@pytree
 class CorrelationCarry:
     """The carry of ``FluxCorrelation``: settings (window start, bin width ``dv``), the step records
     (fold time t0, steps since, collision times), the origin ring, the speed histogram H of the origins
@@ -114,6 +133,7 @@ class CorrelationCarry:
     collective: tuple
     own: SelfPart | None
     own_fluxes: tuple
+    blocks: EqualTimeBlocks | None
 
 
 def _holding_time(scene, state, omega0):
@@ -142,7 +162,8 @@ class FluxCorrelation:
         the same window, followed on the first ``self_particles`` particles (labels are exchangeable; the
         equal-time value uses all).
     renewed : time origins only at the renewals of the run (``renew``), not at every fold: the decorrelated
-        origins of ``jaxdsmc.origins``, one per walker per renewal, each closed at the next.
+        origins of ``jaxdsmc.origins``, one per walker per renewal, each closed at the next; their equal-time
+        sums are also kept per time block (``EqualTimeBlocks``, ``blocks`` of them) for the error bars.
     """
 
     fluxes: tuple = (SHEAR,)
@@ -157,11 +178,12 @@ class FluxCorrelation:
     self_lags: int = 24
     self_particles: int = 2048
     renewed: bool = False
+    blocks: int = 50
 
     def __post_init__(self):
         if not self.fluxes or not all(isinstance(f, Flux) for f in self.fluxes):
             raise BadInput(f"FluxCorrelation.fluxes must be a non-empty tuple of Flux specs, got {self.fluxes!r}")
-        for name, lo in (("lags", 2), ("bins", 4), ("origins", 1), ("per_fold", 1), ("self_every", 0)):
+        for name, lo in (("lags", 2), ("bins", 4), ("origins", 1), ("per_fold", 1), ("self_every", 0), ("blocks", 1)):
             _validate.integer(f"FluxCorrelation.{name}", getattr(self, name), lo, 10**7)
         for name in ("self_origins", "self_lags", "self_particles"):
             _validate.integer(f"FluxCorrelation.{name}", getattr(self, name), 1, 10**7)
@@ -225,7 +247,39 @@ class FluxCorrelation:
             collective=tuple(self._collective_init(scene, state, fl) for fl in self.fluxes),
             own=own,
             own_fluxes=own_fluxes,
+            blocks=self._blocks_init(scene, settings) if self.renewed else None,
         )
+
+    def _blocks_init(self, scene, settings) -> EqualTimeBlocks:
+        d, n_blk = scene.dim, self.blocks
+        parts = tuple(
+            (
+                jnp.zeros((n_blk, self.bins, fl.origin_features(d)), F64),
+                jnp.zeros((n_blk, fl.components(d)), F64),
+                jnp.zeros((n_blk, self.bins, fl.origin_features(d), fl.components(d)), F64),
+                jnp.zeros((n_blk, self.bins, fl.own_features(d), fl.origin_features(d)), F64),
+            )
+            for fl in self.fluxes
+        )
+        zeros = jnp.zeros((n_blk,), F64)
+        return EqualTimeBlocks(end=settings["end"], SW=zeros, H=jnp.zeros((n_blk, self.bins), F64), parts=parts)
+
+    def _add_to_block(self, blocks, start, t, w, counts, collective, b_bins, s0_bins) -> EqualTimeBlocks:
+        """The equal-time sums of the origin at ``t`` (weight ``w``, zero if none was taken) into its block."""
+        x = (t - start) / (blocks.end - start)
+        blk = jnp.clip(jnp.floor(x * self.blocks).astype(jnp.int32), 0, self.blocks - 1)
+        parts = []
+        for part, (c0, sa0, sb, s0), b, s in zip(collective, blocks.parts, b_bins, s0_bins, strict=True):
+            b = b.reshape(sb.shape[1:])
+            parts.append(
+                (
+                    c0.at[blk].add(w * dynamics.dot_last(b, part.a0)),
+                    sa0.at[blk].add(w * part.a0),
+                    sb.at[blk].add(w * b),
+                    s0.at[blk].add(w * s.reshape(s0.shape[1:])),
+                )
+            )
+        return _replace(blocks, SW=blocks.SW.at[blk].add(w), H=blocks.H.at[blk].add(w * counts), parts=tuple(parts))
 
     def step_rows(self, scene, before, after) -> dict:
         """The change of A per candidate pair (zero where not accepted), per flux: {row name: (n_comp, K)}."""
@@ -372,6 +426,9 @@ class FluxCorrelation:
             F=carry.F + w * jnp.sum(bin_of >= self.bins, dtype=F64),
             collective=tuple(parts),
         )
+        if self.renewed:
+            blocks = self._add_to_block(carry.blocks, carry.start, t_origin, w, counts, parts, b_bins, s0_bins)
+            new = _replace(new, blocks=blocks)
         if self.self_every:
             own, own_fluxes = self.self_part.fold(
                 carry.own, carry.own_fluxes, state.time, t_origin, o.count, inside, w, bins, own_v, origin_v

@@ -44,10 +44,18 @@ def mixed(velocities: jax.Array, replicas: int) -> jax.Array:
 
 
 def renewed(scene: Scene, state: State, velocities: jax.Array, params: Params) -> State:
-    """A folded ``state`` with new ``velocities`` (real units): centre of mass removed, energy and majorant
-    recomputed exactly, and the observables told (their optional ``renew`` hook)."""
+    """A folded ``state`` with new ``velocities`` (real units): centre of mass removed and the velocities
+    rescaled to the energy they had with it, energy and majorant recomputed exactly, and the observables told
+    (their optional ``renew`` hook). The rescaling keeps the ensemble's energy through a renewal (the
+    permutation keeps it): without it, the removal took about 1/N of the energy per renewal, which nothing
+    restores in an elastic gas (T fell from 0.5 to 0.378 over t = 8400 of N = 2000 disks, docs/shear.md)."""
     com = dynamics.particle_sum(velocities) / scene.particles
+    energy = dynamics.particle_sum(dynamics.squared_norm(velocities))
     u = velocities - com.astype(velocities.dtype)
+    rest = dynamics.particle_sum(dynamics.squared_norm(u))
+    # a gas at rest (all energy in the centre of mass, or none) is left at rest
+    factor = jnp.where(rest > 0, jnp.sqrt(energy / jnp.where(rest > 0, rest, 1.0)), 1.0)
+    u = u * factor.astype(u.dtype)
     u2 = dynamics.squared_norm(u)
     state = dataclasses.replace(state, velocities=u, vmax2=jnp.max(u2), energy=dynamics.particle_sum(u2))
     carries = tuple(

@@ -90,10 +90,12 @@ def point(
     seed: int,
     progress: bool,
     one_particle_error: float | None = None,
+    one_particle_time: float = ONE_PARTICLE_TIME,
     out: str | None = None,
 ):
     """One row of the table and the three runs' results (for the running-integral figure); the one-particle
-    route runs to ``one_particle_error`` (default ``ONE_PARTICLE_ERROR`` times ``target_error``)."""
+    route runs to ``one_particle_error`` (default ``ONE_PARTICLE_ERROR`` times ``target_error``) or
+    ``one_particle_time``."""
     scene = Scene(dim=dim, particles=particles, replicas=replicas)
     e1 = ONE_PARTICLE_ERROR * target_error if one_particle_error is None else one_particle_error
     common = {"dim": dim, "alpha": alpha, "particles": particles, "replicas": replicas, "seed": seed}
@@ -121,8 +123,8 @@ def point(
     gk1 = _cached(
         out,
         f"gk1-{tag}",
-        common | {"target_error": e1, "time": ONE_PARTICLE_TIME},
-        gk("decorrelated", e1, ONE_PARTICLE_TIME),
+        common | {"target_error": e1, "time": one_particle_time},
+        gk("decorrelated", e1, one_particle_time),
     )
     ns = _cached(
         out,

@@ -37,7 +37,7 @@ from jaxdsmc.analysis import Unmeasurable
 from jaxdsmc.correlations import HEAT, components
 from jaxdsmc.results import TransportResult, ViscosityResult
 from jaxdsmc.runner import Run
-from jaxdsmc.viscosity import _jackknife, _number, correlation, prepare, replica_errors, shear
+from jaxdsmc.viscosity import _jackknife, correlation, jackknifed, prepare, replica_errors, shear
 
 #: Fit window of G_kappa(t) in units of the first-Sonine decay time 1 / lambda_S (``theory.heat_decay_rate``).
 FIT_WINDOW = 1.5
@@ -95,6 +95,9 @@ def _or_nan(fn, *args, **kwargs):
         return None
 
 
+COEFFICIENTS = ("kappa_star", "mu_star")
+
+
 def heat(ctx: dict) -> dict:
     """kappa*, mu*, the equal-time checks (against the measured a2) and the correlations of a
     ``jaxdsmc.viscosity.prepare``d point."""
@@ -136,32 +139,44 @@ def heat(ctx: dict) -> dict:
         [np.zeros((v0.size, 1)), np.cumsum(0.5 * (f[:, 1:] + f[:, :-1]) * np.diff(t), axis=1)], axis=1
     )
     running, running_err = _jackknife(running)
-    # the exact equal-time values for the distribution the origins sampled (moments of c = v / v0_st from
-    # the same sums): (2/d) <c^4> - ((d+2)/d) <c^2> + (d+2)/4 and (1/d) <c^4> - ((d+2)/d) <c^2> + (d+2)/4,
-    # i.e. (d+2)(1 + 2 a2)/4 and (d+2) a2/4 with a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 when <c^2> = d/2
-    norm = s["SW"] * n
-    m2 = s["S0"][:, :, 1, 0].sum(-1) / norm / v0**2
-    m4 = s["S0"][:, :, 0, 0].sum(-1) / norm / v0**4
-    exact_k = 2 / dim * m4 - (dim + 2) / dim * m2 + (dim + 2) / 4
-    exact_mu = m4 / dim - (dim + 2) / dim * m2 + (dim + 2) / 4
-    val = {}
-    for key, x in [
-        *((key, np.array([f[key] for f in fits])) for key in keys),
-        # the exponential fit against the direct integral on the same data: the fit's bias, with the jackknife
-        # error of the difference (smaller than either error: the two share the early decay)
-        *((f"{c}_fit_minus_direct", np.array([f[f"{c}_fit"] - f[c] for f in fits])) for c in ("kappa_star", "mu_star")),
-        ("g_kappa_0", corr["kappa"]["j"][:, 0]),
-        ("g_mu_0", corr["mu"]["j"][:, 0]),
-        ("g_kappa_self_0", corr["kappa"]["j1_0"]),
-        ("g_mu_self_0", corr["mu"]["j1_0"]),
-        ("a2_origins", dim / (dim + 2) * m4 / m2**2 - 1),
-        ("g_kappa_self_0_exact", exact_k),
-        ("g_mu_self_0_exact", exact_mu),
-        ("g_kappa_self_0_deviation", corr["kappa"]["j1_0"] - exact_k),
-        ("g_mu_self_0_deviation", corr["mu"]["j1_0"] - exact_mu),
-    ]:
-        m, e = _jackknife(x)
-        val[key], val[f"{key}_err"] = _number(m), _number(e)
+
+    def equal_time(c, v0):
+        # the exact equal-time values for the distribution the origins sampled (moments of c = v / v0_st from
+        # the same sums): (2/d) <c^4> - ((d+2)/d) <c^2> + (d+2)/4 and (1/d) <c^4> - ((d+2)/d) <c^2> + (d+2)/4,
+        # i.e. (d+2)(1 + 2 a2)/4 and (d+2) a2/4 with a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 when <c^2> = d/2
+        s0, norm = c["sums"]["S0"], c["sums"]["SW"] * n
+        m2 = s0[:, :, 1, 0].sum(-1) / norm / v0**2
+        m4 = s0[:, :, 0, 0].sum(-1) / norm / v0**4
+        exact_k = 2 / dim * m4 - (dim + 2) / dim * m2 + (dim + 2) / 4
+        exact_mu = m4 / dim - (dim + 2) / dim * m2 + (dim + 2) / 4
+        k, mu = c["kappa"], c["mu"]
+        return {
+            "g_kappa_0": k["j"][:, 0],
+            "g_mu_0": mu["j"][:, 0],
+            "g_kappa_self_0": k["j1_0"],
+            "g_mu_self_0": mu["j1_0"],
+            "a2_origins": dim / (dim + 2) * m4 / m2**2 - 1,
+            "g_kappa_self_0_exact": exact_k,
+            "g_mu_self_0_exact": exact_mu,
+            "g_kappa_self_0_deviation": k["j1_0"] - exact_k,
+            "g_mu_self_0_deviation": mu["j1_0"] - exact_mu,
+        }
+
+    blocks = {}
+    if ctx["blocks"] is not None:  # decorrelated origins: the equal-time errors from the time blocks
+        sums, v0_b = ctx["blocks"]["sums"][HEAT.name], ctx["blocks"]["v0"]
+        w = {kind: heat_weights(dim, kind)(ctx["psi_b"][0], v0_b) for kind in corr}
+        blocks = equal_time({"sums": sums} | {k: correlation(sums, *w[k], n, ctx["n_self"], n_comp) for k in w}, v0_b)
+    val = jackknifed(
+        {
+            **{key: np.array([f[key] for f in fits]) for key in keys},
+            # the exponential fit against the direct integral on the same data: the fit's bias, with the
+            # jackknife error of the difference (smaller than either error: the two share the early decay)
+            **{f"{c}_fit_minus_direct": np.array([f[f"{c}_fit"] - f[c] for f in fits]) for c in COEFFICIENTS},
+            **equal_time({"sums": s, **corr}, v0),
+        },
+        blocks,
+    )
     out = {
         **val,
         **sonine(alpha, dim),

@@ -95,6 +95,40 @@ def flux_sums(carry, obs: FluxCorrelation, flux: Flux) -> dict:
     return {k: np.asarray(v, np.float64) for k, v in out.items()}
 
 
+def block_sums(carry, obs: FluxCorrelation, stat: dict, stat_blocks: int) -> dict | None:
+    """For decorrelated origins, the lag-0 sums of every flux and v0_st over the jackknife subsets of the
+    time blocks (``correlations.EqualTimeBlocks``: the whole ensemble in each block, all blocks, then each
+    filled block left out), as {"sums": {flux name: sums as ``flux_sums``' at one lag}, "v0": (B + 1,)};
+    None for natural origins or fewer than two filled blocks. v0_st per subset needs the stationary blocks
+    to nest in the correlation's (full-sample v0_st otherwise)."""
+    blocks = carry.blocks
+    if blocks is None:
+        return None
+    sw = np.asarray(blocks.SW, np.float64).sum(0)
+    filled = sw > 0
+    if filled.sum() < 2:
+        return None
+    pooled = lambda x: _subsets(np.asarray(x, np.float64).sum(0)[filled])  # noqa: E731
+    sw = pooled(blocks.SW)
+    sums = {
+        fl.name: {
+            "C": pooled(c0)[:, None],
+            "W": sw[:, None],
+            "SA": pooled(sa0)[:, None],
+            "SB": pooled(sb),
+            "SW": sw,
+            "S0": pooled(s0),
+        }
+        for fl, (c0, sa0, sb, s0) in zip(obs.fluxes, blocks.parts, strict=True)
+    }
+    if stat_blocks % obs.blocks:
+        temperature = np.full(sw.shape, stat["temperature"].sum() / stat["duration"].sum())
+    else:
+        coarse = lambda x: x.reshape(x.shape[0], obs.blocks, -1).sum(-1)  # noqa: E731
+        temperature = pooled(coarse(stat["temperature"])) / pooled(coarse(stat["duration"]))
+    return {"sums": sums, "v0": np.sqrt(2 * temperature)}
+
+
 def correlation(s: dict, weights, coef, coef_own, n: int, n_self: int, n_comp: int) -> dict:
     """A flux correlation (1/N) <A(t) sum_j Phi(c_j(0))> / n_comp from pooled sums ``s`` (leading axes:
     subsets or replicas), for the modified flux Phi = sum_f weights[..., b, f] b_f at the bin centres and
@@ -193,6 +227,7 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
         "psi_b": psi_b,
         "sums": sums,
         "per_rep": per_rep,
+        "blocks": block_sums(carry, obs, stat, blocks),
         "n_self": min(n, obs.self_particles),
         "fast_fraction": fast,
         "warnings": warnings,
@@ -247,6 +282,32 @@ def replica_errors(ctx: dict, name: str, weights_fn) -> np.ndarray:
     return analysis.mean_sem(per["j"], axis=0)[1]
 
 
+def block_equal_time(ctx: dict, flux: Flux, weights_fn, equal_time) -> dict:
+    """``equal_time(correlation, v0) -> {key: values}`` over the time-block subsets of a run with decorrelated
+    origins (``block_sums``; full-sample psi), whose jackknife errors replace the replicas' for those keys
+    ({} for natural origins)."""
+    blocks = ctx["blocks"]
+    if blocks is None:
+        return {}
+    v0 = blocks["v0"]
+    w = weights_fn(ctx["psi_b"][0], v0)
+    n = ctx["scene"].particles
+    c = correlation(blocks["sums"][flux.name], *w, n, ctx["n_self"], components(ctx["scene"].dim, flux))
+    return equal_time(c, v0)
+
+
+def jackknifed(values: dict, block_values: dict) -> dict:
+    """{key: value, key_err: error} of the subsets' ``values`` (``_jackknife``), the errors of the keys in
+    ``block_values`` from the time-block subsets instead (``block_equal_time``); non-finite ones null."""
+    out = {}
+    for key, x in values.items():
+        m, e = _jackknife(x)
+        if key in block_values:
+            e = _jackknife(block_values[key])[1]
+        out[key], out[f"{key}_err"] = _number(m), _number(e)
+    return out
+
+
 def shear_weights(psi_b, v0):
     """Phi_xy(c) = -Q(c) psi(c) (Eq. 2) on the feature Q(v): weight -psi / v0^2; the A side is Delta = Q(v)."""
     psi_b, v0 = np.asarray(psi_b), np.asarray(v0)
@@ -290,23 +351,26 @@ def shear(ctx: dict) -> dict:
             f"= {greenkubo.CUTOFF / lam:.3g}; the rest is the fitted exponential tail"
         )
     stack = lambda key: np.array([g[key] for g in gk])  # noqa: E731
-    val = {}
-    for key, x in [
-        ("v0", v0),
-        ("temperature", temperature),
-        ("zeta0", 2 * omega0 / v0),
-        ("j_prime_0", corr["j_prime"][:, 0]),
-        ("j1_0", corr["j1_0"]),
-        ("j1_0_deviation", corr["j1_0"] - v0**2 / 2),  # the exact J1(0) = v0_st^2 / 2, with the error of the difference
-        ("j2_0", corr["j_prime"][:, 0] - corr["j1_0"]),
-        ("j_prime_0_fit", stack("j_prime_0_fit")),
-        ("lambda_eta", stack("lambda_eta")),
-        ("eta_star_fit", stack("eta_star_fit")),
-        ("eta_star", stack("eta_star")),
-        ("eta_star_thermostat", stack("eta_star_thermostat")),
-    ]:
-        m, e = _jackknife(x)
-        val[key], val[f"{key}_err"] = _number(m), _number(e)
+
+    def equal_time(c, v0):
+        # the exact J1(0) = v0_st^2 / 2, with the error of the difference
+        j0, j1 = c["j"][:, 0], c["j1_0"]
+        return {"j_prime_0": j0, "j1_0": j1, "j1_0_deviation": j1 - v0**2 / 2, "j2_0": j0 - j1}
+
+    val = jackknifed(
+        {
+            "v0": v0,
+            "temperature": temperature,
+            "zeta0": 2 * omega0 / v0,
+            **equal_time({"j": corr["j_prime"], "j1_0": corr["j1_0"]}, v0),
+            "j_prime_0_fit": stack("j_prime_0_fit"),
+            "lambda_eta": stack("lambda_eta"),
+            "eta_star_fit": stack("eta_star_fit"),
+            "eta_star": stack("eta_star"),
+            "eta_star_thermostat": stack("eta_star_thermostat"),
+        },
+        block_equal_time(ctx, SHEAR, shear_weights, equal_time),
+    )
     out = {
         "alpha": alpha,
         "omega0": omega0,

@@ -8,7 +8,7 @@ import pytest
 from conftest import conforms
 
 import jaxdsmc as jd
-from jaxdsmc import cli, experiments, origins
+from jaxdsmc import cli, experiments, origins, viscosity
 from jaxdsmc._validate import BadInput
 
 
@@ -58,6 +58,82 @@ def test_renewals_make_the_origins():
     v = run.states.velocities.astype(np.float64)
     # (a renewal every 7 time units, a fold since the last: the centre of mass stays at round-off)
     assert np.max(np.abs(v.sum(axis=1))) < 1e-3 * np.sqrt(scene.particles)
+
+
+def test_renewals_keep_the_energy_of_an_elastic_gas():
+    """alpha = 1 without streaming conserves energy, and so does a renewal (the permutation, then the
+    centre-of-mass velocity removed and the energy it took given back): the ensemble's T stays 1/2 to
+    round-off over about 14 renewals (a replica's changes: the permutation moves energy between replicas).
+    Without the energy given back, each renewal cools N = 100 disks by about 1/N."""
+    scene = experiments.viscosity_scene(jd.Scene(particles=100, replicas=4))
+    scene, renewal = experiments._time_origins(scene, "decorrelated", np.array([1.0]))
+    run = jd.simulate(scene, jd.Params(alpha=1.0), time=100.0, window=(4.0, 100.0), progress=False, **renewal)
+    assert np.all(run.states.observables[1].origins.count >= 12)
+    v = np.asarray(run.states.velocities, np.float64)
+    temperature = (v**2).sum() / (v.shape[0] * scene.particles * scene.dim)
+    assert abs(temperature - 0.5) < 1e-5, temperature
+    assert np.max(np.abs(v.sum(axis=1))) < 1e-3
+
+
+def test_time_blocks_hold_the_equal_time_sums():
+    """The decorrelated origins' equal-time sums per time block (``EqualTimeBlocks``) add up to the
+    correlation's own: origin weights, histogram, B and S0, and at lag 0 C and SA; and the blocks they fill
+    are the blocks of the renewal times."""
+    scene, every, run = _renewing_run(40.0)
+    corr = scene.observables[1]
+    carry = run.states.observables[1]
+    blocks = carry.blocks
+    sums = viscosity.flux_sums(carry, corr, corr.fluxes[0])
+    c0, sa0, sb, s0 = (np.asarray(x, np.float64).sum(axis=1) for x in blocks.parts[0])
+    close = lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)  # noqa: E731
+    close(np.asarray(blocks.SW).sum(axis=1), sums["SW"])
+    close(np.asarray(blocks.H).sum(axis=1), sums["H"])
+    close(sb, sums["SB"])
+    close(s0, sums["S0"])
+    # every origin has reached lag 0 (a fold came after the last renewal), so C and SA there hold them all
+    assert np.all(np.asarray(carry.origins.k)[np.asarray(carry.origins.on)] > 0)
+    close(c0, sums["C"][:, 0])
+    close(sa0, sums["SA"][:, 0])
+    renewals = np.array([k * every for k in range(1, 10) if 4.0 <= k * every < 40.0])
+    filled = np.flatnonzero(np.asarray(blocks.SW)[0] > 0)
+    assert filled.size == renewals.size, (filled, renewals)
+    # an origin is taken at the first fold after its renewal, within a time unit of it
+    lo, hi = (4.0 + (40.0 - 4.0) * (filled + e) / corr.blocks for e in (0, 1))
+    assert np.all((lo < renewals + 1.0) & (hi > renewals)), (lo, hi, renewals)
+
+
+def test_equal_time_errors_come_from_the_time_blocks():
+    """The error bars of J'(0), J1(0) and J2(0) from decorrelated origins are the jackknife over the time
+    blocks of the whole ensemble (the replicas share particles), recomputed here from the block sums at
+    alpha = 1, where Phi = 2 c_x c_y exactly: J'(0) = (2 / v0^2) cov(A, B) / (N n_comp), J1(0) likewise from S0."""
+    scene = experiments.viscosity_scene(jd.Scene(particles=200, replicas=4))
+    scene, renewal = experiments._time_origins(scene, "decorrelated", np.array([1.0]))
+    run = jd.simulate(scene, jd.Params(alpha=1.0), time=80.0, window=(4.0, 80.0), progress=False, **renewal)
+    m = viscosity.measure(run)
+    blocks = run.states.observables[1].blocks
+    stat = {k: np.asarray(v, np.float64) for k, v in run.states.observables[0].items() if k != "start"}
+    filled = np.asarray(blocks.SW).sum(axis=0) > 0
+    pool = lambda x: np.asarray(x, np.float64).sum(axis=0)[filled]  # noqa: E731
+    c0, sa0, sb, s0 = blocks.parts[0]
+    per = {
+        "sw": pool(blocks.SW),
+        "c0": pool(c0).sum(axis=(1, 2)),
+        "sa0": pool(sa0),
+        "sb": pool(sb).sum(axis=(1, 2)),
+        "s0": pool(s0).sum(axis=(1, 2, 3)),
+        "t": pool(stat["temperature"].reshape(4, 50, 2).sum(-1)),
+        "dur": pool(stat["duration"].reshape(4, 50, 2).sum(-1)),
+    }
+    loo = {k: v.sum(axis=0) - v for k, v in per.items()}
+    n, n_comp = scene.particles, 2
+    v0 = np.sqrt(2 * loo["t"] / loo["dur"])
+    sw = loo["sw"]
+    jp = 2 / v0**2 * (loo["c0"] / sw - np.sum(loo["sa0"] * loo["sb"], axis=1) / sw**2) / (n * n_comp)
+    j1 = 2 / v0**2 * loo["s0"] / (sw * n * n_comp)
+    for key, x in (("j_prime_0", jp), ("j1_0", j1), ("j2_0", jp - j1)):
+        mb = x.size
+        err = np.sqrt((mb - 1) / mb * np.sum((x - x.mean()) ** 2))
+        np.testing.assert_allclose(m[f"{key}_err"], err, rtol=1e-6, err_msg=key)
 
 
 def test_cli_decorrelated_origins(tmp_path):
