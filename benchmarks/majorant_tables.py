@@ -17,10 +17,11 @@ an acceptance of 0.2).
 
 from __future__ import annotations
 
-import json
 import os
 
 import numpy as np
+
+from jaxdsmc import _io
 
 N = 10_000
 FLOORS = (0.0, 0.25, 0.5, 1.0)
@@ -63,9 +64,7 @@ def main() -> list[dict]:
             rows.append(row)
             print("  ".join(f"{k} {x:.3f}" for k, x in row.items()), flush=True)
     out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "majorant_tables.json")
-    with open(out + ".tmp", "w") as f:
-        json.dump({"particles": N, "floors_in_mean_speeds": list(FLOORS), "rows": rows}, f, indent=1)
-    os.replace(out + ".tmp", out)
+    _io.write_json(out, {"particles": N, "floors_in_mean_speeds": list(FLOORS), "rows": rows})
     return rows
 
 

@@ -12,10 +12,10 @@ velocity this leaves is removed. The run renews every walker this way once per c
 (``runner.simulate``'s ``renew``), and its ``FluxCorrelation(renewed=True)`` takes its time origins only
 there and closes them at the next renewal.
 
-The renewed replicas stay exchangeable, but they are no longer independent of each other; the error bars
-(scatter between replicas) are those of independent replicas, an approximation measured in docs/shear.md
-("Verdict", seven independent seeds): those of eta* hold, those of the equal-time J'(0), J1(0), J2(0) are
-about 1.7 times too small.
+The renewed replicas stay exchangeable, but they are no longer independent of each other: the errors of the
+equal-time J'(0), J1(0), J2(0) come from time blocks of the whole ensemble instead of the replicas
+(``correlations.EqualTimeBlocks``); measured with 21 independent seeds in docs/shear.md ("Verdict"), those of
+J'(0), J2(0) and eta* (still from the replicas) hold, and those of J1(0) are about 1.5 times too large.
 """
 
 from __future__ import annotations

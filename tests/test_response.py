@@ -105,3 +105,20 @@ def test_thermostat_response_is_the_unweighted_green_kubo_integral():
     err = math.hypot(ns["eta_star_err"], gk["eta_star_thermostat_err"])
     assert abs(diff) < 3 * err, (ns["eta_star"], gk["eta_star_thermostat"], err)
     assert gk["eta_star_thermostat"] - gk["eta_star"] > 5 * err
+
+
+@pytest.mark.slow
+def test_three_routes_agree_at_weak_dissipation():
+    """alpha = 0.9, where J2(0) is negligible: the shear response and the Green-Kubo integrals of J' (natural
+    origins) and of the one-particle J (decorrelated origins), each to about 3%, agree pairwise within 3
+    combined standard errors (``routes.point``; seed 1, N = 1000). Its resolution is about 13% of eta*: the
+    response scaled by 1.15 fails it (checked)."""
+    from jaxdsmc import routes
+
+    row, _, _ = routes.point(
+        2, 0.9, target_error=0.03, one_particle_error=0.03, particles=1000, replicas=16, seed=1, progress=False
+    )
+    values = {k: (row[f"eta_star_{k}"], row[f"eta_star_{k}_err"]) for k in ("response", "gk_direct", "gk1_direct")}
+    for a, b in (("response", "gk_direct"), ("response", "gk1_direct"), ("gk_direct", "gk1_direct")):
+        (x, ex), (y, ey) = values[a], values[b]
+        assert abs(x - y) < 3 * math.hypot(ex, ey), (a, b, values)
