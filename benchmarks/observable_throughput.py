@@ -1,5 +1,7 @@
-"""Collision throughput of the Green-Kubo scenes: the viscosity scene (shear flux only) and, where the
-code has it, the transport scene (shear and heat fluxes), after compilation.
+"""Collision throughput of the Green-Kubo scenes after compilation, beside the plain engine they run on: the
+plain steady representation (no observable), the same with the stationary averages, the viscosity scene
+(averages and the shear-flux correlations) and, where the code has it, the transport scene (shear and heat
+fluxes). The ratios to "plain" are what the observables cost.
 
     PYTHONPATH=<tree> python benchmarks/observable_throughput.py --label new --time 150
 
@@ -38,9 +40,16 @@ def main() -> None:
     p.add_argument("--replicas", type=int, default=16)
     a = p.parse_args()
     base = jd.Scene(particles=a.particles, replicas=a.replicas)
-    out = {"label": a.label, "viscosity": rate(experiments.viscosity_scene(base), a.time)}
+    plain = base.replace(streaming=True)
+    out = {
+        "label": a.label,
+        "plain": rate(plain, a.time),
+        "averages": rate(plain.replace(observables=(jd.StationaryAverages(),)), a.time),
+        "viscosity": rate(experiments.viscosity_scene(base), a.time),
+    }
     if hasattr(experiments, "transport_scene"):
         out["transport"] = rate(experiments.transport_scene(base), a.time)
+    out |= {f"{k}_over_plain": out[k] / out["plain"] for k in ("averages", "viscosity", "transport") if k in out}
     json.dump(out, sys.stdout)
     print()
 

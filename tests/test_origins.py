@@ -171,7 +171,7 @@ def test_renew_needs_the_default_kernel():
 def test_decorrelated_origins_remove_j2():
     """alpha = 0.2: the natural origins carry J2(0) > 0 (Fig. 3 of the seed paper); the decorrelated ones
     give J2(0) within 3 standard errors of 0 and at least 3 combined standard errors below the natural one."""
-    scene = jd.Scene(particles=400, replicas=8)
+    scene = jd.Scene(particles=400, replicas=16)
     nat, dec = (
         experiments.viscosity(scene, 0.2, time=1200, seed=5, origins=o, progress=False)[0] for o in experiments.ORIGINS
     )
