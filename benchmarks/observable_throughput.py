@@ -1,12 +1,12 @@
 """Collision throughput of the Green-Kubo scenes after compilation, beside the plain engine they run on: the
-plain steady representation (no observable), the same with the stationary averages, the viscosity scene
-(averages and the shear-flux correlations) and, where the code has it, the transport scene (shear and heat
-fluxes). The ratios to "plain" are what the observables cost.
+plain steady representation (no observable), the same with the stationary averages, with the shear-flux
+correlations alone, the viscosity scene (both) and the transport scene (shear and heat fluxes). The scenes
+run in turn, ``--repeats`` times; the ratios of the medians to "plain" are what the observables cost.
 
-    PYTHONPATH=<tree> python benchmarks/observable_throughput.py --label new --time 150
+    python benchmarks/observable_throughput.py [--steps-per-fold 20] > out.json   # about 3 minutes
 
-Run it on two trees alternately (for a before/after ratio on one machine): the rates of repeated runs
-vary by about 15% on a shared machine.
+Before/after comparisons of two trees: run it on each alternately (``PYTHONPATH=<tree>``, ``--label``); the
+rates of repeated runs vary by about 15% on a shared machine.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import jaxdsmc as jd
 jd.configure()  # first, before JAX starts: one XLA device per core, float64
 import numpy as np  # noqa: E402
 from jaxdsmc import experiments  # noqa: E402
+from jaxdsmc.correlations import FluxCorrelation  # noqa: E402
 
 # isort: on
 
@@ -35,22 +36,36 @@ def rate(scene, time: float) -> float:
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--label", default="")
-    p.add_argument("--time", type=float, default=150.0)
+    p.add_argument("--time", type=float, default=100.0)
     p.add_argument("--particles", type=int, default=2000)
     p.add_argument("--replicas", type=int, default=16)
+    p.add_argument("--steps-per-fold", type=int, default=jd.Scene().steps_per_fold)
+    p.add_argument("--repeats", type=int, default=3)
     a = p.parse_args()
-    base = jd.Scene(particles=a.particles, replicas=a.replicas)
+    base = jd.Scene(particles=a.particles, replicas=a.replicas, steps_per_fold=a.steps_per_fold)
     plain = base.replace(streaming=True)
+    correlation = experiments.sized_correlation(base, FluxCorrelation())
+    scenes = {
+        "plain": plain,
+        "averages": plain.replace(observables=(jd.StationaryAverages(),)),
+        "correlation": plain.replace(observables=(correlation,)),
+        "viscosity": experiments.viscosity_scene(base),
+        "transport": experiments.transport_scene(base),
+    }
+    rates = {k: [] for k in scenes}
+    for _ in range(a.repeats):
+        for k, scene in scenes.items():
+            rates[k].append(rate(scene, a.time))
+    median = {k: float(np.median(v)) for k, v in rates.items()}
     out = {
         "label": a.label,
-        "plain": rate(plain, a.time),
-        "averages": rate(plain.replace(observables=(jd.StationaryAverages(),)), a.time),
-        "viscosity": rate(experiments.viscosity_scene(base), a.time),
+        "particles": a.particles,
+        "replicas": a.replicas,
+        "steps_per_fold": a.steps_per_fold,
+        "collisions_per_s": rates,
+        "median_over_plain": {k: median[k] / median["plain"] for k in scenes if k != "plain"},
     }
-    if hasattr(experiments, "transport_scene"):
-        out["transport"] = rate(experiments.transport_scene(base), a.time)
-    out |= {f"{k}_over_plain": out[k] / out["plain"] for k in ("averages", "viscosity", "transport") if k in out}
-    json.dump(out, sys.stdout)
+    json.dump(out, sys.stdout, indent=1)
     print()
 
 

@@ -1,0 +1,51 @@
+"""Issue 16, a lever measured: what taking the Green-Kubo time origins half as often costs in statistics.
+
+The viscosity scene takes one time origin per fold (``scene.steps_per_fold`` steps), and at N = 2000 its fold
+work is comparable with the collisions' (docs/performance.md, "What the Green-Kubo bookkeeping costs"). This
+runs ``experiments.viscosity`` at alpha = 0.6 (d = 2, N = 500, 16 replicas, t = 3000) for eight seeds with 20
+and with 40 steps per fold, and prints the mean eta*, its scatter over the seeds and the rms reported error:
+if the origins' density mattered, the errors at 40 would be larger.
+
+    python benchmarks/origin_spacing.py      # about 6 minutes; benchmarks/results/origin_spacing.json
+"""
+
+from __future__ import annotations
+
+import os
+
+# isort: off
+import jaxdsmc as jd
+
+jd.configure()  # first, before JAX starts: one XLA device per core, float64
+import numpy as np  # noqa: E402
+from jaxdsmc import _io, experiments  # noqa: E402
+
+# isort: on
+
+SEEDS, ALPHA, TIME = 8, 0.6, 3000.0
+
+
+def main() -> dict:
+    out = {}
+    for spf in (20, 40):
+        scene = jd.Scene(particles=500, replicas=16, steps_per_fold=spf)
+        runs = [experiments.viscosity(scene, ALPHA, time=TIME, seed=s, progress=False)[0] for s in range(SEEDS)]
+        eta = np.array([r["eta_star"] for r in runs])
+        err = np.array([r["eta_star_err"] for r in runs])
+        out[str(spf)] = {
+            "eta_star": eta.tolist(),
+            "eta_star_err": err.tolist(),
+            "mean": float(eta.mean()),
+            "scatter": float(eta.std(ddof=1)),
+            "rms_error": float(np.sqrt(np.mean(err**2))),
+        }
+        print(
+            f"steps per fold {spf}: "
+            + "  ".join(f"{k} {v:.4f}" for k, v in out[str(spf)].items() if k != "eta_star" and k != "eta_star_err")
+        )
+    _io.write_json(os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "origin_spacing.json"), out)
+    return out
+
+
+if __name__ == "__main__":
+    main()
