@@ -6,11 +6,13 @@ runs ``experiments.viscosity`` at alpha = 0.6 (d = 2, N = 500, 16 replicas, t = 
 and with 40 steps per fold, and prints the mean eta*, its scatter over the seeds and the rms reported error:
 if the origins' density mattered, the errors at 40 would be larger.
 
-    python benchmarks/origin_spacing.py      # about 6 minutes; benchmarks/results/origin_spacing.json
+    python benchmarks/origin_spacing.py [--alpha 0.6]   # about 6 minutes; benchmarks/results/origin_spacing.json
+                                                        # (origin_spacing_a0.2.json for --alpha 0.2)
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 
 # isort: off
@@ -22,14 +24,14 @@ from jaxdsmc import _io, experiments  # noqa: E402
 
 # isort: on
 
-SEEDS, ALPHA, TIME = 8, 0.6, 3000.0
+SEEDS, TIME = 8, 3000.0
 
 
-def main() -> dict:
+def main(alpha: float) -> dict:
     out = {}
     for spf in (20, 40):
         scene = jd.Scene(particles=500, replicas=16, steps_per_fold=spf)
-        runs = [experiments.viscosity(scene, ALPHA, time=TIME, seed=s, progress=False)[0] for s in range(SEEDS)]
+        runs = [experiments.viscosity(scene, alpha, time=TIME, seed=s, progress=False)[0] for s in range(SEEDS)]
         eta = np.array([r["eta_star"] for r in runs])
         err = np.array([r["eta_star_err"] for r in runs])
         out[str(spf)] = {
@@ -43,9 +45,12 @@ def main() -> dict:
             f"steps per fold {spf}: "
             + "  ".join(f"{k} {v:.4f}" for k, v in out[str(spf)].items() if k != "eta_star" and k != "eta_star_err")
         )
-    _io.write_json(os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "origin_spacing.json"), out)
+    name = "origin_spacing.json" if alpha == 0.6 else f"origin_spacing_a{alpha:g}.json"
+    _io.write_json(os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", name), out)
     return out
 
 
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--alpha", type=float, default=0.6)
+    main(parser.parse_args().alpha)
