@@ -1,7 +1,8 @@
 """Issue 16, a design measurement: how often would per-particle clocks break the serial order of a step?
 
-Per-particle clocks (docs/performance.md, "A tighter majorant"): particle i proposes pairs (i, j), j uniform,
-at a rate proportional to its speed, and a pair is accepted with |g| / (|v_i| + |v_j|). A step of the engine
+Per-particle clocks (docs/performance.md, "A tighter majorant: why the engine keeps the global one"): particle
+i proposes pairs (i, j), j uniform, at a rate proportional to its speed, and a pair is accepted with
+|g| / (|v_i| + |v_j|). A step of the engine
 draws K candidates ahead (here with Poisson times from the step-start speeds) and processes at once those
 that are the first of both their particles. When a processed candidate collides, each of its particles
 proposes from then on at its new speed, so its proposals over the rest of the step are drawn again; such a
