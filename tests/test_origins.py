@@ -90,8 +90,9 @@ def test_time_blocks_hold_the_equal_time_sums():
     close(np.asarray(blocks.H).sum(axis=1), sums["H"])
     close(sb, sums["SB"])
     close(s0, sums["S0"])
-    # every origin has reached lag 0 (a fold came after the last renewal), so C and SA there hold them all
-    assert np.all(np.asarray(carry.origins.k)[np.asarray(carry.origins.on)] > 0)
+    # every origin has reached lag 0 (a fold came after the last renewal): the lag-0 weight is all the origins'
+    # weight, so C and SA there hold them all
+    close(sums["W"][:, 0], sums["SW"])
     close(c0, sums["C"][:, 0])
     close(sa0, sums["SA"][:, 0])
     renewals = np.array([k * every for k in range(1, 10) if 4.0 <= k * every < 40.0])
