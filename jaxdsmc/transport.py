@@ -37,7 +37,7 @@ from jaxdsmc.analysis import Unmeasurable
 from jaxdsmc.correlations import HEAT, components
 from jaxdsmc.results import TransportResult, ViscosityResult
 from jaxdsmc.runner import Run
-from jaxdsmc.viscosity import _jackknife, correlation, jackknifed, prepare, replica_errors, shear
+from jaxdsmc.viscosity import _jackknife, block_equal_time, correlation, jackknifed, prepare, replica_errors, shear
 
 #: Fit window of G_kappa(t) in units of the first-Sonine decay time 1 / lambda_S (``theory.heat_decay_rate``).
 FIT_WINDOW = 1.5
@@ -55,7 +55,8 @@ def heat_weights(dim: int, kind: str):
         if kind == "kappa":
             w = np.stack([(psi_b - dim) / (2 * v0), -psi_b / (2 * v0**3)], axis=-1)
         else:
-            w = np.stack([(1 + psi_b / 2) / v0, np.zeros_like(psi_b)], axis=-1)
+            w = (1 + psi_b / 2) / v0
+            w = np.stack([w, np.zeros_like(w)], axis=-1)  # psi_b may be one curve for several v0
         v0 = v0[..., 0]
         return w, 1 / v0**3, np.stack([1 / v0**3, -(dim + 2) / (2 * v0)], axis=-1)
 
@@ -162,11 +163,8 @@ def heat(ctx: dict) -> dict:
             "g_mu_self_0_deviation": mu["j1_0"] - exact_mu,
         }
 
-    blocks = {}
-    if ctx["blocks"] is not None:  # decorrelated origins: the equal-time errors from the time blocks
-        sums, v0_b = ctx["blocks"]["sums"][HEAT.name], ctx["blocks"]["v0"]
-        w = {kind: heat_weights(dim, kind)(ctx["psi_b"][0], v0_b) for kind in corr}
-        blocks = equal_time({"sums": sums} | {k: correlation(sums, *w[k], n, ctx["n_self"], n_comp) for k in w}, v0_b)
+    # decorrelated origins: the equal-time errors from the time blocks
+    blocks = block_equal_time(ctx, HEAT, {kind: heat_weights(dim, kind) for kind in corr}, equal_time)
     val = jackknifed(
         {
             **{key: np.array([f[key] for f in fits]) for key in keys},

@@ -282,18 +282,20 @@ def replica_errors(ctx: dict, name: str, weights_fn) -> np.ndarray:
     return analysis.mean_sem(per["j"], axis=0)[1]
 
 
-def block_equal_time(ctx: dict, flux: Flux, weights_fn, equal_time) -> dict:
-    """``equal_time(correlation, v0) -> {key: values}`` over the time-block subsets of a run with decorrelated
-    origins (``block_sums``; full-sample psi), whose jackknife errors replace the replicas' for those keys
-    ({} for natural origins)."""
+def block_equal_time(ctx: dict, flux: Flux, weights_fns: dict, equal_time) -> dict:
+    """``equal_time({"sums": sums, kind: correlation, ...}, v0) -> {key: values}`` over the time-block subsets
+    of a run with decorrelated origins (``block_sums``; full-sample psi), one correlation of ``flux`` per
+    modified flux ``weights_fns[kind]``; their jackknife errors replace the replicas' for those keys ({} for
+    natural origins)."""
     blocks = ctx["blocks"]
     if blocks is None:
         return {}
-    v0 = blocks["v0"]
-    w = weights_fn(ctx["psi_b"][0], v0)
-    n = ctx["scene"].particles
-    c = correlation(blocks["sums"][flux.name], *w, n, ctx["n_self"], components(ctx["scene"].dim, flux))
-    return equal_time(c, v0)
+    v0, sums = blocks["v0"], blocks["sums"][flux.name]
+    n, n_comp = ctx["scene"].particles, components(ctx["scene"].dim, flux)
+    corr = {
+        kind: correlation(sums, *fn(ctx["psi_b"][0], v0), n, ctx["n_self"], n_comp) for kind, fn in weights_fns.items()
+    }
+    return equal_time({"sums": sums, **corr}, v0)
 
 
 def jackknifed(values: dict, block_values: dict) -> dict:
@@ -354,7 +356,7 @@ def shear(ctx: dict) -> dict:
 
     def equal_time(c, v0):
         # the exact J1(0) = v0_st^2 / 2, with the error of the difference
-        j0, j1 = c["j"][:, 0], c["j1_0"]
+        j0, j1 = c["eta"]["j"][:, 0], c["eta"]["j1_0"]
         return {"j_prime_0": j0, "j1_0": j1, "j1_0_deviation": j1 - v0**2 / 2, "j2_0": j0 - j1}
 
     val = jackknifed(
@@ -362,14 +364,14 @@ def shear(ctx: dict) -> dict:
             "v0": v0,
             "temperature": temperature,
             "zeta0": 2 * omega0 / v0,
-            **equal_time({"j": corr["j_prime"], "j1_0": corr["j1_0"]}, v0),
+            **equal_time({"eta": {"j": corr["j_prime"], "j1_0": corr["j1_0"]}}, v0),
             "j_prime_0_fit": stack("j_prime_0_fit"),
             "lambda_eta": stack("lambda_eta"),
             "eta_star_fit": stack("eta_star_fit"),
             "eta_star": stack("eta_star"),
             "eta_star_thermostat": stack("eta_star_thermostat"),
         },
-        block_equal_time(ctx, SHEAR, shear_weights, equal_time),
+        block_equal_time(ctx, SHEAR, {"eta": shear_weights}, equal_time),
     )
     out = {
         "alpha": alpha,

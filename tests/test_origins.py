@@ -180,3 +180,14 @@ def test_decorrelated_origins_remove_j2():
     assert abs(dec["j2_0"]) < 3 * dec["j2_0_err"], (dec["j2_0"], dec["j2_0_err"])
     assert nat["j2_0"] - dec["j2_0"] > 3 * np.hypot(nat["j2_0_err"], dec["j2_0_err"])
     assert abs(dec["j1_0"] - dec["v0"] ** 2 / 2) < 4 * dec["j1_0_err"]
+
+
+def test_transport_with_decorrelated_origins_runs():
+    """Regression: ``transport --origins decorrelated`` failed on every run with at least two filled time
+    blocks (the mu weights of one psi curve against the blocks' v0 values had mismatched shapes). The run
+    completes and its equal-time errors come from the blocks (non-null)."""
+    r = experiments.transport(
+        jd.Scene(particles=200, replicas=4), 0.3, time=200, origins="decorrelated", progress=False
+    )
+    assert r[0]["origins"] == "decorrelated"
+    assert r[0]["g_mu_0_err"] is not None and r[0]["g_kappa_0_err"] is not None
