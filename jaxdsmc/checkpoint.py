@@ -31,7 +31,7 @@ from jaxdsmc import _io
 from jaxdsmc._validate import BadInput
 
 #: Version of the stored layout; bump it whenever ``State``, an observable's carry or the progress changes.
-LAYOUT = 1
+LAYOUT = 2
 FORMAT = "jaxdsmc-checkpoint"
 
 

@@ -104,23 +104,26 @@ class EqualTimeBlocks:
     from the scatter between time blocks of the whole ensemble, since the renewed replicas share particles
     and are not independent of each other (docs/shear.md, "Verdict").
 
-    end: the window's end; SW[blk]: origin weights; H[blk, b]: the weighted speed histogram; per flux (in
-    the order of ``FluxCorrelation.fluxes``) a tuple (C0, SA0, SB, S0) of the lag-0 sums of ``Collective``:
+    end: the window's end; SW[blk]: origin weights; per flux (in the order of ``FluxCorrelation.fluxes``) a
+    tuple (C0, SA0, SB, S0) of the lag-0 sums of ``Collective``:
     C0[blk, b, f] = sum_o w_o sum_comp A_o(0) B_o,bf, SA0[blk] = sum_o w_o A_o(0), SB and S0 as there.
     """
 
     end: jax.Array
     SW: jax.Array
-    H: jax.Array
     parts: tuple
 
 
 @pytree
 class CorrelationCarry:
     """The carry of ``FluxCorrelation``: settings (window start, bin width ``dv``), the step records
-    (fold time t0, steps since, collision times), the origin ring, the speed histogram H of the origins
-    (weighted), the weighted count F of particles faster than the last bin (counted in it), and per flux (in
-    the order of ``FluxCorrelation.fluxes``) the collective and self parts."""
+    (fold time t0, steps since, collision times), the origin ring, the speed histogram H of the folded states
+    in the window (weighted by their holding times, summing to HW; the sample of the distribution fit), the
+    weighted count F of particles faster than the last bin (counted in it), and per flux (in the order of
+    ``FluxCorrelation.fluxes``) the collective and self parts. With natural origins the histogram's states are
+    the origins (HW = SW); the decorrelated origins (``renewed``) come once per window, too few for the fit of
+    psi (its tail: <S_x Phi_kappa,x> was 28% off at N = 200), so their histogram takes every fold instead, whose
+    one-particle distribution the renewals keep."""
 
     start: jax.Array
     dv: jax.Array
@@ -129,6 +132,7 @@ class CorrelationCarry:
     rec_t: jax.Array
     origins: Origins
     H: jax.Array
+    HW: jax.Array
     F: jax.Array
     collective: tuple
     own: SelfPart | None
@@ -243,6 +247,7 @@ class FluxCorrelation:
                 SW=zero,
             ),
             H=jnp.zeros(self.bins, F64),
+            HW=zero,
             F=zero,
             collective=tuple(self._collective_init(scene, state, fl) for fl in self.fluxes),
             own=own,
@@ -262,9 +267,9 @@ class FluxCorrelation:
             for fl in self.fluxes
         )
         zeros = jnp.zeros((n_blk,), F64)
-        return EqualTimeBlocks(end=settings["end"], SW=zeros, H=jnp.zeros((n_blk, self.bins), F64), parts=parts)
+        return EqualTimeBlocks(end=settings["end"], SW=zeros, parts=parts)
 
-    def _add_to_block(self, blocks, start, t, w, counts, collective, b_bins, s0_bins) -> EqualTimeBlocks:
+    def _add_to_block(self, blocks, start, t, w, collective, b_bins, s0_bins) -> EqualTimeBlocks:
         """The equal-time sums of the origin at ``t`` (weight ``w``, zero if none was taken) into its block."""
         x = (t - start) / (blocks.end - start)
         blk = jnp.clip(jnp.floor(x * self.blocks).astype(jnp.int32), 0, self.blocks - 1)
@@ -279,7 +284,7 @@ class FluxCorrelation:
                     s0.at[blk].add(w * s.reshape(s0.shape[1:])),
                 )
             )
-        return _replace(blocks, SW=blocks.SW.at[blk].add(w), H=blocks.H.at[blk].add(w * counts), parts=tuple(parts))
+        return _replace(blocks, SW=blocks.SW.at[blk].add(w), parts=tuple(parts))
 
     def step_rows(self, scene, before, after) -> dict:
         """The change of A per candidate pair (zero where not accepted), per flux: {row name: (n_comp, K)}."""
@@ -302,7 +307,8 @@ class FluxCorrelation:
         k = o.k[:, None] + jnp.arange(P, dtype=jnp.int32)[None, :]
         t = o.t[:, None] + k * self.lag_time
         ok = o.on[:, None] & (k < self.lags) & (t <= t_fold)
-        n = jnp.searchsorted(carry.rec_t, t, side="right")
+        # one comparison per record, fused (the default binary search is a loop of small kernels per fold)
+        n = jnp.searchsorted(carry.rec_t, t, side="right", method="compare_all")
         rows = jnp.where(ok, k, self.lags)
         parts = []
         for fl, part in zip(self.fluxes, carry.collective, strict=True):
@@ -329,7 +335,7 @@ class FluxCorrelation:
         return c, jnp.sum(reached, axis=0), jnp.sum(wa, axis=0)
 
     def on_fold(self, scene, carry, state, params):
-        return self._fold(scene, carry, state, params, take=not self.renewed)
+        return self._fold(scene, carry, state, params, take=not self.renewed, sample=True)
 
     def renew(self, scene, carry, state, params):
         """A time origin at ``state``, whose velocities were just renewed (``jaxdsmc.origins``): the origins
@@ -342,7 +348,8 @@ class FluxCorrelation:
         )
         if self.self_every:
             carry = _replace(carry, own=_replace(carry.own, on=jnp.zeros_like(carry.own.on)))
-        return self._fold(scene, carry, state, params, take=True)
+        # the histogram sampled this instant already, at the fold before the renewal (same one-particle law)
+        return self._fold(scene, carry, state, params, take=True, sample=False)
 
     def _binned(self, v, bins):
         """Per speed bin, in one scatter-add per particle (float32 within a bin, float64 from there on): every
@@ -382,7 +389,9 @@ class FluxCorrelation:
         )
         return new, dw
 
-    def _fold(self, scene, carry, state, params, take: bool):
+    def _fold(self, scene, carry, state, params, take: bool, sample: bool):
+        """A fold: lag points, then a time origin at ``state`` if ``take``, and the state into the histogram
+        if ``sample`` (``CorrelationCarry``)."""
         omega0 = jnp.asarray(params.omega0, F64)
         carry = self._lag_points(scene, carry, state.time, omega0)
         v = state.velocities
@@ -395,6 +404,7 @@ class FluxCorrelation:
         inside = (state.time >= carry.start) & take
         hold = _holding_time(scene, state, omega0)
         w = jnp.where(inside, hold, 0.0)
+        w_hist = jnp.where((state.time >= carry.start) & sample, hold, 0.0)
         t_origin = state.time
         o = carry.origins
         # the origin leaving the ring (finished, or cut short: overflow) is contracted into the sums
@@ -422,12 +432,13 @@ class FluxCorrelation:
             t0=state.time,
             step=jnp.zeros((), jnp.int32),
             origins=origins,
-            H=carry.H + w * counts,
-            F=carry.F + w * jnp.sum(bin_of >= self.bins, dtype=F64),
+            H=carry.H + w_hist * counts,
+            HW=carry.HW + w_hist,
+            F=carry.F + w_hist * jnp.sum(bin_of >= self.bins, dtype=F64),
             collective=tuple(parts),
         )
         if self.renewed:
-            blocks = self._add_to_block(carry.blocks, carry.start, t_origin, w, counts, parts, b_bins, s0_bins)
+            blocks = self._add_to_block(carry.blocks, carry.start, t_origin, w, parts, b_bins, s0_bins)
             new = _replace(new, blocks=blocks)
         if self.self_every:
             own, own_fluxes = self.self_part.fold(

@@ -77,7 +77,7 @@ def _green_kubo(t, j_prime, jp_err, *, omega0, v0, nu0, lambda_guess, dim) -> tu
 
 def flux_sums(carry, obs: FluxCorrelation, flux: Flux) -> dict:
     """The accumulated sums of ``flux`` per replica (R, ...), with the origins still in the ring contracted
-    as the fold would have: C, W, SA, SB, SW, S0, H and, with a self part, C1, W1, T1."""
+    as the fold would have: C, W, SA, SB, SW, S0, H, HW and, with a self part, C1, W1, T1."""
     i = obs.index(flux)
     part, o = carry.collective[i], carry.origins
     ring = jax.vmap(lambda a, b, w, k: FluxCorrelation.contract(a, b, w, k, obs.lags))(part.o_a, part.o_b, o.w, o.k)
@@ -89,6 +89,7 @@ def flux_sums(carry, obs: FluxCorrelation, flux: Flux) -> dict:
         "SW": o.SW,
         "S0": part.S0,
         "H": carry.H,
+        "HW": carry.HW,
     }
     if carry.own is not None:
         out |= {"C1": carry.own_fluxes[i].C1, "W1": carry.own.W1, "T1": carry.own.T1}
@@ -193,9 +194,9 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
     edges_v = dv * np.arange(obs.bins + 1)
     centres_v = 0.5 * (edges_v[1:] + edges_v[:-1])
     # the speed density per shell (the last shell also holds the overflow: left out of the fit)
-    frac = hist["H"][:, :-1] / (hist["SW"][:, None] * n)
+    frac = hist["H"][:, :-1] / (hist["HW"][:, None] * n)
     shells = distribution.shell_volume(edges_v[:-2], edges_v[1:-1], dim)
-    dens, dens_rep = frac / shells, hist_rep["H"][:, :-1] / (hist_rep["SW"][:, None] * n) / shells
+    dens, dens_rep = frac / shells, hist_rep["H"][:, :-1] / (hist_rep["HW"][:, None] * n) / shells
     if reps >= 2:
         dens_err = analysis.mean_sem(dens_rep, axis=0)[1]
     else:  # fit weights only: Poisson, as if the N particles of every time origin were independent samples
@@ -210,7 +211,7 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
         g = np.asarray(distribution.fitted_log_derivative(theta, centres_v))  # d ln f / dv, (R + 1, bins)
         psi_b = v0[:, None] ** 2 * g / centres_v[None, :]
     # particles faster than the last speed bin are counted in it (the distribution fit leaves it out)
-    fast = float(np.sum(carry.F) / (np.sum(carry.origins.SW) * n))
+    fast = float(np.sum(carry.F) / (np.sum(carry.HW) * n))
     if fast > 0:
         warnings.append(
             f"a fraction {fast:.2g} of the particles (time-weighted) had speeds above the last speed bin, "

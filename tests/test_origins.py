@@ -77,7 +77,7 @@ def test_renewals_keep_the_energy_of_an_elastic_gas():
 
 def test_time_blocks_hold_the_equal_time_sums():
     """The decorrelated origins' equal-time sums per time block (``EqualTimeBlocks``) add up to the
-    correlation's own: origin weights, histogram, B and S0, and at lag 0 C and SA; and the blocks they fill
+    correlation's own: origin weights, B and S0, and at lag 0 C and SA; and the blocks they fill
     are the blocks of the renewal times."""
     scene, every, run = _renewing_run(40.0)
     corr = scene.observables[1]
@@ -87,7 +87,6 @@ def test_time_blocks_hold_the_equal_time_sums():
     c0, sa0, sb, s0 = (np.asarray(x, np.float64).sum(axis=1) for x in blocks.parts[0])
     close = lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)  # noqa: E731
     close(np.asarray(blocks.SW).sum(axis=1), sums["SW"])
-    close(np.asarray(blocks.H).sum(axis=1), sums["H"])
     close(sb, sums["SB"])
     close(s0, sums["S0"])
     # every origin has reached lag 0 (a fold came after the last renewal): the lag-0 weight is all the origins'
@@ -183,11 +182,17 @@ def test_decorrelated_origins_remove_j2():
 
 
 def test_transport_with_decorrelated_origins_runs():
-    """Regression: ``transport --origins decorrelated`` failed on every run with at least two filled time
-    blocks (the mu weights of one psi curve against the blocks' v0 values had mismatched shapes). The run
-    completes and its equal-time errors come from the blocks (non-null)."""
+    """Regressions: ``transport --origins decorrelated`` failed on every run with at least two filled time
+    blocks (the mu weights of one psi curve against the blocks' v0 values had mismatched shapes); and its
+    one-particle equal-time identities failed, since psi was fitted to the histogram of the renewals alone,
+    too sparse for the tail: <S_x Phi_kappa,x> came out 0.906 against its exact 1.261(25), -0.355(6) (mu:
+    +0.042(6)). The run completes, its equal-time errors come from the blocks, and both identities hold
+    within 3 standard errors (seed 0: -0.016(39) and -0.003(8))."""
     r = experiments.transport(
         jd.Scene(particles=200, replicas=4), 0.3, time=200, origins="decorrelated", progress=False
-    )
-    assert r[0]["origins"] == "decorrelated"
-    assert r[0]["g_mu_0_err"] is not None and r[0]["g_kappa_0_err"] is not None
+    )[0]
+    assert r["origins"] == "decorrelated"
+    assert r["g_mu_0_err"] is not None and r["g_kappa_0_err"] is not None
+    for kind in ("kappa", "mu"):
+        dev, err = r[f"g_{kind}_self_0_deviation"], r[f"g_{kind}_self_0_deviation_err"]
+        assert abs(dev) < 3 * err, (kind, dev, err)
