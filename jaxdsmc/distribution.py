@@ -56,7 +56,10 @@ def psi(theta, c):
     """psi(c) = (ln chi)'(c) / c, so that Phi_ab(c) = -Q_ab(c) psi(c); finite at c = 0."""
     kappa, p, q, s = (x[..., None] for x in parameters(theta))
     c2 = c * c
-    return -(kappa + p * c2) / (1 + q * c2 + s * c2 * c2) ** 0.75
+    # x^(-3/4) = x^(-1/2) x^(-1/4): a power is an exp and a log, which made 60% of the fit's time (its 4000 Adam
+    # steps evaluate psi on 801 points per curve)
+    r = jax.lax.rsqrt(1 + q * c2 + s * c2 * c2)
+    return -(kappa + p * c2) * r * jnp.sqrt(r)
 
 
 def fitted_log_derivative(theta, c):

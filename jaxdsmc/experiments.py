@@ -354,8 +354,8 @@ def transport(
 #: Measured with 21 independent seeds (docs/shear.md, "Verdict"); said in the JSON of every such run.
 DECORRELATED_ERRORS = (
     "decorrelated origins: the errors of J'(0), J1(0) and J2(0) are a jackknife over time blocks (the renewed "
-    "replicas share particles); measured, those of J'(0), J2(0) and eta* hold and those of J1(0) are about 1.5 "
-    "times too large (kappa* and mu* not measured)"
+    "replicas share particles); measured, those of J'(0), J1(0), J2(0) and eta* hold (kappa* and mu* not "
+    "measured)"
 )
 
 

@@ -15,7 +15,7 @@ there and closes them at the next renewal.
 The renewed replicas stay exchangeable, but they are no longer independent of each other: the errors of the
 equal-time J'(0), J1(0), J2(0) come from time blocks of the whole ensemble instead of the replicas
 (``correlations.EqualTimeBlocks``); measured with 21 independent seeds in docs/shear.md ("Verdict"), those of
-J'(0), J2(0) and eta* (still from the replicas) hold, and those of J1(0) are about 1.5 times too large.
+J'(0), J1(0), J2(0) and eta* (still from the replicas) hold.
 """
 
 from __future__ import annotations
