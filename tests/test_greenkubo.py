@@ -141,3 +141,15 @@ def test_fit_reaches_the_least_squares_minimum_in_3d():
     _, chi2 = distribution.fit_log_chi(c, noisy, rel * chi)
     dof = int(np.sum(rel < 0.2)) - distribution.N_PARAMS - 1
     assert abs(float(chi2) - 1) < 3 * math.sqrt(2 / dof), (float(chi2), dof)
+
+
+def test_psi_is_the_documented_form_with_its_exponential_tail():
+    """psi(c) = -(kappa + p c^2) / (1 + q c^2 + s c^4)^(3/4) (the module docstring; computed here with
+    NumPy's power, the module uses square roots), and (ln chi)' = c psi tends to -tail_rate = -p / s^(3/4)."""
+    theta = np.array([0.3, -1.0, 0.5, -2.0])
+    kappa, p, q, s = (np.log1p(np.exp(x)) for x in theta)  # softplus
+    c = np.linspace(0.0, 6.0, 61)
+    expected = -(kappa + p * c**2) / (1 + q * c**2 + s * c**4) ** 0.75
+    np.testing.assert_allclose(np.asarray(distribution.psi(theta, c)), expected, rtol=1e-13)
+    far = float(np.asarray(distribution.fitted_log_derivative(theta, np.array([1e4])))[0])
+    assert abs(far / -distribution.tail_rate(theta) - 1) < 1e-3, (far, distribution.tail_rate(theta))
