@@ -401,10 +401,11 @@ class FluxCorrelation:
         # half-step (the former rule) it read every lag d tau / 4 late, and J'(t) decayed faster than any
         # reversible dynamics allows at short times (J'(h)/J'(0) 0.5% below exp(-lambda_S h) for elastic spheres
         # at K = N/20; eta* 0.5-0.7% low)
-        inside = (state.time >= carry.start) & take
+        in_window = state.time >= carry.start
+        inside = in_window & take
         hold = _holding_time(scene, state, omega0)
         w = jnp.where(inside, hold, 0.0)
-        w_hist = jnp.where((state.time >= carry.start) & sample, hold, 0.0)
+        w_hist = jnp.where(in_window & sample, hold, 0.0)
         t_origin = state.time
         o = carry.origins
         # the origin leaving the ring (finished, or cut short: overflow) is contracted into the sums

@@ -2,6 +2,7 @@
 J(t) of Eq. (25) of the seed paper, whose J2(0) vanishes where the natural origins' does not."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -186,13 +187,16 @@ def test_transport_with_decorrelated_origins_runs():
     blocks (the mu weights of one psi curve against the blocks' v0 values had mismatched shapes); and its
     one-particle equal-time identities failed, since psi was fitted to the histogram of the renewals alone,
     too sparse for the tail: <S_x Phi_kappa,x> came out 0.906 against its exact 1.261(25), -0.355(6) (mu:
-    +0.042(6)). The run completes, its equal-time errors come from the blocks, and both identities hold
-    within 3 standard errors (seed 0: -0.016(39) and -0.003(8))."""
+    +0.042(6)). The run completes, both identities hold within 3 standard errors (seed 0: -0.016(39) and
+    -0.003(8)), and the distinct equal-time parts vanish within 3 combined errors of the blocks."""
     r = experiments.transport(
         jd.Scene(particles=200, replicas=4), 0.3, time=200, origins="decorrelated", progress=False
     )[0]
     assert r["origins"] == "decorrelated"
-    assert r["g_mu_0_err"] is not None and r["g_kappa_0_err"] is not None
     for kind in ("kappa", "mu"):
         dev, err = r[f"g_{kind}_self_0_deviation"], r[f"g_{kind}_self_0_deviation_err"]
         assert abs(dev) < 3 * err, (kind, dev, err)
+        # the origins carry no pair correlations: the distinct equal-time part, G(0) - G_self(0), is zero within
+        # 3 combined standard errors of the blocks (seed 0: -0.05(14), -0.007(15); natural origins +0.019(6) for mu)
+        distinct = r[f"g_{kind}_0"] - r[f"g_{kind}_self_0"]
+        assert abs(distinct) < 3 * math.hypot(r[f"g_{kind}_0_err"], r[f"g_{kind}_self_0_err"]), (kind, distinct)
