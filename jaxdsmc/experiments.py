@@ -25,6 +25,10 @@ from jaxdsmc.viscosity import measure
 
 #: Collisions per particle discarded as the relaxation from the initial Maxwellian.
 TRANSIENT_COLLISIONS = 5.0
+#: With a target error, an error check runs only once the time since the transient is at least this fraction
+#: of the time the last check's error, falling as t^(-1/2), predicts for the target: the checks cost a
+#: distribution fit each (docs/performance.md, "Accuracy and what it costs").
+CHECK_MARGIN = 0.8
 
 
 _num = analysis.number
@@ -420,8 +424,15 @@ def _green_kubo(
     history = []
 
     def converged(partial: Run) -> bool:
-        if partial.time <= float(np.max(start)) + 2 * vscene.observables[1].window:
+        t0 = float(np.max(start))
+        if partial.time <= t0 + 2 * vscene.observables[1].window:
             return False
+        if history:
+            # skip the analyses (a distribution fit each) that the error's decay as t^(-1/2) since the transient
+            # says cannot reach the target yet; CHECK_MARGIN leaves room for the error of the last error
+            t1, _, e1 = history[-1]
+            if partial.time - t0 < CHECK_MARGIN * (t1 - t0) * (e1 / target_error) ** 2:
+                return False
         try:
             ms = [measure_fn(partial, p) for p in range(alpha.size)]
         except analysis.Unmeasurable:

@@ -1,5 +1,7 @@
 """Green-Kubo shear viscosity from DSMC (the paper's Figs. 1-3), fixed seeds, tolerances in standard errors."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -84,10 +86,34 @@ def test_lambda_near_first_sonine(results):
     assert abs(r["lambda_eta"] - r["lambda_eta_sonine"]) < 0.1 * r["lambda_eta_sonine"] + 3 * r["lambda_eta_err"]
 
 
-def test_target_error_stops_early():
-    out = experiments.viscosity(
-        jd.Scene(particles=300, replicas=4), 0.7, time=2000.0, seed=3, target_error=0.25, progress=False
+def _stop_early(target=0.25):
+    return experiments.viscosity(
+        jd.Scene(particles=300, replicas=4), 0.7, time=2000.0, seed=3, target_error=target, progress=False
     )[0]
+
+
+def test_target_error_stops_early():
+    out = _stop_early()
     assert out["time"] < 2000.0
     assert out["eta_star_fit_err"] / out["eta_star_fit"] <= 0.25
     assert out["convergence"] and out["convergence"][-1][2] <= 0.25
+
+
+def test_error_checks_wait_for_the_predicted_time(monkeypatch):
+    """An error check runs at the first monitor time (every 5% of the cap) at which the time since the transient
+    reaches CHECK_MARGIN times what the last check's error, falling as t^(-1/2), predicts for the target."""
+    target = 0.03
+    out = _stop_early(target)
+    t0, every = out["transient"], 2000.0 / 20
+    checks = [(t, e) for t, _, e in out["convergence"]]
+    for (t1, e1), (t2, _) in zip(checks, checks[1:], strict=False):
+        due = t0 + experiments.CHECK_MARGIN * (t1 - t0) * (e1 / target) ** 2
+        # monitor time k is the end of the first step past k * every
+        assert math.floor(t2 / every) == max(math.floor(t1 / every) + 1, math.ceil(due / every)), (t1, e1, t2)
+    assert len(checks) < math.floor(out["time"] / every)
+    # checking at every monitor time stops no later (here earlier: at t = 200 the noisy error of a small run
+    # fell below the target, which the trend of the check at t = 100 put at twice the target)
+    monkeypatch.setattr(experiments, "CHECK_MARGIN", 0.0)
+    every_time = _stop_early(target)
+    assert every_time["time"] <= out["time"]
+    assert len(every_time["convergence"]) == math.floor(every_time["time"] / every)
