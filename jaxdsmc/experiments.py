@@ -26,7 +26,7 @@ from jaxdsmc.viscosity import measure
 #: Collisions per particle discarded as the relaxation from the initial Maxwellian.
 TRANSIENT_COLLISIONS = 5.0
 #: With a target error, an error check runs only once the time since the transient is at least this fraction
-#: of the time the last check's error, falling as t^(-1/2), predicts for the target: the checks cost a
+#: of the time at which the last check's error, falling as 1 / t, would reach the target: the checks cost a
 #: distribution fit each (docs/performance.md, "Accuracy and what it costs").
 CHECK_MARGIN = 0.8
 
@@ -428,10 +428,10 @@ def _green_kubo(
         if partial.time <= t0 + 2 * vscene.observables[1].window:
             return False
         if history:
-            # skip the analyses (a distribution fit each) that the error's decay as t^(-1/2) since the transient
-            # says cannot reach the target yet; CHECK_MARGIN leaves room for the error of the last error
+            # skip the analyses (a distribution fit each) that cannot reach the target even if the error fell as
+            # 1 / t since the transient (early errors fall faster than the t^(-1/2) of long runs)
             t1, _, e1 = history[-1]
-            if partial.time - t0 < CHECK_MARGIN * (t1 - t0) * (e1 / target_error) ** 2:
+            if partial.time - t0 < CHECK_MARGIN * (t1 - t0) * e1 / target_error:
                 return False
         try:
             ms = [measure_fn(partial, p) for p in range(alpha.size)]

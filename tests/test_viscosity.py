@@ -101,19 +101,20 @@ def test_target_error_stops_early():
 
 def test_error_checks_wait_for_the_predicted_time(monkeypatch):
     """An error check runs at the first monitor time (every 5% of the cap) at which the time since the transient
-    reaches CHECK_MARGIN times what the last check's error, falling as t^(-1/2), predicts for the target."""
-    target = 0.03
+    reaches CHECK_MARGIN times the time at which the last check's error, falling as 1 / t, would reach the target."""
+    target = 0.02
     out = _stop_early(target)
     t0, every = out["transient"], 2000.0 / 20
     checks = [(t, e) for t, _, e in out["convergence"]]
     for (t1, e1), (t2, _) in zip(checks, checks[1:], strict=False):
-        due = t0 + experiments.CHECK_MARGIN * (t1 - t0) * (e1 / target) ** 2
+        due = t0 + experiments.CHECK_MARGIN * (t1 - t0) * e1 / target
         # monitor time k is the end of the first step past k * every
         assert math.floor(t2 / every) == max(math.floor(t1 / every) + 1, math.ceil(due / every)), (t1, e1, t2)
     assert len(checks) < math.floor(out["time"] / every)
-    # checking at every monitor time stops no later (here earlier: at t = 200 the noisy error of a small run
-    # fell below the target, which the trend of the check at t = 100 put at twice the target)
+    # checking at every monitor time stops no later: here earlier, at t = 700, where the error of this small run
+    # (4 replicas: its own error is large) dipped to 1.8% between 3.0% and 2.4%; the skipped check at t = 700
+    # would have needed a fall faster than 1 / t from the 3.0% at t = 600
     monkeypatch.setattr(experiments, "CHECK_MARGIN", 0.0)
     every_time = _stop_early(target)
-    assert every_time["time"] <= out["time"]
     assert len(every_time["convergence"]) == math.floor(every_time["time"] / every)
+    assert every_time["time"] < out["time"]
