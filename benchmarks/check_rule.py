@@ -5,9 +5,9 @@ benchmarks/results/routes_seeds/points/) were made checking the error at every m
 ``convergence`` lists hold the error at each of those times. A rule that skips a check does not change the run
 (the same trajectory, the same analysis at the times it does check), so replaying a rule on those lists gives
 exactly where it would stop. A rule is: check once the time since the transient reaches ``margin`` times the
-time at which the last check's error, falling as t^(-p), would reach the target (``experiments.CHECK_MARGIN``,
-p = 1, in the code). Prints, per rule, the runs that would stop later than checking every time (never earlier)
-and the checks made by the others.
+time at which the last check's error, falling as t^(-p), would reach the target (``experiments.check_due``;
+the code's rule is margin ``experiments.CHECK_MARGIN``, p = 1). Prints, per rule, the runs that would stop
+later than checking every time (never earlier) and the checks made by the others.
 
     python benchmarks/check_rule.py --json benchmarks/results/check_rule.json
 """
@@ -22,7 +22,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from jaxdsmc import _io  # noqa: E402
+from jaxdsmc import _io, experiments  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RULES = ((0.5, 0.8), (0.75, 0.8), (1.0, 0.8), (1.0, 1.0))
@@ -33,7 +33,7 @@ def replay(run: dict, p: float, margin: float) -> dict:
     target, t0 = run["target_error"], run["transient"]
     checks, last = 0, None
     for t, e in history:
-        if last is not None and t - t0 < margin * (last[0] - t0) * (last[1] / target) ** (1 / p):
+        if last is not None and t < experiments.check_due(t0, last[0], last[1], target, margin, p):
             continue
         checks, last = checks + 1, (t, e)
         if e <= target:

@@ -31,6 +31,15 @@ TRANSIENT_COLLISIONS = 5.0
 CHECK_MARGIN = 0.8
 
 
+def check_due(t0: float, t1: float, e1: float, target: float, margin: float = CHECK_MARGIN, power: float = 1.0):
+    """The time from which the next error check runs, after a check at ``t1`` gave the relative error ``e1``: the
+    error would reach ``target`` at t0 + (t1 - t0) (e1 / target)^(1 / power) if it fell as (t - t0)^(-power)
+    since the transient t0; the check waits for ``margin`` of that. power = 1, faster than the t^(-1/2) of long
+    runs, because early errors fall faster: a skipped check cannot have stopped the run unless the error fell
+    faster still."""
+    return t0 + margin * (t1 - t0) * (e1 / target) ** (1 / power)
+
+
 _num = analysis.number
 
 
@@ -427,12 +436,8 @@ def _green_kubo(
         t0 = float(np.max(start))
         if partial.time <= t0 + 2 * vscene.observables[1].window:
             return False
-        if history:
-            # skip the analyses (a distribution fit each) that cannot reach the target even if the error fell as
-            # 1 / t since the transient (early errors fall faster than the t^(-1/2) of long runs)
-            t1, _, e1 = history[-1]
-            if partial.time - t0 < CHECK_MARGIN * (t1 - t0) * e1 / target_error:
-                return False
+        if history and partial.time < check_due(t0, history[-1][0], history[-1][2], target_error):
+            return False
         try:
             ms = [measure_fn(partial, p) for p in range(alpha.size)]
         except analysis.Unmeasurable:
