@@ -31,12 +31,13 @@ TRANSIENT_COLLISIONS = 5.0
 CHECK_MARGIN = 0.8
 
 
-def check_due(t0: float, t1: float, e1: float, target: float, margin: float = CHECK_MARGIN, power: float = 1.0):
+def check_due(t0: float, t1: float, e1: float, target: float, margin: float | None = None, power: float = 1.0):
     """The time from which the next error check runs, after a check at ``t1`` gave the relative error ``e1``: the
     error would reach ``target`` at t0 + (t1 - t0) (e1 / target)^(1 / power) if it fell as (t - t0)^(-power)
     since the transient t0; the check waits for ``margin`` of that. power = 1, faster than the t^(-1/2) of long
     runs, because early errors fall faster: a skipped check cannot have stopped the run unless the error fell
-    faster still."""
+    faster still. ``margin``: default CHECK_MARGIN."""
+    margin = CHECK_MARGIN if margin is None else margin
     return t0 + margin * (t1 - t0) * (e1 / target) ** (1 / power)
 
 
