@@ -118,3 +118,7 @@ def test_error_checks_wait_for_the_predicted_time(monkeypatch):
     every_time = _stop_early(target)
     assert len(every_time["convergence"]) == math.floor(every_time["time"] / every)
     assert every_time["time"] < out["time"]
+    # skipping checks leaves the run alone: where both checked, the errors are the same numbers
+    both = {round(t / every): e for t, _, e in every_time["convergence"]}
+    common = [(both[round(t / every)], e) for t, e in checks if round(t / every) in both]
+    assert len(common) >= 2 and all(a == b for a, b in common), common
