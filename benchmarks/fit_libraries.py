@@ -1,9 +1,10 @@
-"""The distribution fit of the Green-Kubo analysis (``jaxdsmc.distribution.fit_log_chi``: optax Adam, then a
-hand-written Levenberg-Marquardt, jitted and vmapped over the jackknife curves) against
+"""The distribution fit of the Green-Kubo analysis (``jaxdsmc.distribution.fit_log_chi``: a hand-written
+Levenberg-Marquardt from 12 starts, jitted and vmapped over the starts and the jackknife curves) against
 ``scipy.optimize.least_squares`` (Levenberg-Marquardt, MINPACK) on the same residuals, Jacobian by
-``jax.jacfwd``, from the same start, curve by curve, and against ``optimistix.least_squares`` (its
-Levenberg-Marquardt, jitted and vmapped like the project's own, where optimistix is installed): wall time after
-compilation and the final chi^2 of every curve (docs/performance.md, "Library choices").
+``jax.jacfwd``, curve by curve, and against ``optimistix.least_squares`` (its Levenberg-Marquardt, jitted and
+vmapped like the project's own, where optimistix is installed), both from the Maxwellian start (the first of
+the project's): wall time after compilation and the final chi^2 of every curve (docs/performance.md, "Library
+choices").
 
     pip install optimistix   # optional: without it that column is skipped
     python benchmarks/fit_libraries.py [--curves 17] [--repeats 3]
@@ -16,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import time
 
@@ -52,8 +52,7 @@ def _inputs(c, chi, err):
         ok = np.isfinite(rel) & (chi > 0) & (rel < 0.2)
         log_chi = np.where(ok, np.log(np.where(chi > 0, chi, 1.0)), 0.0)
         weight = np.where(ok, 1 / np.maximum(rel, 1e-6) ** 2, 0.0)
-    inv = lambda x: math.log(math.expm1(x))  # noqa: E731
-    start = np.array([inv(2.0), inv(0.05), inv(0.1), inv(1e-4), 0.0])
+    start = np.append(np.log(distribution.STARTS[0]), 0.0)  # the log-parameters and the offset
     return log_chi, weight, start
 
 
@@ -94,11 +93,11 @@ def main() -> None:
     ap.add_argument("--json", default=os.path.join("benchmarks", "results", "fit_libraries.json"))
     args = ap.parse_args()
     c, chi, err = _curves(args.curves)
-    c_fine = jnp.linspace(0.0, c[-1], 801)
+    grid = tuple(jnp.asarray(x) for x in distribution.quadrature_grid(c))
     log_chi, weight, start = _inputs(c, chi, err)
 
-    res = jax.jit(lambda p, lc, w: distribution._residuals(p, c_fine, jnp.asarray(c), lc, w))
-    jac = jax.jit(jax.jacfwd(lambda p, lc, w: distribution._residuals(p, c_fine, jnp.asarray(c), lc, w)))
+    res = jax.jit(lambda p, lc, w: distribution._residuals(p, grid, lc, w))
+    jac = jax.jit(jax.jacfwd(lambda p, lc, w: distribution._residuals(p, grid, lc, w)))
 
     def chi2_of(theta_offset, i):
         return float(np.sum(np.asarray(res(jnp.asarray(theta_offset), log_chi[i], weight[i])) ** 2))

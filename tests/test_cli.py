@@ -9,6 +9,7 @@ from conftest import conforms
 
 import jaxdsmc
 from jaxdsmc import _io, cli
+from jaxdsmc.commands._common import strict
 from jaxdsmc.results import ViscosityResult
 
 #: Keys of a result that differ between two runs of the same settings (times, versions).
@@ -133,7 +134,7 @@ def test_green_kubo_commands_are_the_library_experiments(tmp_path, capsys, comma
     assert all(h in out for h in headlines), out
     data = json.loads(path.read_text())
     run = getattr(experiments, command)(Scene(particles=300, replicas=3), 0.7, time=60.0, seed=4, progress=False)
-    ref = _io.to_strict(run[0])
+    ref = strict(run[0])  # as the command converts it, with its note of the values written as null
     differ = sorted(k for k in set(data) | set(ref) if k not in TIMING and data.get(k) != ref.get(k))
     assert differ == [], differ
     assert data["eta_star"] > 0 and data["alpha"] == 0.7 and data["seed"] == 4

@@ -1,7 +1,11 @@
 """The Green-Kubo analysis and the distribution fit on synthetic data with known answers."""
 
+import json
 import math
+from pathlib import Path
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -147,9 +151,36 @@ def test_psi_is_the_documented_form_with_its_exponential_tail():
     """psi(c) = -(kappa + p c^2) / (1 + q c^2 + s c^4)^(3/4) (the module docstring; computed here with
     NumPy's power, the module uses square roots), and (ln chi)' = c psi tends to -tail_rate = -p / s^(3/4)."""
     theta = np.array([0.3, -1.0, 0.5, -2.0])
-    kappa, p, q, s = (np.log1p(np.exp(x)) for x in theta)  # softplus
+    kappa, p, q, s = np.exp(theta)  # the log-parameters
     c = np.linspace(0.0, 6.0, 61)
     expected = -(kappa + p * c**2) / (1 + q * c**2 + s * c**4) ** 0.75
     np.testing.assert_allclose(np.asarray(distribution.psi(theta, c)), expected, rtol=1e-13)
     far = float(np.asarray(distribution.fitted_log_derivative(theta, np.array([1e4])))[0])
     assert abs(far / -distribution.tail_rate(theta) - 1) < 1e-3, (far, distribution.tail_rate(theta))
+
+
+@pytest.mark.parametrize("curve", ["d3_alpha0.2", "d2_alpha0.9"])
+def test_fit_reaches_the_least_squares_minimum_of_a_dsmc_distribution(curve):
+    """chi of DSMC runs (tests/data/chi_dsmc.json says which): the fit's chi^2 is the lowest that 96 further
+    starts (kappa, p, q and s over up to seven decades) find in 300 iterations each. The fit before (Adam from
+    the Maxwellian start, then 40 Levenberg-Marquardt steps) stopped 44% and 12% above it, and the
+    Levenberg-Marquardt iterations of today's fit from the Maxwellian start alone 9.7 times above it at
+    alpha = 0.9."""
+    data = json.loads((Path(__file__).parent / "data" / "chi_dsmc.json").read_text())["curves"][curve]
+    c, chi, err = (np.asarray(data[k]) for k in ("c", "chi", "chi_err"))
+    theta, reduced = distribution.fit_log_chi(c, chi, err)
+    with np.errstate(divide="ignore", invalid="ignore"):  # the empty shells of the tail
+        ok = err / chi < 0.2
+        log_chi = jnp.asarray(np.where(ok, np.log(chi), 0.0))
+        weight = jnp.asarray(np.where(ok, (chi / err) ** 2, 0.0))
+    grid = tuple(jnp.asarray(x) for x in distribution.quadrature_grid(c))
+    grid_k, grid_p, grid_q, grid_s = (1, 4), (0.01, 0.1, 1), (0.01, 0.1, 1, 10), (1e-6, 1e-3, 1, 10)
+    starts = np.log([(k, p, q, s) for k in grid_k for p in grid_p for q in grid_q for s in grid_s])
+
+    def search(theta0):
+        state = distribution._start(theta0, grid, log_chi, weight)
+        return distribution._levenberg_marquardt(state, grid, log_chi, weight, 300)[2]
+
+    lowest = float(jnp.min(jax.jit(jax.vmap(search))(jnp.asarray(starts))))
+    dof = int(ok.sum()) - distribution.N_PARAMS - 1
+    assert float(reduced) * dof <= lowest * (1 + 1e-9), (float(reduced) * dof, lowest)
