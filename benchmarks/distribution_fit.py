@@ -49,13 +49,9 @@ CASES = [
 GRID = [(k, p, q, s) for k in (1, 4) for p in (0.01, 0.1, 1) for q in (0.01, 0.1, 1, 10) for s in (1e-6, 1e-3, 1, 10)]
 
 
-def _inputs(c, chi, err):
-    """The masked log chi and weights that fit_log_chi fits (the same rule)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = err / chi
-        ok = np.isfinite(rel) & (chi > 0) & (rel < 0.2)
-        log_chi = np.where(ok, np.log(np.where(chi > 0, chi, 1.0)), 0.0)
-        weight = np.where(ok, 1 / np.maximum(rel, 1e-6) ** 2, 0.0)
+def _inputs(chi, err):
+    """The curves as fit_log_chi fits them, and their degrees of freedom."""
+    log_chi, weight, ok = distribution.fit_inputs(chi, err)
     return jnp.asarray(log_chi), jnp.asarray(weight), np.maximum(ok.sum(-1) - distribution.N_PARAMS - 1, 1)
 
 
@@ -114,7 +110,7 @@ def main() -> None:
         scene = Scene(particles=n, replicas=reps, dim=dim, dtype="float32")
         getattr(experiments, command)(scene, alpha, time=t, progress=False)
         c, chi, err = fitted[-1]
-        log_chi, weight, dof = _inputs(c, chi, err)
+        log_chi, weight, dof = _inputs(chi, err)
         reference = np.minimum(_lowest(GRID, c, log_chi, weight), _lowest(distribution.STARTS, c, log_chi, weight))
         _, reduced = fit(c, chi, err)
         row = {

@@ -45,13 +45,9 @@ def _curves(n: int, seed: int = 1):
     return c, chi * (1 + rel * rng.normal(size=(n, c.size))), rel * chi
 
 
-def _inputs(c, chi, err):
-    """What fit_log_chi hands its optimiser (the same masking and weights)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = err / chi
-        ok = np.isfinite(rel) & (chi > 0) & (rel < 0.2)
-        log_chi = np.where(ok, np.log(np.where(chi > 0, chi, 1.0)), 0.0)
-        weight = np.where(ok, 1 / np.maximum(rel, 1e-6) ** 2, 0.0)
+def _inputs(chi, err):
+    """What fit_log_chi hands its optimiser (the same masking and weights), and the Maxwellian start."""
+    log_chi, weight, _ = distribution.fit_inputs(chi, err)
     start = np.append(np.log(distribution.STARTS[0]), 0.0)  # the log-parameters and the offset
     return log_chi, weight, start
 
@@ -94,7 +90,7 @@ def main() -> None:
     args = ap.parse_args()
     c, chi, err = _curves(args.curves)
     grid = tuple(jnp.asarray(x) for x in distribution.quadrature_grid(c))
-    log_chi, weight, start = _inputs(c, chi, err)
+    log_chi, weight, start = _inputs(chi, err)
 
     res = jax.jit(lambda p, lc, w: distribution._residuals(p, grid, lc, w))
     jac = jax.jit(jax.jacfwd(lambda p, lc, w: distribution._residuals(p, grid, lc, w)))

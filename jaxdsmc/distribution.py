@@ -151,6 +151,18 @@ def _fit(log_chi, weight, fine, hi, w):
     return params, value
 
 
+def fit_inputs(chi: np.ndarray, chi_err: np.ndarray, max_rel_err: float = 0.2):
+    """What the fit fits: ln chi, the weights 1 / (relative error)^2 and the mask of the shells kept (relative
+    error below ``max_rel_err``; the others get weight 0)."""
+    chi = np.asarray(chi, np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = chi_err / chi
+        ok = np.isfinite(rel) & (chi > 0) & (rel < max_rel_err)
+        log_chi = np.where(ok, np.log(np.where(chi > 0, chi, 1.0)), 0.0)
+        weight = np.broadcast_to(np.where(ok, 1 / np.maximum(rel, 1e-6) ** 2, 0.0), chi.shape)
+    return log_chi, weight, ok
+
+
 def fit_log_chi(c: np.ndarray, chi: np.ndarray, chi_err: np.ndarray, max_rel_err: float = 0.2):
     """Fit the rational form of (ln chi)' to ln chi(c) by weighted least squares (Levenberg-Marquardt from
     each of ``STARTS``, the best one iterated on).
@@ -160,11 +172,7 @@ def fit_log_chi(c: np.ndarray, chi: np.ndarray, chi_err: np.ndarray, max_rel_err
     the log-parameters (..., 4) and the reduced chi^2 per curve.
     """
     chi = np.asarray(chi, np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = chi_err / chi
-        ok = np.isfinite(rel) & (chi > 0) & (rel < max_rel_err)
-        log_chi = np.where(ok, np.log(np.where(chi > 0, chi, 1.0)), 0.0)
-        weight = np.broadcast_to(np.where(ok, 1 / np.maximum(rel, 1e-6) ** 2, 0.0), chi.shape)
+    log_chi, weight, ok = fit_inputs(chi, chi_err, max_rel_err)
     shells = chi.shape[-1]
     params, value = _fit(
         jnp.asarray(log_chi.reshape(-1, shells)), jnp.asarray(weight.reshape(-1, shells)), *quadrature_grid(c)

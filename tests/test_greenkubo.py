@@ -169,10 +169,8 @@ def test_fit_reaches_the_least_squares_minimum_of_a_dsmc_distribution(curve):
     data = json.loads((Path(__file__).parent / "data" / "chi_dsmc.json").read_text())["curves"][curve]
     c, chi, err = (np.asarray(data[k]) for k in ("c", "chi", "chi_err"))
     theta, reduced = distribution.fit_log_chi(c, chi, err)
-    with np.errstate(divide="ignore", invalid="ignore"):  # the empty shells of the tail
-        ok = err / chi < 0.2
-        log_chi = jnp.asarray(np.where(ok, np.log(chi), 0.0))
-        weight = jnp.asarray(np.where(ok, (chi / err) ** 2, 0.0))
+    log_chi, weight, ok = distribution.fit_inputs(chi, err)
+    log_chi, weight = jnp.asarray(log_chi), jnp.asarray(weight)
     grid = tuple(jnp.asarray(x) for x in distribution.quadrature_grid(c))
     grid_k, grid_p, grid_q, grid_s = (1, 4), (0.01, 0.1, 1), (0.01, 0.1, 1, 10), (1e-6, 1e-3, 1, 10)
     starts = np.log([(k, p, q, s) for k in grid_k for p in grid_p for q in grid_q for s in grid_s])
