@@ -84,7 +84,9 @@ class StationaryAverages:
     and the integral of (kinetic energy) x v0(T) dt, whose ratio is the reduced cooling rate measured from
     the losses, zeta0 = (dE/dt) / (E v0) (Eq. 7; a ratio of totals, insensitive to which step a collision is
     booked in); and the fourth cumulant a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 sampled at the folds, each sample
-    weighted by its expected holding time.
+    weighted by its expected holding time. That weight assumes the majorant is the state's own, while between
+    folds it is the running bound: a2 is biased low at small N (0.0006 at N = 100, not resolved at 2000;
+    docs/validation.md, "a2 at the folds, a bias at small N").
     """
 
     blocks: int = 100
