@@ -1,12 +1,14 @@
-"""a2 sampled at the folds against its exact value in small elastic gases.
+"""a2 of ``StationaryAverages`` against its exact value in small elastic gases.
 
 docs/validation.md, "a2 at the folds, a bias at small N".
 
 In an elastic gas of N particles with zero total momentum the stationary state is microcanonical: the
 velocities are uniform on a sphere of D = d (N - 1) dimensions, so a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 is exactly
--2 / (D + 2). ``StationaryAverages`` samples a2 at the folds, weighted by the holding time of the folded state;
-between folds the majorant is the running bound, not the current state's. Here the same scenes run with a fold
-after every step (where the majorant is always the state's own) and with the default folds.
+-2 / (D + 2). Until 2026-12-23 ``StationaryAverages`` sampled a2 at the folds, weighted by the holding time of the
+folded state, which is biased where the majorant between folds is the running bound (the table of that
+estimator is on the validation page); it now integrates a2 in real time from sum |u|^4 kept current at each
+collision. The same scenes run with a fold after every step and with the default folds, at one candidate per
+step (serial) and at several (deferred conflicts).
 
     python benchmarks/a2_fold_sampling.py [--json benchmarks/results/a2_fold_sampling.json]
 """

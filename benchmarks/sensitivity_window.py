@@ -44,7 +44,7 @@ def finite_differences(n, replicas, time_, h, seed):
         acc = analysis.observable(run, jd.StationaryAverages)
         first = int(np.ceil(START / time_ * 100))
         temp = acc["temperature"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
-        a2 = acc["a2"][0, :, first:].sum(-1) / acc["a2_weight"][0, :, first:].sum(-1)
+        a2 = acc["a2"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
         per.append((temp, a2))
     (t0, a0), (t1, a1) = per
     out = {"h": h, "wall_s": time.perf_counter() - t}

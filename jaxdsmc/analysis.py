@@ -104,7 +104,7 @@ def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarr
     return {
         "temperature": ratio_stats(sel["temperature"], sel["duration"]),
         "zeta0_energy": ratio_stats(sel["loss"], sel["loss_norm"]),
-        "a2": ratio_stats(sel["a2"], sel["a2_weight"]),
+        "a2": ratio_stats(sel["a2"], sel["duration"]),
         "collision_rate": ratio_stats(sel["collisions"], sel["duration"]),
         "start": edge,
     }

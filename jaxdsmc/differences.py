@@ -89,7 +89,7 @@ def steady(
     per_point = {
         "temperature": temp,
         "zeta0": 2 * np.array(omegas)[:, None] / np.sqrt(2 * temp),
-        "a2": analysis.per_replica_ratio(blocks["a2"], blocks["a2_weight"]),
+        "a2": analysis.per_replica_ratio(blocks["a2"], blocks["duration"]),
     }
     out = {key: {} for key in per_point}
     first = 0

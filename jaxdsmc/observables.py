@@ -30,6 +30,25 @@ from jaxdsmc.state import State, StepInfo
 F64 = jnp.float64
 
 
+def sum4(v: jax.Array) -> jax.Array:
+    """sum_i |v_i|^4 over the particles (float64, in the fixed order of ``dynamics.particle_sum``)."""
+    u2 = dynamics.squared_norm(v)
+    return dynamics.particle_sum(u2 * u2)
+
+
+def sum4_rows(before: jax.Array, after: jax.Array) -> dict:
+    """The change of sum_i |u_i|^4 per candidate pair, {"sum4": (1, K)}, for the step rows (``step_rows``):
+    sum |u|^4 kept current in O(K) per step between the folds, where it is recomputed."""
+    b, a = dynamics.squared_norm(before), dynamics.squared_norm(after)
+    return {"sum4": (a[0] * a[0] + a[1] * a[1] - b[0] * b[0] - b[1] * b[1])[None]}
+
+
+def fourth_cumulant(scene, sum4: jax.Array, energy: jax.Array) -> jax.Array:
+    """a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 = (d/(d+2)) N sum|u|^4 / (sum|u|^2)^2 - 1 (scale-free)."""
+    d = scene.dim
+    return (d / (d + 2)) * scene.particles * sum4 / energy**2 - 1
+
+
 def _scale_at(scene, state: State, t: jax.Array, omega0: jax.Array) -> jax.Array:
     """Streaming scale of ``state``'s stored velocities at real time t (between its steps)."""
     if not scene.streaming:
@@ -83,10 +102,12 @@ class StationaryAverages:
     Per block: its duration; the integral of T dt; the collisions per particle; the kinetic energy lost
     and the integral of (kinetic energy) x v0(T) dt, whose ratio is the reduced cooling rate measured from
     the losses, zeta0 = (dE/dt) / (E v0) (Eq. 7; a ratio of totals, insensitive to which step a collision is
-    booked in); and the fourth cumulant a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 sampled at the folds, each sample
-    weighted by its expected holding time. That weight assumes the majorant is the state's own, while between
-    folds it is the running bound: a2 is biased low at small N (0.0006 at N = 100, not resolved at 2000;
-    docs/validation.md, "a2 at the folds, a bias at small N").
+    booked in); and the integral of the fourth cumulant a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 dt, from sum |u|^4
+    kept current at every collision (``sum4_rows``), so a2 is averaged in real time like T. (Sampled at the
+    folds instead, each sample weighted by its expected holding time, a2 came out low at small N, since between
+    folds the majorant is the running bound: docs/validation.md, "a2 at the folds, a bias at small N".)
+    The temperature and a2 are those of the stored velocities, which in a shearing scene are not the peculiar
+    ones between folds.
     """
 
     blocks: int = 100
@@ -96,8 +117,12 @@ class StationaryAverages:
 
     def init(self, scene, state, settings):
         zeros = jnp.zeros((self.blocks,), F64)
-        keys = ("duration", "temperature", "collisions", "loss", "loss_norm", "a2", "a2_weight")
-        return {"start": settings["start"], "end": settings["end"]} | {k: zeros for k in keys}
+        keys = ("duration", "temperature", "collisions", "loss", "loss_norm", "a2")
+        window = {"start": settings["start"], "end": settings["end"], "sum4": sum4(state.velocities)}
+        return window | {k: zeros for k in keys}
+
+    def step_rows(self, scene, before, after) -> dict:
+        return sum4_rows(before, after)
 
     def _block(self, carry, t):
         x = (t - carry["start"]) / (carry["end"] - carry["start"])
@@ -126,9 +151,23 @@ class StationaryAverages:
             t_integral = info.dt * (t_before + t_after) / 2
             kv_integral = info.dt * (kv_before + kv_after) / 2
             loss = info.energy_loss
+        # a2 (scale-free, so that of the stored velocities): in the serial sequence the n processed candidates
+        # of the step see the states after 0, 1, ..., n - 1 of its collisions, each for one candidate's d tau
+        # (the majorant's, which changes between steps); the collisions' order being exchangeable, the state
+        # after them holds for a fraction (n - 1) / (2 n) of the step in expectation (0 at n = 1, not the
+        # midpoint's 1/2, which shares a state's d tau with the next state's and biases a2 where the majorant
+        # follows the state: docs/validation.md, "a2 at the folds, a bias at small N")
+        s4 = carry["sum4"] + pairs.sums["sum4"][0]
+        n_proc = jnp.maximum(info.candidates, 1).astype(F64)
+        after_share = (n_proc - 1) / (2 * n_proc)
+        a2_before = fourth_cumulant(scene, carry["sum4"], before.energy)
+        a2_after = fourth_cumulant(scene, s4, after.energy)
+        a2_integral = info.dt * ((1 - after_share) * a2_before + after_share * a2_after)
         add = lambda key, x: carry[key].at[block].add(jnp.where(inside, x, 0.0))  # noqa: E731
         return {
             **carry,
+            "sum4": s4,
+            "a2": add("a2", a2_integral),
             "duration": add("duration", info.dt),
             "temperature": add("temperature", t_integral),
             "collisions": add("collisions", 2.0 * info.accepted / n),
@@ -137,18 +176,7 @@ class StationaryAverages:
         }
 
     def on_fold(self, scene, carry, state: State, params):
-        n, d = scene.particles, scene.dim
-        u2 = dynamics.squared_norm(state.velocities)
-        a2 = (d / (d + 2)) * n * dynamics.particle_sum(u2 * u2) / state.energy**2 - 1
-        # expected holding time of the folded state (scale 1): d tau of a full step of K candidates
-        # (sqrt(x) / x, not 1 / sqrt(x): XLA rewrites the latter into an rsqrt whose rounding depends on
-        # the vector width, i.e. on the walkers per device)
-        vmax2 = state.vmax2.astype(F64)
-        weight = jnp.sqrt(vmax2) / vmax2
-        block, inside = self._block(carry, state.time)
-        w = jnp.where(inside, weight, 0.0)
-        return {
-            **carry,
-            "a2": carry["a2"].at[block].add(w * a2),
-            "a2_weight": carry["a2_weight"].at[block].add(w),
-        }
+        return {**carry, "sum4": sum4(state.velocities)}  # exact again (and after the fold's rescaling)
+
+    def renew(self, scene, carry, state, params):
+        return self.on_fold(scene, carry, state, params)  # new velocities: a new sum

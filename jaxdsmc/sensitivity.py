@@ -44,23 +44,13 @@ from jax import lax
 from jaxdsmc import _validate, dynamics, runner
 from jaxdsmc._validate import BadInput
 from jaxdsmc.analysis import Unmeasurable
+from jaxdsmc.observables import fourth_cumulant, sum4, sum4_rows
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.state import State
 
 F64 = jnp.float64
 #: Carry keys whose tangents survive the restart of a window (the per-window records).
 RECORD = "record_"
-
-
-def _sum4(v: jax.Array) -> jax.Array:
-    u2 = dynamics.squared_norm(v)
-    return dynamics.particle_sum(u2 * u2)
-
-
-def fourth_cumulant(scene: Scene, sum4: jax.Array, energy: jax.Array) -> jax.Array:
-    """a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 = (d/(d+2)) N sum|u|^4 / (sum|u|^2)^2 - 1 (scale-free)."""
-    d = scene.dim
-    return (d / (d + 2)) * scene.particles * sum4 / energy**2 - 1
 
 
 def _integral(t0, t1, y0, y1, a, b):
@@ -76,21 +66,19 @@ class _Interpolated:
     """Shared part: T and a2 at both ends of each step, a2 from sum |u|^4 kept current in O(K) per step."""
 
     def step_rows(self, scene, before, after) -> dict:
-        """The change of sum_i |u_i|^4 per candidate pair (for a2 between folds): {"sum4": (1, K)}."""
-        b, a = dynamics.squared_norm(before), dynamics.squared_norm(after)
-        return {"sum4": (a[0] * a[0] + a[1] * a[1] - b[0] * b[0] - b[1] * b[1])[None]}
+        return sum4_rows(before, after)
 
     def _ends(self, scene, carry, before, after, params, pairs):
         omega0 = jnp.asarray(params.omega0, F64)
-        sum4 = carry["sum4"] + pairs.sums["sum4"][0]
+        s4 = carry["sum4"] + pairs.sums["sum4"][0]
         y0 = jnp.stack(
             [dynamics.temperature(scene, before, omega0), fourth_cumulant(scene, carry["sum4"], before.energy)]
         )
-        y1 = jnp.stack([dynamics.temperature(scene, after, omega0), fourth_cumulant(scene, sum4, after.energy)])
-        return y0, y1, sum4
+        y1 = jnp.stack([dynamics.temperature(scene, after, omega0), fourth_cumulant(scene, s4, after.energy)])
+        return y0, y1, s4
 
     def on_fold(self, scene, carry, state, params):
-        return {**carry, "sum4": _sum4(state.velocities), RECORD + "log_prob": state.log_prob}
+        return {**carry, "sum4": sum4(state.velocities), RECORD + "log_prob": state.log_prob}
 
 
 @dataclass(frozen=True)
@@ -121,7 +109,7 @@ class Trace(_Interpolated):
     def init(self, scene, state, settings):
         nan = jnp.full((self.points,), jnp.nan, F64)
         return {
-            "sum4": _sum4(state.velocities),
+            "sum4": sum4(state.velocities),
             "grid": settings["end"] * jnp.asarray(self.grid(), F64),
             "next": jnp.zeros((), jnp.int32),
             "overflow": jnp.zeros((), jnp.int32),
@@ -183,7 +171,7 @@ class Windows(_Interpolated):
 
     def init(self, scene, state, settings):
         return {
-            "sum4": _sum4(state.velocities),
+            "sum4": sum4(state.velocities),
             "first": settings["start"],
             "last": settings["end"],
             "t0": jnp.zeros((), F64),

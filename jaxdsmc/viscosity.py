@@ -187,7 +187,7 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
     temperature = _subsets(stat["temperature"][:, first:].sum(-1)) / _subsets(stat["duration"][:, first:].sum(-1))
     v0 = np.sqrt(2 * temperature)  # (R + 1,)
     with np.errstate(invalid="ignore", divide="ignore"):  # no fold in the window yet: NaN (null)
-        a2 = _subsets(stat["a2"][:, first:].sum(-1)) / _subsets(stat["a2_weight"][:, first:].sum(-1))
+        a2 = _subsets(stat["a2"][:, first:].sum(-1)) / _subsets(stat["duration"][:, first:].sum(-1))
     hist, hist_rep = next(iter(sums.values())), next(iter(per_rep.values()))
 
     dv = float(np.asarray(carry.dv)[0])
@@ -208,6 +208,16 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
         theta = None
     else:
         theta = distribution.fit_log_chi(centres_v[:-1], dens, dens_err)[0]
+        # the fitted form is -kappa c at c << 1/sqrt(q) (in units of v0_st): below the first bin no data
+        # fix kappa, and on sparse histograms the parameters drift there along a nearly flat direction
+        q = float(distribution.parameters(theta[0])[2])
+        if q > 0 and 1 / (v0[0] * np.sqrt(q)) < centres_v[0] / v0[0]:
+            c_small = 1 / (v0[0] * np.sqrt(q))
+            warnings.append(
+                f"distribution fit: its small-c regime (c < 1/sqrt(q) = {c_small:.3g}) lies below the first speed "
+                f"bin (c = {centres_v[0] / v0[0]:.3g}), so kappa and the fit parameters are not determined by the "
+                "data (the fitted curve over the bins, and psi there, are)"
+            )
         g = np.asarray(distribution.fitted_log_derivative(theta, centres_v))  # d ln f / dv, (R + 1, bins)
         psi_b = v0[:, None] ** 2 * g / centres_v[None, :]
     # particles faster than the last speed bin are counted in it (the distribution fit leaves it out)

@@ -89,6 +89,21 @@ def test_collision_frequency_is_beta_mean_relative_speed(dim):
     assert err < 0.004 * expected
 
 
+def test_a2_is_the_exact_microcanonical_value_in_a_tiny_elastic_gas():
+    """Six elastic disks with zero momentum are uniform on a sphere of D = d (N - 1) = 10 dimensions, where
+    a2 = -2 / (D + 2) = -1/6 exactly. ``StationaryAverages`` integrates a2 in real time, each step's state after
+    its collisions held for (n - 1) / (2 n) of it. Sampled at the folds (the former estimator) a2 was 31
+    standard errors low at these settings with 256 replicas, and with the after-state held for half of every
+    step (the midpoint) 2.9 high (docs/validation.md, "a2 at the folds, a bias at small N"). One candidate per
+    step: the serial algorithm, where nothing is deferred."""
+    scene = jd.Scene(
+        particles=6, pairs=1, steps_per_fold=20, replicas=512, dtype="float64", observables=(jd.StationaryAverages(),)
+    )
+    run = jd.simulate(scene, jd.Params(alpha=1.0), time=4000.0, seed=2, progress=False)
+    a2, err = (float(x[0]) for x in jd.analysis.stationary(run)["a2"])
+    assert abs(a2 + 1 / 6) < 3 * err and err < 2e-4, (a2, err)
+
+
 def test_elastic_relaxation_to_a_maxwellian():
     """An anisotropic start (T_x = 0.8, T_y = 0.2) relaxes to equal directional temperatures, a2 -> 0."""
     n = 2000

@@ -138,7 +138,7 @@ def _fd_steady(n, replicas, time, h, seed, start):
         acc = jd.analysis.observable(run, jd.StationaryAverages)
         first = int(np.ceil(start / time * 100))
         temp = acc["temperature"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
-        a2 = acc["a2"][0, :, first:].sum(-1) / acc["a2_weight"][0, :, first:].sum(-1)
+        a2 = acc["a2"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
         per.append((temp, a2))
     (t0, a0), (t1, a1) = per
     zeta = lambda t: 2 * omega0 / np.sqrt(2 * t)  # noqa: E731

@@ -122,3 +122,15 @@ def test_error_checks_wait_for_the_predicted_time(monkeypatch):
     both = {round(t / every): e for t, _, e in every_time["convergence"]}
     common = [(both[round(t / every)], e) for t, e in checks if round(t / every) in both]
     assert len(common) >= 2 and all(a == b for a, b in common), common
+
+
+def test_fit_parameters_the_data_do_not_determine_are_said(results):
+    """On a sparse speed histogram (N = 100, 4 replicas, t = 100) the distribution fit's parameters drift along
+    a nearly flat direction to q ~ 1e15, where the small-c regime that defines kappa lies far below the first
+    speed bin: a warning says that kappa and the parameters mean nothing there. The runs of the module's fixture
+    (N = 2000) fit q below 3 and carry no such warning."""
+    scene = jd.Scene(particles=100, replicas=4, steps_per_fold=20)
+    sparse = experiments.viscosity(scene, 0.6, time=100.0, seed=0, progress=False)[0]
+    said = lambda r: any(w.startswith("distribution fit: its small-c regime") for w in r["warnings"])  # noqa: E731
+    assert said(sparse), sparse["warnings"]
+    assert not any(said(r) for r in results.values())
