@@ -58,6 +58,12 @@ def _common(p: argparse.ArgumentParser, *, time: str | None, particles: str | No
     p.add_argument("--seed", default="0", help="random seed, >= 0; default 0")
     p.add_argument("--dtype", default="float32", help=f"velocity precision, one of {', '.join(defaults.DTYPES)}")
     p.add_argument("--pairs", default=None, help="candidate pairs per step, in [1, particles // 2]")
+    p.add_argument(
+        "--steps-per-fold",
+        default=None,
+        help="collision steps between two folds (the streaming scale applied, the majorant recomputed, the "
+        "correlations' time origins taken), >= 1; default particles / pairs",
+    )
     p.add_argument("--transient", default=None, help="time discarded before averaging (default: automatic)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -79,6 +79,7 @@ def test_commands_write_json(tmp_path, command, keys):
     assert keys <= set(data)
     assert (data["schema_version"], data["jaxdsmc_version"]) == (_io.SCHEMA_VERSION, jaxdsmc.__version__)
     assert data["particles"] == 400 and data["replicas"] == 2 and data["alpha"] == 0.8
+    assert data["steps_per_fold"] == 20  # the engine's fold interval, N / K (K = N / 20)
     conforms(data, command)
 
 
@@ -97,6 +98,8 @@ def test_commands_write_json(tmp_path, command, keys):
         (["--alpha", "0.5", "--dtype", "float16"], "dtype"),
         (["--alpha", "0.5", "--omega0", "-1"], "omega0"),
         (["--alpha", "0.5", "--pairs", "0"], "pairs"),
+        (["--alpha", "0.5", "--steps-per-fold", "0"], "steps_per_fold"),
+        (["--alpha", "0.5", "--steps-per-fold", "2.5"], "steps_per_fold"),
         (["--alpha", "nan"], "alpha"),
     ],
 )
@@ -129,15 +132,17 @@ def test_green_kubo_commands_are_the_library_experiments(tmp_path, capsys, comma
 
     path = tmp_path / "out.json"
     args = [command, "--alpha", "0.7", "--particles", "300", "--replicas", "3", "--time", "60", "--seed", "4"]
+    args += ["--steps-per-fold", "7"]
     assert cli.main([*args, "--json", str(path), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert all(h in out for h in headlines), out
     data = json.loads(path.read_text())
-    run = getattr(experiments, command)(Scene(particles=300, replicas=3), 0.7, time=60.0, seed=4, progress=False)
+    scene = Scene(particles=300, replicas=3, steps_per_fold=7)
+    run = getattr(experiments, command)(scene, 0.7, time=60.0, seed=4, progress=False)
     ref = strict(run[0])  # as the command converts it, with its note of the values written as null
     differ = sorted(k for k in set(data) | set(ref) if k not in TIMING and data.get(k) != ref.get(k))
     assert differ == [], differ
-    assert data["eta_star"] > 0 and data["alpha"] == 0.7 and data["seed"] == 4
+    assert data["eta_star"] > 0 and data["alpha"] == 0.7 and data["seed"] == 4 and data["steps_per_fold"] == 7
     conforms(data, command)
 
 

@@ -35,7 +35,7 @@ def scene_of(args) -> Scene:
     steady_shear = args.command == "shear" and not args.navier_stokes  # heated by the shear, not the streaming
     if args.command != "cool" and not steady_shear and not law.steady:
         raise BadInput(f"law: {name!r} has no steady representation (alpha depends on the impact speed); use cool")
-    return Scene(
+    scene = Scene(
         restitution=law,
         dim=dim,
         particles=n,
@@ -43,6 +43,8 @@ def scene_of(args) -> Scene:
         dtype=_validate.choice("dtype", args.dtype, DTYPES),
         pairs=pairs,
     )
+    f = getattr(args, "steps_per_fold", None)
+    return scene if f is None else scene.replace(steps_per_fold=_validate.integer("steps_per_fold", f, 1))
 
 
 def settings_of(args) -> dict:
