@@ -62,7 +62,7 @@ def _common(p: argparse.ArgumentParser, *, time: str | None, particles: str | No
         "--steps-per-fold",
         default=None,
         help="collision steps between two folds (the streaming scale applied, the majorant recomputed, the "
-        "correlations' time origins taken), >= 1; default particles / pairs",
+        "correlations' time origins taken), in [1, 16 particles / pairs]; default particles / pairs",
     )
     p.add_argument("--transient", default=None, help="time discarded before averaging (default: automatic)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the results as JSON to PATH")

@@ -23,6 +23,9 @@ from jaxdsmc.restitution import LAWS, Constant
 #: (conflicting candidates are deferred, see ``jaxdsmc.dynamics``); the fraction trades the share of
 #: deferred slots (about 2K/N) against the fixed cost of a step.
 DEFAULT_DRAW_FRACTION = 0.1
+#: The longest fold, in candidates per particle: a sweep's random draws are made in one batch ahead of its
+#: steps, so their memory grows with the fold (16 N candidates: about 40 times the velocities' memory).
+MAX_FOLD_CANDIDATES = 16
 #: Time dependences of the uniform shear flow (``Scene.shear``; docs/shear.md): the rate a_st in the steady
 #: representation is constant ("constant": the anti-drag-thermostatted or, without streaming, the plain steady
 #: shear flow), or constant in the cooling frame ("cooling": a_st = a exp(omega0 (t - t_on))).
@@ -52,7 +55,8 @@ class Scene:
         to the next step, which keeps the sequence of collisions that of serial DSMC.
     steps_per_fold : int, optional
         Steps between folds (the O(N) pass that applies the deferred streaming scale, removes the
-        centre-of-mass velocity and recomputes the majorant). Default ``ceil(N / K)``.
+        centre-of-mass velocity and recomputes the majorant), in [1, 16 N // K] (``MAX_FOLD_CANDIDATES``).
+        Default ``ceil(N / K)``.
     observables : tuple
         Observable objects (see ``jaxdsmc.observables``); only these are computed.
     score : bool
@@ -95,7 +99,8 @@ class Scene:
             k = min(max(1, round(DEFAULT_DRAW_FRACTION * n / 2)), n // 2)
         k = _validate.integer("pairs", k, 1, n // 2)
         f = self.steps_per_fold
-        f = math.ceil(n / k) if f is None else _validate.integer("steps_per_fold", f, 1)
+        # a sweep's draws are made in one batch: at most MAX_FOLD_CANDIDATES N candidates between two folds
+        f = math.ceil(n / k) if f is None else _validate.integer("steps_per_fold", f, 1, MAX_FOLD_CANDIDATES * n // k)
         object.__setattr__(self, "pairs", k)
         object.__setattr__(self, "steps_per_fold", f)
         object.__setattr__(self, "observables", tuple(self.observables))

@@ -100,6 +100,7 @@ def test_commands_write_json(tmp_path, command, keys):
         (["--alpha", "0.5", "--pairs", "0"], "pairs"),
         (["--alpha", "0.5", "--steps-per-fold", "0"], "steps_per_fold"),
         (["--alpha", "0.5", "--steps-per-fold", "2.5"], "steps_per_fold"),
+        (["--alpha", "0.5", "--steps-per-fold", "99999999999"], "steps_per_fold"),
         (["--alpha", "nan"], "alpha"),
     ],
 )

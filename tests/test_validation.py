@@ -13,6 +13,7 @@ import jaxdsmc as jd
         ({"dtype": "float16"}, "dtype"),
         ({"particles": 10, "pairs": 6}, "pairs"),
         ({"steps_per_fold": 0}, "steps_per_fold"),
+        ({"particles": 100, "pairs": 5, "steps_per_fold": 321}, r"steps_per_fold must be an integer in \[1, 320\]"),
     ],
 )
 def test_scene_rejects_bad_structure(kwargs, name):
