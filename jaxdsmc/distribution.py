@@ -119,8 +119,7 @@ def _levenberg_marquardt(state, grid, log_chi, weight, steps: int):
 
     def step(state, _):
         p, damping, value = state
-        r = _residuals(p, grid, log_chi, weight)
-        jac = jax.jacfwd(_residuals)(p, grid, log_chi, weight)
+        jac, r = jax.jacfwd(lambda x: (_residuals(x, grid, log_chi, weight),) * 2, has_aux=True)(p)
         a = jac.T @ jac
         trial = p + jnp.linalg.solve(a + damping * jnp.diag(jnp.diag(a) + 1e-12), -jac.T @ r)
         trial_value = _chi2(trial, grid, log_chi, weight)

@@ -211,8 +211,8 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
         # the fitted form is -kappa c at c << 1/sqrt(q) (in units of v0_st): below the first bin no data
         # fix kappa, and on sparse histograms the parameters drift there along a nearly flat direction
         q = float(distribution.parameters(theta[0])[2])
-        if q > 0 and 1 / (v0[0] * np.sqrt(q)) < centres_v[0] / v0[0]:
-            c_small = 1 / (v0[0] * np.sqrt(q))
+        c_small = 1 / (v0[0] * np.sqrt(q)) if q > 0 else np.inf
+        if c_small < centres_v[0] / v0[0]:
             warnings.append(
                 f"distribution fit: its small-c regime (c < 1/sqrt(q) = {c_small:.3g}) lies below the first speed "
                 f"bin (c = {centres_v[0] / v0[0]:.3g}), so kappa and the fit parameters are not determined by the "

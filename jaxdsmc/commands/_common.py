@@ -44,7 +44,7 @@ def scene_of(args) -> Scene:
         pairs=pairs,
     )
     f = getattr(args, "steps_per_fold", None)
-    return scene if f is None else scene.replace(steps_per_fold=_validate.integer("steps_per_fold", f, 1))
+    return scene if f is None else scene.replace(steps_per_fold=f)  # validated there, with its range
 
 
 def settings_of(args) -> dict:
