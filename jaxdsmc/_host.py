@@ -9,6 +9,12 @@ nothing.
   leaves the CPU out.
 - float64 enabled: accumulators, times and energies are float64 whatever the velocity dtype (a ``Scene``
   refuses to be made without it).
+- JAX's persistent compilation cache, so that a run whose programs were compiled before (by any earlier
+  process, the same scene shapes) loads them instead of compiling again: the directory JAXDSMC_CACHE, by default
+  ``jaxdsmc`` under XDG_CACHE_HOME (``~/.cache``); JAXDSMC_CACHE=off turns it off, and a cache directory chosen
+  for JAX itself (JAX_COMPILATION_CACHE_DIR) is left alone. A default directory that cannot be made means no
+  cache; a JAXDSMC_CACHE that cannot be made is a bad input. The results are the same with or without it
+  (the cache holds compiled programs, keyed by the program, the options and the JAX version).
 """
 
 from __future__ import annotations
@@ -24,8 +30,9 @@ KERNELS = ("auto", "cpu", "accelerator")
 
 def configure() -> None:
     """Set up JAX for jaxdsmc: one XLA host device per CPU core (only if JAX is not imported yet and
-    XLA_FLAGS does not already choose; JAXDSMC_HOST_DEVICES sets the count) and float64 enabled. Call it
-    once, first; calling it again changes nothing."""
+    XLA_FLAGS does not already choose; JAXDSMC_HOST_DEVICES sets the count), float64 enabled and the
+    persistent compilation cache (JAXDSMC_CACHE; see the module docstring). Call it once, first; calling it
+    again changes nothing."""
     platforms = os.environ.get("JAX_PLATFORMS", "cpu") or "cpu"
     if (
         "jax" not in sys.modules
@@ -37,6 +44,32 @@ def configure() -> None:
     import jax
 
     jax.config.update("jax_enable_x64", True)
+    cache = cache_dir()
+    if cache is not None and not jax.config.jax_compilation_cache_dir:
+        jax.config.update("jax_compilation_cache_dir", cache)
+
+
+#: The value of JAXDSMC_CACHE that turns the compilation cache off.
+CACHE_OFF = "off"
+
+
+def cache_dir() -> str | None:
+    """The directory of the persistent compilation cache (made if missing), or None for no cache; see the
+    module docstring."""
+    chosen = os.environ.get("JAXDSMC_CACHE")
+    if chosen == CACHE_OFF:
+        return None
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    path = os.path.abspath(chosen or os.path.join(base, "jaxdsmc"))
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        if chosen:
+            raise BadInput(
+                f"JAXDSMC_CACHE must be a directory that can be made, or {CACHE_OFF!r}; {chosen!r}: {exc.strerror}"
+            ) from None
+        return None
+    return path
 
 
 def kernels() -> str:

@@ -1,7 +1,12 @@
+import os
+
 import numpy as np
 
 import jaxdsmc
 
+# no persistent compilation cache for the suite (and the commands it starts): parallel test processes would
+# write the same entries, and a test would load what another compiled; tests/test_cli.py tests the cache
+os.environ.setdefault("JAXDSMC_CACHE", "off")
 jaxdsmc.configure()  # before any test imports JAX: one XLA device per core, float64
 
 

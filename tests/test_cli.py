@@ -259,3 +259,58 @@ def test_help_answers_without_importing_jax(command):
     out = subprocess.run([sys.executable, "-c", code, *command], capture_output=True, text=True, timeout=60)
     assert out.stderr.split()[-3:] == ["exit", "0", "False"], out.stderr
     assert "usage: jaxdsmc" in out.stdout
+
+
+def test_compiled_programs_are_cached_on_disk_and_change_no_result(tmp_path):
+    """The persistent compilation cache (``jaxdsmc._host``): a run writes its compiled programs under
+    XDG_CACHE_HOME/jaxdsmc (or JAXDSMC_CACHE); a second run, which loads them, gives the same result key by
+    key; JAXDSMC_CACHE=off writes nothing, and a JAXDSMC_CACHE that cannot be made is one line, exit 2."""
+    import os
+
+    def run(out, **env):
+        # every program is cached, not only those that take a second to compile (a tiny scene compiles faster)
+        full = {k: v for k, v in os.environ.items() if k != "JAXDSMC_CACHE"}
+        full |= {"JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0", **env}
+        args = [
+            "steady",
+            "--alpha",
+            "0.8",
+            "--particles",
+            "60",
+            "--replicas",
+            "2",
+            "--time",
+            "20",
+            "--json",
+            str(out),
+            "--quiet",
+        ]
+        return subprocess.run(
+            [sys.executable, "-m", "jaxdsmc.cli", *args],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env=full,
+            cwd=tmp_path,
+        )
+
+    home = tmp_path / "xdg"
+    first = run(tmp_path / "a.json", XDG_CACHE_HOME=str(home))
+    assert first.returncode == 0, first.stderr
+    entries = sorted(p.name for p in (home / "jaxdsmc").iterdir())
+    assert any(name.startswith("jit_chunk") for name in entries), entries
+    second = run(tmp_path / "b.json", XDG_CACHE_HOME=str(home))
+    assert second.returncode == 0, second.stderr
+    a, b = (json.loads((tmp_path / f"{x}.json").read_text()) for x in "ab")
+    assert {k: v for k, v in a.items() if k not in TIMING} == {k: v for k, v in b.items() if k not in TIMING}
+    chosen = tmp_path / "chosen"
+    assert run(tmp_path / "c.json", JAXDSMC_CACHE=str(chosen)).returncode == 0
+    assert any(p.name.startswith("jit_chunk") for p in chosen.iterdir())
+    unused = tmp_path / "unused"
+    assert run(tmp_path / "d.json", XDG_CACHE_HOME=str(unused), JAXDSMC_CACHE="off").returncode == 0
+    assert not unused.exists() and not (tmp_path / "off").exists()
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    bad = run(tmp_path / "e.json", JAXDSMC_CACHE=str(blocked / "sub"))
+    assert bad.returncode == 2 and bad.stderr.startswith("jaxdsmc: error: JAXDSMC_CACHE"), bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1 and not (tmp_path / "e.json").exists()

@@ -1,0 +1,49 @@
+"""What a step of the speed-class prototype does: candidates processed per step and collisions per sweep, against
+the global majorant, with the prototype's safety class (bound sqrt(N d / 2) v_hat) and with a safety bound of
+8 v_hat (``majorant.SAFETY_BOUND``). The acceptance alone (accepted over processed) hides a congestion: when a few
+slots draw many candidates per step, only one per slot is processed and the rest are deferred, so the steps fill
+with deferred candidates and process few (docs/performance.md, "Speed classes: a prototype").
+
+    git apply benchmarks/prototypes/speed_classes.diff
+    python benchmarks/prototypes/speed_classes_steps.py   # about a minute
+    git apply -R benchmarks/prototypes/speed_classes.diff
+
+One replica, d = 2, N = 10^4, alpha = 0.6, streaming, float32, the scene's defaults (K = 500, 20 steps per fold);
+30 sweeps from the Maxwellian; the figures are those of the last sweep.
+"""
+
+from __future__ import annotations
+
+# isort: off
+import jaxdsmc as jd
+
+jd.configure()
+import jax  # noqa: E402
+import numpy as np  # noqa: E402
+
+from jaxdsmc import dynamics, majorant  # noqa: E402
+
+# isort: on
+
+
+def row(classes: int, safety: float | None) -> str:
+    majorant.SAFETY_BOUND = safety
+    scene = jd.Scene(particles=10_000, replicas=1, streaming=True, classes=classes)
+    params = jd.Params(alpha=0.6, omega0=float(jd.theory.zeta0(0.6)) / 2)
+    state = dynamics.init(scene, jax.random.key(0))
+    sweep = jax.jit(lambda k, s: dynamics.sweep(scene, k, s, params))
+    for i in range(30):
+        state, info = sweep(jax.random.key(i + 1), state)
+    processed = int(info.candidates) / scene.steps_per_fold
+    acceptance = int(info.accepted) / int(info.candidates)
+    return (
+        f"classes {classes:2d}  safety bound {'sqrt(N d/2)' if safety is None else safety!s:>11}: "
+        f"processed per step {processed:6.1f} of K = {scene.pairs}, acceptance {acceptance:.3f}, "
+        f"collisions per sweep {int(info.accepted)}, deferred at the end {int(np.sum(state.deferred))}, "
+        f"violations {int(state.violations)}"
+    )
+
+
+if __name__ == "__main__":
+    for classes, safety in [(0, None), (12, None), (6, None), (12, 8.0), (6, 8.0)]:
+        print(row(classes, safety), flush=True)
