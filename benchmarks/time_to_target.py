@@ -1,6 +1,11 @@
 """The time to a 1% eta*: `jaxdsmc viscosity --alpha 0.6 --target-error 0.01` at its defaults, over seeds, then
 the serial Numba loop's rate for the machine's pace.
 
+Right before and right after every command the serial Numba loop of the simple scheme (``throughput.py``'s
+baseline, d = 2, N = 10^4, alpha = 0.6, 2 s) gives the machine's pace, and each command's time is also given scaled
+to a machine where that loop runs at 3.0e6 collisions/s (the issue's yardstick): command_s x rate / 3.0e6, with the
+mean of the two rates (this machine's pace changes by tens of percent within minutes).
+
 Each seed runs twice in turn: first with an empty compilation cache (JAXDSMC_CACHE, a new directory: a first run
 on a machine), then with the cache that run filled (every later run of the same scene shapes). ``--folds 20 40``
 also runs each at 40 steps per fold (`--steps-per-fold 40`; the default is N / K = 20), as measured on
@@ -28,6 +33,19 @@ from jaxdsmc import _io  # JSON only: this process never starts JAX (the runs ar
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 CACHES = ("cold", "warm")
+#: The Numba rate (collisions/s) of the machine the times are scaled to.
+YARDSTICK = 3.0e6
+_NUMBA = (
+    "import sys; sys.path.insert(0, {here!r}); import throughput; "
+    "print(throughput.baseline_row('numba', 2, 10_000, 2.0)['collisions_per_s'])"
+)
+
+
+def _numba_rate() -> float:
+    """The serial Numba loop's collisions/s now (a process of its own: this one never starts JAX)."""
+    code = _NUMBA.format(here=HERE)
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout
+    return float(out.split()[-1])
 
 
 def _command(seed: int, folds: int, path: str, cache: str, mode: str) -> dict:
@@ -66,22 +84,24 @@ def main() -> int:
             for folds in args.folds:
                 cache = os.path.join(tmp, f"cache-{seed}-{folds}")  # empty: the first run fills it
                 for mode in CACHES:
-                    rows.append(_command(seed, folds, os.path.join(tmp, "out.json"), cache, mode))
+                    before = _numba_rate()
+                    row = _command(seed, folds, os.path.join(tmp, "out.json"), cache, mode)
+                    after = _numba_rate()
+                    rate = (before + after) / 2
+                    row |= {"numba_before": before, "numba_after": after}
+                    row["scaled_s"] = row["command_s"] * rate / YARDSTICK
+                    rows.append(row)
                     print(rows[-1], flush=True)
-    numba = subprocess.run(
-        [sys.executable, os.path.join(HERE, "throughput.py"), "--quick"], check=True, capture_output=True, text=True
-    ).stdout
-    rate = next(float(line.split()[6]) for line in numba.splitlines() if line.startswith("numba"))
     summary = {}
     for folds in args.folds:
         for mode in CACHES:
             sel = [r for r in rows if r["steps_per_fold"] == folds and r["cache"] == mode]
             summary[f"{folds} {mode}"] = {
                 k: float(np.median([r[k] for r in sel]))
-                for k in ("command_s", "wall_time_s", "compile_time_s", "stop_time", "eta_star")
+                for k in ("command_s", "scaled_s", "wall_time_s", "compile_time_s", "stop_time", "eta_star")
             }
-    print(summary, f"numba {rate:.3e} collisions/s", flush=True)
-    _io.write_json(args.json, {"rows": rows, "medians": summary, "numba_collisions_per_s": rate})
+    print(summary, flush=True)
+    _io.write_json(args.json, {"rows": rows, "medians": summary, "yardstick_numba_collisions_per_s": YARDSTICK})
     return 0
 
 

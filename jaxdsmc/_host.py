@@ -12,7 +12,9 @@ nothing.
 - JAX's persistent compilation cache, so that a run whose programs were compiled before (by any earlier
   process, the same scene shapes) loads them instead of compiling again: the directory JAXDSMC_CACHE, by default
   ``jaxdsmc`` under XDG_CACHE_HOME (``~/.cache``); JAXDSMC_CACHE=off turns it off, and a cache directory chosen
-  for JAX itself (JAX_COMPILATION_CACHE_DIR) is left alone. A default directory that cannot be made means no
+  for JAX itself (JAX_COMPILATION_CACHE_DIR) is left alone. Every compiled program is kept (unless
+  JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS says otherwise), so the directory grows with the scene shapes run,
+  by some megabytes each; delete it to start afresh. A default directory that cannot be made means no
   cache; a JAXDSMC_CACHE that cannot be made is a bad input. The results are the same with or without it
   (the cache holds compiled programs, keyed by the program, the options and the JAX version).
 """
@@ -47,6 +49,9 @@ def configure() -> None:
     cache = cache_dir()
     if cache is not None and not jax.config.jax_compilation_cache_dir:
         jax.config.update("jax_compilation_cache_dir", cache)
+        # every program, not only those over JAX's default second: the analysis compiles many small ones
+        if "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS" not in os.environ:
+            jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 
 
 #: The value of JAXDSMC_CACHE that turns the compilation cache off.

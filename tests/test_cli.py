@@ -268,9 +268,12 @@ def test_compiled_programs_are_cached_on_disk_and_change_no_result(tmp_path):
     import os
 
     def run(out, **env):
-        # every program is cached, not only those that take a second to compile (a tiny scene compiles faster)
-        full = {k: v for k, v in os.environ.items() if k != "JAXDSMC_CACHE"}
-        full |= {"JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0", **env}
+        full = {
+            k: v
+            for k, v in os.environ.items()
+            if k not in ("JAXDSMC_CACHE", "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS")
+        }
+        full |= env
         args = [
             "steady",
             "--alpha",
@@ -299,6 +302,8 @@ def test_compiled_programs_are_cached_on_disk_and_change_no_result(tmp_path):
     assert first.returncode == 0, first.stderr
     entries = sorted(p.name for p in (home / "jaxdsmc").iterdir())
     assert any(name.startswith("jit_chunk") for name in entries), entries
+    # the small programs too (of this run, JAX's default threshold of a second of compilation keeps one)
+    assert len(entries) > 5, entries
     second = run(tmp_path / "b.json", XDG_CACHE_HOME=str(home))
     assert second.returncode == 0, second.stderr
     a, b = (json.loads((tmp_path / f"{x}.json").read_text()) for x in "ab")
