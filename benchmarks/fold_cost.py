@@ -1,0 +1,114 @@
+"""Where the Green-Kubo correlations' fold time goes: one sweep and one fold of the viscosity scene's pieces, each
+timed on one XLA device (16 walkers, N = 2000, alpha = 0.6, float32, 20 steps per fold; docs/performance.md,
+"What the Green-Kubo bookkeeping costs").
+
+Rows: the plain streaming engine; the shear-flux correlations without their self part ("correlations"); the same
+with a fold that does only the bookkeeping every fold needs ("fold emptied"), only the binned origin features
+("binning only") or only the lag points ("lag points only"), each of the last three wrong by construction (timing
+only); the correlations with the self part; the stationary averages alone; the viscosity scene. A fold is timed
+as 50 folds in one compiled loop, a sweep as 10 sweeps; the best of five; all rows in turn, ``--rounds`` times
+(this machine's pace changes by tens of percent from one minute to the next).
+
+    python benchmarks/fold_cost.py [--rounds 2] [--json benchmarks/results/fold_cost.json]   # about three minutes
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import time
+
+# isort: off
+import jaxdsmc as jd
+
+jd.configure()  # first, before JAX starts: one XLA device per core, float64
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+
+from jaxdsmc import _io, dynamics, experiments  # noqa: E402
+from jaxdsmc.correlations import FluxCorrelation  # noqa: E402
+
+# isort: on
+
+R, N = 16, 2000
+
+
+@dataclasses.dataclass(frozen=True)
+class _Emptied(FluxCorrelation):
+    def on_fold(self, scene, carry, state, params):
+        return dataclasses.replace(carry, t0=state.time, step=jnp.zeros((), jnp.int32))
+
+
+@dataclasses.dataclass(frozen=True)
+class _BinningOnly(FluxCorrelation):
+    def on_fold(self, scene, carry, state, params):
+        v = state.velocities
+        bins = jnp.clip(
+            jnp.floor(jnp.sqrt(dynamics.squared_norm(v)) / carry.dv.astype(v.dtype)).astype(jnp.int32), 0, self.bins - 1
+        )
+        _, _, b_bins, counts, s0_bins = self._binned(v, bins)
+        h = carry.H + counts + b_bins[0][:, 0] + s0_bins[0][:, 0]  # (used, so that XLA keeps them)
+        return dataclasses.replace(carry, t0=state.time, step=jnp.zeros((), jnp.int32), H=h)
+
+
+@dataclasses.dataclass(frozen=True)
+class _LagPointsOnly(FluxCorrelation):
+    def on_fold(self, scene, carry, state, params):
+        carry = self._lag_points(scene, carry, state.time, jnp.asarray(params.omega0, jnp.float64))
+        return dataclasses.replace(carry, t0=state.time, step=jnp.zeros((), jnp.int32))
+
+
+def _best(fn, arg, repeats: int) -> float:
+    jax.block_until_ready(fn(arg))
+    best = float("inf")
+    for _ in range(5):
+        start = time.perf_counter()
+        jax.block_until_ready(fn(arg))
+        best = min(best, time.perf_counter() - start)
+    return 1e3 * best / repeats
+
+
+def row(scene) -> dict:
+    params = jd.Params(alpha=0.6, omega0=float(jd.theory.zeta0(0.6)) / 2)
+    keys = jax.random.split(jax.random.key(0), R)
+    states = jax.vmap(lambda k: dynamics.init(scene, k))(keys)
+    fold = jax.vmap(lambda s: dynamics.fold(scene, s, params))
+    sweep = jax.vmap(lambda k, s: dynamics.sweep(scene, k, s, params)[0])
+    folds = jax.jit(lambda s: jax.lax.fori_loop(0, 50, lambda i, x: fold(x), s))
+    sweeps = jax.jit(lambda s: jax.lax.fori_loop(0, 10, lambda i, x: sweep(keys, x), s))
+    return {"fold_ms": _best(folds, states, 50), "sweep_ms": _best(sweeps, states, 10)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--json", default=os.path.join("benchmarks", "results", "fold_cost.json"))
+    args = ap.parse_args()
+    base = jd.Scene(particles=N, replicas=R, streaming=True)
+    visc = experiments.viscosity_scene(base)
+    averages, corr = visc.observables
+    plain = dataclasses.replace(corr, self_every=0)
+    fields = {f.name: getattr(plain, f.name) for f in dataclasses.fields(plain)}
+    scenes = {
+        "plain engine": base,
+        "correlations": base.replace(observables=(plain,)),
+        "fold emptied": base.replace(observables=(_Emptied(**fields),)),
+        "binning only": base.replace(observables=(_BinningOnly(**fields),)),
+        "lag points only": base.replace(observables=(_LagPointsOnly(**fields),)),
+        "with the self part": base.replace(observables=(corr,)),
+        "averages alone": base.replace(observables=(averages,)),
+        "viscosity scene": visc,
+    }
+    rounds = []
+    for _ in range(args.rounds):
+        rows = {}
+        for name, scene in scenes.items():
+            rows[name] = row(scene)
+            print(f"{name:20s} fold {rows[name]['fold_ms']:.3f} ms   sweep {rows[name]['sweep_ms']:.3f} ms", flush=True)
+        rounds.append(rows)
+    _io.write_json(args.json, {"walkers": R, "particles": N, "device": "one XLA CPU device", "rounds": rounds})
+
+
+if __name__ == "__main__":
+    main()
