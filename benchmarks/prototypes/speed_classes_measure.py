@@ -5,6 +5,8 @@ The prototype is not part of the engine (docs/performance.md, "Speed classes: a 
     git apply benchmarks/prototypes/speed_classes.diff
     python benchmarks/prototypes/speed_classes_measure.py --json benchmarks/results/speed_classes.json
     python benchmarks/prototypes/speed_classes_measure.py --quick --json benchmarks/results/speed_classes_quick.json
+    python benchmarks/prototypes/speed_classes_measure.py --quick --safety 8 \
+        --json benchmarks/results/speed_classes_quick_safety8.json
     git apply -R benchmarks/prototypes/speed_classes.diff
 
 Each row: one compiled sweep (``dynamics.sweep``, vmapped over the replicas on one device), ``--warm`` sweeps
@@ -97,7 +99,9 @@ def main() -> None:
     ap.add_argument("--sweeps", type=int, default=10)
     ap.add_argument("--json", default=None)
     ap.add_argument("--quick", action="store_true", help="N = 10^4, alpha = 0.6: global, 12 classes, moves off, global")
+    ap.add_argument("--safety", type=float, default=None, help="majorant.SAFETY_BOUND (default: sqrt(N d / 2))")
     args = ap.parse_args()
+    majorant.SAFETY_BOUND = args.safety
     rows = []
     grid = [GRID[0], GRID[1], GRID[3], GRID[0]] if args.quick else GRID
     for dim, n, alpha, classes in grid:

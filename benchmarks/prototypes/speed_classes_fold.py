@@ -1,0 +1,54 @@
+"""What a fold of the speed-class prototype costs: the placement of every particle in the slots of its class, against
+the global majorant's fold (docs/performance.md, "Speed classes: a prototype").
+
+    git apply benchmarks/prototypes/speed_classes.diff
+    python benchmarks/prototypes/speed_classes_fold.py   # under a minute
+    git apply -R benchmarks/prototypes/speed_classes.diff
+
+8 replicas on one XLA device, d = 2, N = 10^4, alpha = 0.6, from the Maxwellian start: 20 folds in one compiled loop,
+the best of three; then the placement (``majorant.place``) alone, 20 calls.
+"""
+
+from __future__ import annotations
+
+import time
+
+# isort: off
+import jaxdsmc as jd
+
+jd.configure()
+import jax  # noqa: E402
+
+from jaxdsmc import dynamics, majorant  # noqa: E402
+
+# isort: on
+
+R = 8
+
+
+def _best(fn, arg, repeats: int) -> float:
+    jax.block_until_ready(fn(arg))
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        jax.block_until_ready(fn(arg))
+        best = min(best, time.perf_counter() - start)
+    return 1e3 * best / repeats
+
+
+def row(classes: int) -> str:
+    scene = jd.Scene(particles=10_000, replicas=R, streaming=True, classes=classes)
+    params = jd.Params(alpha=0.6, omega0=float(jd.theory.zeta0(0.6)) / 2)
+    states = jax.vmap(lambda k: dynamics.init(scene, k))(jax.random.split(jax.random.key(0), R))
+    fold = jax.vmap(lambda s: dynamics.fold(scene, s, params))
+    folds = jax.jit(lambda s: jax.lax.fori_loop(0, 20, lambda i, x: fold(x), s))
+    line = f"classes {classes:2d}: fold {_best(folds, states, 20):.2f} ms"
+    if classes:
+        place = jax.jit(jax.vmap(lambda u, e: majorant.place(scene.layout, u, e)))
+        line += f", placement alone {_best(lambda s: place(s.velocities, s.energy), states, 1):.2f} ms"
+    return line
+
+
+if __name__ == "__main__":
+    for classes in (0, 12):
+        print(row(classes), flush=True)
