@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
-import time
 
 # isort: off
 import jaxdsmc as jd
@@ -26,6 +25,7 @@ jd.configure()  # first, before JAX starts: one XLA device per core, float64
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 
+from _timing import best_ms  # noqa: E402
 from jaxdsmc import _io, dynamics, experiments  # noqa: E402
 from jaxdsmc.correlations import FluxCorrelation  # noqa: E402
 
@@ -59,16 +59,6 @@ class _LagPointsOnly(FluxCorrelation):
         return dataclasses.replace(carry, t0=state.time, step=jnp.zeros((), jnp.int32))
 
 
-def _best(fn, arg, repeats: int) -> float:
-    jax.block_until_ready(fn(arg))
-    best = float("inf")
-    for _ in range(5):
-        start = time.perf_counter()
-        jax.block_until_ready(fn(arg))
-        best = min(best, time.perf_counter() - start)
-    return 1e3 * best / repeats
-
-
 def row(scene) -> dict:
     params = jd.Params(alpha=0.6, omega0=float(jd.theory.zeta0(0.6)) / 2)
     keys = jax.random.split(jax.random.key(0), R)
@@ -77,7 +67,7 @@ def row(scene) -> dict:
     sweep = jax.vmap(lambda k, s: dynamics.sweep(scene, k, s, params)[0])
     folds = jax.jit(lambda s: jax.lax.fori_loop(0, 50, lambda i, x: fold(x), s))
     sweeps = jax.jit(lambda s: jax.lax.fori_loop(0, 10, lambda i, x: sweep(keys, x), s))
-    return {"fold_ms": _best(folds, states, 50), "sweep_ms": _best(sweeps, states, 10)}
+    return {"fold_ms": best_ms(folds, states, 50), "sweep_ms": best_ms(sweeps, states, 10)}
 
 
 def main() -> None:

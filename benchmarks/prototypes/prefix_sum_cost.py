@@ -10,10 +10,14 @@ as ``lax.associative_scan``, against a step that only adds (docs/performance.md,
 
 from __future__ import annotations
 
-import time
+import os
+import sys
 
 import jax
 import jax.numpy as jnp
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from _timing import best_ms  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 R, L, STEPS = 8, 1000, 20
@@ -27,13 +31,7 @@ def timed(prefix) -> float:
 
     fn = jax.jit(lambda xs: jax.lax.scan(body, jnp.zeros((R, 1, 3), jnp.int64), xs)[0])
     xs = jax.random.randint(jax.random.key(0), (STEPS, R, L, 3), 0, 2).astype(jnp.int64)
-    jax.block_until_ready(fn(xs))
-    best = float("inf")
-    for _ in range(5):
-        start = time.perf_counter()
-        jax.block_until_ready(fn(xs))
-        best = min(best, time.perf_counter() - start)
-    return 1e6 * best / STEPS
+    return 1e3 * best_ms(fn, xs, STEPS)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,10 @@ the best of three; then the placement (``majorant.place``) alone, 20 calls.
 
 from __future__ import annotations
 
-import time
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 # isort: off
 import jaxdsmc as jd
@@ -19,21 +22,12 @@ import jaxdsmc as jd
 jd.configure()
 import jax  # noqa: E402
 
+from _timing import best_ms  # noqa: E402
 from jaxdsmc import dynamics, majorant  # noqa: E402
 
 # isort: on
 
 R = 8
-
-
-def _best(fn, arg, repeats: int) -> float:
-    jax.block_until_ready(fn(arg))
-    best = float("inf")
-    for _ in range(3):
-        start = time.perf_counter()
-        jax.block_until_ready(fn(arg))
-        best = min(best, time.perf_counter() - start)
-    return 1e3 * best / repeats
 
 
 def row(classes: int) -> str:
@@ -42,10 +36,10 @@ def row(classes: int) -> str:
     states = jax.vmap(lambda k: dynamics.init(scene, k))(jax.random.split(jax.random.key(0), R))
     fold = jax.vmap(lambda s: dynamics.fold(scene, s, params))
     folds = jax.jit(lambda s: jax.lax.fori_loop(0, 20, lambda i, x: fold(x), s))
-    line = f"classes {classes:2d}: fold {_best(folds, states, 20):.2f} ms"
+    line = f"classes {classes:2d}: fold {best_ms(folds, states, 20, tries=3):.2f} ms"
     if classes:
         place = jax.jit(jax.vmap(lambda u, e: majorant.place(scene.layout, u, e)))
-        line += f", placement alone {_best(lambda s: place(s.velocities, s.energy), states, 1):.2f} ms"
+        line += f", placement alone {best_ms(lambda s: place(s.velocities, s.energy), states, 1, tries=3):.2f} ms"
     return line
 
 
