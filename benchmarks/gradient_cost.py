@@ -28,9 +28,9 @@ ALPHA, H = 0.6, 0.03
 def plain(scene, omega0, time_, start, alpha=ALPHA, seed=0):
     scene = scene.replace(streaming=True, observables=(jd.StationaryAverages(),))
     run = jd.simulate(scene, jd.Params(alpha=alpha, omega0=omega0), time=time_, seed=seed, progress=False)
-    acc = analysis.observable(run, jd.StationaryAverages)
+    acc = analysis.observable(run, jd.StationaryAverages).blocks
     first = int(math.ceil(start / time_ * 100))
-    temp = acc["temperature"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
+    temp = acc.temperature[0, :, first:].sum(-1) / acc.duration[0, :, first:].sum(-1)
     return run.wall_time - run.compile_time, run.compile_time, temp
 
 

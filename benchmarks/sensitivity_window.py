@@ -41,10 +41,10 @@ def finite_differences(n, replicas, time_, h, seed):
     t = time.perf_counter()
     for a in (ALPHA - h, ALPHA + h):
         run = jd.simulate(scene, jd.Params(alpha=a, omega0=OMEGA0), time=time_, seed=seed, progress=False)
-        acc = analysis.observable(run, jd.StationaryAverages)
+        acc = analysis.observable(run, jd.StationaryAverages).blocks
         first = int(np.ceil(START / time_ * 100))
-        temp = acc["temperature"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
-        a2 = acc["a2"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
+        temp = acc.temperature[0, :, first:].sum(-1) / acc.duration[0, :, first:].sum(-1)
+        a2 = acc.a2[0, :, first:].sum(-1) / acc.duration[0, :, first:].sum(-1)
         per.append((temp, a2))
     (t0, a0), (t1, a1) = per
     out = {"h": h, "wall_s": time.perf_counter() - t}

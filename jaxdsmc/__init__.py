@@ -34,6 +34,7 @@ _NAMES = {
     "Params": "scene",
     "Run": "runner",
     "Scene": "scene",
+    "ObservationWindow": "state",
     "State": "state",
     "StationaryAverages": "observables",
     "StepInfo": "state",

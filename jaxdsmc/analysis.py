@@ -13,7 +13,7 @@ import jax
 import numpy as np
 
 from jaxdsmc._validate import BadInput
-from jaxdsmc.observables import StationaryAverages, TemperatureTrace
+from jaxdsmc.observables import AverageBlocks, StationaryAverages, TemperatureTrace
 from jaxdsmc.runner import Run
 
 
@@ -42,7 +42,7 @@ def number(x) -> float | None:
 
 
 def observable(run: Run, kind: type):
-    """The carry of the first observable of type ``kind`` (a dict or a pytree of the same structure),
+    """The carry of the first observable of type ``kind`` (a pytree of the same structure),
     every array per point and replica: (points, R, ...)."""
     for obs, carry in zip(run.scene.observables, run.states.observables, strict=True):
         if isinstance(obs, kind):
@@ -76,7 +76,7 @@ def ratio_stats(num: np.ndarray, den: np.ndarray, superblocks: int = 8) -> tuple
     return per_replica[:, 0], mean_sem(per_group, axis=1)[1]
 
 
-def stationary_blocks(run: Run, start: float | None = None) -> tuple[dict[str, np.ndarray], float]:
+def stationary_blocks(run: Run, start: float | None = None) -> tuple[AverageBlocks, float]:
     """The blocks of ``StationaryAverages`` whose left edge is >= ``start`` (default: the window start),
     each array (points, R, blocks), and the block edge actually used."""
     obs = next(o for o in run.scene.observables if isinstance(o, StationaryAverages))
@@ -88,9 +88,9 @@ def stationary_blocks(run: Run, start: float | None = None) -> tuple[dict[str, n
     first = int(np.searchsorted(edges, lo if start is None else start - 1e-12 * (hi - lo)))
     if first >= obs.blocks:
         raise Unmeasurable(f"no averaging block starts after t = {start:g} (the window ends at t = {hi:g})")
-    if not np.any(acc["duration"][..., first:] > 0):
+    if not np.any(acc.blocks.duration[..., first:] > 0):
         raise Unmeasurable(f"the run stopped at t = {run.time:g}, before the averages from t = {edges[first]:g} began")
-    return {k: v[..., first:] for k, v in acc.items() if np.ndim(v) == 3}, float(edges[first])
+    return jax.tree.map(lambda v: v[..., first:], acc.blocks), float(edges[first])
 
 
 def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -102,10 +102,10 @@ def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarr
     """
     sel, edge = stationary_blocks(run, start)
     return {
-        "temperature": ratio_stats(sel["temperature"], sel["duration"]),
-        "zeta0_energy": ratio_stats(sel["loss"], sel["loss_norm"]),
-        "a2": ratio_stats(sel["a2"], sel["duration"]),
-        "collision_rate": ratio_stats(sel["collisions"], sel["duration"]),
+        "temperature": ratio_stats(sel.temperature, sel.duration),
+        "zeta0_energy": ratio_stats(sel.loss, sel.loss_norm),
+        "a2": ratio_stats(sel.a2, sel.duration),
+        "collision_rate": ratio_stats(sel.collisions, sel.duration),
         "start": edge,
     }
 
@@ -114,8 +114,8 @@ def temperature_trace(run: Run) -> tuple[np.ndarray, np.ndarray]:
     """Grid times (points,) and the temperature (points, R, grid) on it (NaN where not reached)."""
     obs = next(o for o in run.scene.observables if isinstance(o, TemperatureTrace))
     acc = observable(run, TemperatureTrace)
-    times = np.arange(obs.points) * float(acc["spacing"].reshape(-1)[0])
-    return times, acc["values"]
+    times = np.arange(obs.points) * float(acc.spacing.reshape(-1)[0])
+    return times, acc.values
 
 
 def haff_fit(times: np.ndarray, temperature: np.ndarray, start: float) -> dict[str, np.ndarray]:

@@ -173,7 +173,7 @@ class _Model:
             common_random_numbers=True,
         )
         factor = 2 * self.data.T[0]
-        temps = factor * analysis.observable(run, sensitivity.Trace)["record_temperature"][:, :, 1:]  # (points, R, n)
+        temps = factor * analysis.observable(run, sensitivity.Trace).records.temperature[:, :, 1:]  # (points, R, n)
         diffs = [
             sum(weight * temps[row] for row, weight in rows)
             / h

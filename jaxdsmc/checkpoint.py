@@ -31,7 +31,7 @@ from jaxdsmc import _io
 from jaxdsmc._validate import BadInput
 
 #: Version of the stored layout; bump it whenever ``State``, an observable's carry or the progress changes.
-LAYOUT = 3  # 3: StationaryAverages integrates a2 in real time (sum4 in its carry; no a2_weight)
+LAYOUT = 4  # 4: the observables carry typed pytrees (3: a2 integrated in real time, sum4 in the carry)
 FORMAT = "jaxdsmc-checkpoint"
 
 

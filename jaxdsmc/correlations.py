@@ -231,8 +231,8 @@ class FluxCorrelation:
         i32 = jnp.zeros((), jnp.int32)
         zero = jnp.zeros((), F64)
         return CorrelationCarry(
-            start=settings["start"],
-            dv=settings["speed"] * self.max_speed / self.bins,
+            start=settings.start,
+            dv=settings.speed * self.max_speed / self.bins,
             t0=state.time,
             step=i32,
             rec_t=jnp.zeros(f, F64),
@@ -267,7 +267,7 @@ class FluxCorrelation:
             for fl in self.fluxes
         )
         zeros = jnp.zeros((n_blk,), F64)
-        return EqualTimeBlocks(end=settings["end"], SW=zeros, parts=parts)
+        return EqualTimeBlocks(end=settings.end, SW=zeros, parts=parts)
 
     def _add_to_block(self, blocks, start, t, w, collective, b_bins, s0_bins) -> EqualTimeBlocks:
         """The equal-time sums of the origin at ``t`` (weight ``w``, zero if none was taken) into its block."""

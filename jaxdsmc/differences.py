@@ -85,11 +85,11 @@ def steady(
         **run_options,
     )
     blocks, start = analysis.stationary_blocks(run, transient)
-    temp = analysis.per_replica_ratio(blocks["temperature"], blocks["duration"])  # (points, R)
+    temp = analysis.per_replica_ratio(blocks.temperature, blocks.duration)  # (points, R)
     per_point = {
         "temperature": temp,
         "zeta0": 2 * np.array(omegas)[:, None] / np.sqrt(2 * temp),
-        "a2": analysis.per_replica_ratio(blocks["a2"], blocks["duration"]),
+        "a2": analysis.per_replica_ratio(blocks.a2, blocks.duration),
     }
     out = {key: {} for key in per_point}
     first = 0

@@ -50,7 +50,7 @@ from jaxdsmc._validate import BadInput
 from jaxdsmc.collision import impulse
 from jaxdsmc.rng import random_pair, threefry2x32, uniform_open
 from jaxdsmc.scene import Params, Scene
-from jaxdsmc.state import Draws, PairUpdate, State, StepInfo
+from jaxdsmc.state import Draws, ObservationWindow, PairUpdate, State, StepInfo
 
 F64 = jnp.float64
 I64 = jnp.int64
@@ -130,15 +130,14 @@ def init(
     *,
     temperature: float = 0.5,
     directional: tuple[float, ...] | None = None,
-    settings: dict | None = None,
+    window: ObservationWindow | None = None,
 ) -> State:
     """A walker at a Maxwellian of temperature ``temperature`` (the paper's T(0) = 1/2, so v0 = 1).
 
     The centre-of-mass velocity is removed and the velocities are rescaled so that the temperature is
     exact. ``directional`` gives one temperature per Cartesian direction instead (an anisotropic start).
-    ``settings`` (traced scalars handed to the observables): ``start`` and ``end`` of the averaging window
-    in real time, ``speed``, the expected thermal speed (bins of speed histograms); defaults 0, inf and
-    the initial thermal speed.
+    ``window`` (handed to the observables): the averaging window in real time and the expected thermal speed;
+    default: from 0 to inf at the initial thermal speed.
     """
     d, n, dtype = scene.dim, scene.particles, scene.jnp_dtype
     if directional is None:
@@ -177,11 +176,10 @@ def init(
         fold_steps=zero_i,
         observables=(),
     )
-    settings = {"start": 0.0, "end": jnp.inf, "speed": jnp.sqrt(2 * jnp.asarray(temperature, F64))} | dict(
-        settings or {}
-    )
-    settings = {k: jnp.asarray(v, F64) for k, v in settings.items()}
-    carries = tuple(obs.init(scene, state, settings) for obs in scene.observables)
+    if window is None:
+        window = ObservationWindow(start=0.0, end=jnp.inf, speed=jnp.sqrt(2 * jnp.asarray(temperature, F64)))
+    window = jax.tree.map(lambda x: jnp.asarray(x, F64), window)
+    carries = tuple(obs.init(scene, state, window) for obs in scene.observables)
     return dataclasses.replace(state, observables=carries)
 
 

@@ -475,7 +475,7 @@ def _green_kubo(
             m = result.unmeasured()
             warnings.append(f"the Green-Kubo quantities are null: {exc}")
         with np.errstate(invalid="ignore", divide="ignore"):
-            a2 = analysis.ratio_stats(stat["a2"][p : p + 1], stat["duration"][p : p + 1])
+            a2 = analysis.ratio_stats(stat.blocks.a2[p : p + 1], stat.blocks.duration[p : p + 1])
         m |= common | {
             "alpha": float(alpha[p]),
             "time_cap": time,

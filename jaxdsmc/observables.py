@@ -2,8 +2,9 @@
 
 Each observable is a static (hashable) object with three pure hooks, called by ``jaxdsmc.dynamics``:
 
-- ``init(scene, state, settings) -> carry``: its traced carry; ``settings`` holds traced scalars:
-  ``start`` and ``end`` of the averaging window in real time and ``speed``, the expected thermal speed;
+- ``init(scene, state, settings) -> carry``: its traced carry, a pytree with named fields; ``settings``: the
+  ``ObservationWindow`` (``start`` and ``end`` of the averaging window in real time, ``speed``, the expected
+  thermal speed);
 - ``on_step(scene, carry, before, after, info, params, pairs) -> carry``: after every collision step
   (``pairs``: the ``PairUpdate`` of the step);
 - ``on_fold(scene, carry, state, params) -> carry``: after every fold;
@@ -19,13 +20,13 @@ holding time, so sampling at step counts (whose real duration depends on the maj
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import jax
 import jax.numpy as jnp
 
 from jaxdsmc import _validate, dynamics
-from jaxdsmc.state import State, StepInfo
+from jaxdsmc.state import ObservationWindow, State, StepInfo, pytree
 
 F64 = jnp.float64
 
@@ -56,6 +57,16 @@ def _scale_at(scene, state: State, t: jax.Array, omega0: jax.Array) -> jax.Array
     return jnp.exp(omega0 * (t - state.fold_time))
 
 
+@pytree
+class TemperatureTraceCarry:
+    """The carry of ``TemperatureTrace``: T at the grid points (NaN until reached), the next point to write
+    and the grid spacing."""
+
+    values: jax.Array
+    next: jax.Array
+    spacing: jax.Array
+
+
 @dataclass(frozen=True)
 class TemperatureTrace:
     """The temperature T(t) on the grid t_g = g * end / (points - 1), g = 0 .. points - 1.
@@ -70,27 +81,51 @@ class TemperatureTrace:
     def __post_init__(self):
         _validate.integer("TemperatureTrace.points", self.points, 2, 10**6)
 
-    def init(self, scene, state, settings):
-        return {
-            "values": jnp.full((self.points,), jnp.nan, F64),
-            "next": jnp.zeros((), jnp.int32),
-            "spacing": settings["end"] / (self.points - 1),
-        }
+    def init(self, scene, state, settings: ObservationWindow) -> TemperatureTraceCarry:
+        return TemperatureTraceCarry(
+            values=jnp.full((self.points,), jnp.nan, F64),
+            next=jnp.zeros((), jnp.int32),
+            spacing=settings.end / (self.points - 1),
+        )
 
-    def grid(self, carry) -> jax.Array:
-        return jnp.arange(self.points) * carry["spacing"]
+    def grid(self, carry: TemperatureTraceCarry) -> jax.Array:
+        return jnp.arange(self.points) * carry.spacing
 
-    def on_step(self, scene, carry, before: State, after: State, info: StepInfo, params, pairs):
+    def on_step(self, scene, carry: TemperatureTraceCarry, before: State, after: State, info: StepInfo, params, pairs):
         idx = jnp.arange(self.points, dtype=jnp.int32)
-        tg = idx * carry["spacing"]
-        hit = (idx >= carry["next"]) & (tg < after.time)
+        tg = idx * carry.spacing
+        hit = (idx >= carry.next) & (tg < after.time)
         s = _scale_at(scene, before, tg, jnp.asarray(params.omega0, F64))
         energy = jnp.where(tg < info.collision_time, before.energy, after.energy)
-        values = jnp.where(hit, s * s * energy / (scene.particles * scene.dim), carry["values"])
-        return {**carry, "values": values, "next": carry["next"] + jnp.sum(hit, dtype=jnp.int32)}
+        values = jnp.where(hit, s * s * energy / (scene.particles * scene.dim), carry.values)
+        return replace(carry, values=values, next=carry.next + jnp.sum(hit, dtype=jnp.int32))
 
     def on_fold(self, scene, carry, state, params):
         return carry
+
+
+@pytree
+class AverageBlocks:
+    """Per block of the window of ``StationaryAverages`` (arrays (blocks,), float64): its duration, the
+    integrals of T dt, of a2 dt and of (kinetic energy) x v0(T) dt, the collisions per particle and the kinetic
+    energy lost (stored units)."""
+
+    duration: jax.Array
+    temperature: jax.Array
+    collisions: jax.Array
+    loss: jax.Array
+    loss_norm: jax.Array
+    a2: jax.Array
+
+
+@pytree
+class AveragesCarry:
+    """The carry of ``StationaryAverages``: the window [start, end), sum_i |u_i|^4 kept current and the blocks."""
+
+    start: jax.Array
+    end: jax.Array
+    sum4: jax.Array
+    blocks: AverageBlocks
 
 
 @dataclass(frozen=True)
@@ -115,21 +150,20 @@ class StationaryAverages:
     def __post_init__(self):
         _validate.integer("StationaryAverages.blocks", self.blocks, 1, 10**6)
 
-    def init(self, scene, state, settings):
+    def init(self, scene, state, settings: ObservationWindow) -> AveragesCarry:
         zeros = jnp.zeros((self.blocks,), F64)
-        keys = ("duration", "temperature", "collisions", "loss", "loss_norm", "a2")
-        window = {"start": settings["start"], "end": settings["end"], "sum4": sum4(state.velocities)}
-        return window | {k: zeros for k in keys}
+        blocks = AverageBlocks(**{f.name: zeros for f in fields(AverageBlocks)})
+        return AveragesCarry(start=settings.start, end=settings.end, sum4=sum4(state.velocities), blocks=blocks)
 
     def step_rows(self, scene, before, after) -> dict:
         return sum4_rows(before, after)
 
     def _block(self, carry, t):
-        x = (t - carry["start"]) / (carry["end"] - carry["start"])
+        x = (t - carry.start) / (carry.end - carry.start)
         inside = (x >= 0) & (x < 1)
         return jnp.clip(jnp.floor(x * self.blocks).astype(jnp.int32), 0, self.blocks - 1), inside
 
-    def on_step(self, scene, carry, before: State, after: State, info: StepInfo, params, pairs):
+    def on_step(self, scene, carry: AveragesCarry, before: State, after: State, info: StepInfo, params, pairs):
         n, d = scene.particles, scene.dim
         block, inside = self._block(carry, info.collision_time)
         omega0 = jnp.asarray(params.omega0, F64)
@@ -157,26 +191,26 @@ class StationaryAverages:
         # after them holds for a fraction (n - 1) / (2 n) of the step in expectation (0 at n = 1, not the
         # midpoint's 1/2, which shares a state's d tau with the next state's and biases a2 where the majorant
         # follows the state: docs/validation.md, "a2 at the folds, a bias at small N")
-        s4 = carry["sum4"] + pairs.sums["sum4"][0]
+        s4 = carry.sum4 + pairs.sums["sum4"][0]
         n_proc = jnp.maximum(info.candidates, 1).astype(F64)
         after_share = (n_proc - 1) / (2 * n_proc)
-        a2_before = fourth_cumulant(scene, carry["sum4"], before.energy)
+        a2_before = fourth_cumulant(scene, carry.sum4, before.energy)
         a2_after = fourth_cumulant(scene, s4, after.energy)
         a2_integral = info.dt * ((1 - after_share) * a2_before + after_share * a2_after)
-        add = lambda key, x: carry[key].at[block].add(jnp.where(inside, x, 0.0))  # noqa: E731
-        return {
-            **carry,
-            "sum4": s4,
-            "a2": add("a2", a2_integral),
-            "duration": add("duration", info.dt),
-            "temperature": add("temperature", t_integral),
-            "collisions": add("collisions", 2.0 * info.accepted / n),
-            "loss": add("loss", loss),
-            "loss_norm": add("loss_norm", kv_integral),
-        }
+        blocks = carry.blocks
+        add = lambda old, x: old.at[block].add(jnp.where(inside, x, 0.0))  # noqa: E731
+        blocks = AverageBlocks(
+            duration=add(blocks.duration, info.dt),
+            temperature=add(blocks.temperature, t_integral),
+            collisions=add(blocks.collisions, 2.0 * info.accepted / n),
+            loss=add(blocks.loss, loss),
+            loss_norm=add(blocks.loss_norm, kv_integral),
+            a2=add(blocks.a2, a2_integral),
+        )
+        return replace(carry, sum4=s4, blocks=blocks)
 
     def on_fold(self, scene, carry, state: State, params):
-        return {**carry, "sum4": sum4(state.velocities)}  # exact again (and after the fold's rescaling)
+        return replace(carry, sum4=sum4(state.velocities))  # exact again (and after the fold's rescaling)
 
     def renew(self, scene, carry, state, params):
         return self.on_fold(scene, carry, state, params)  # new velocities: a new sum

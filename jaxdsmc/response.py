@@ -106,26 +106,26 @@ def _replica_estimates(run, a0, window, slope_end) -> dict:
 
     eta*(t) = R(t) nu0(T) / T with R = -P_xy / a_st; its noise falls as 1 / a_st, so the plateau's blocks are
     weighted by a_st^2 (inverse variance), and a*^2 is averaged with the same weights for the fit."""
-    acc = observable(run, StressAverages)
+    acc = observable(run, StressAverages).blocks
     with np.errstate(invalid="ignore", divide="ignore"):  # empty blocks and groups give NaN, reported as null
         return _estimates(run, acc, a0, window, slope_end)
 
 
 def _estimates(run, acc, a0, window, slope_end) -> dict:
-    dur = acc["duration"]
+    dur = acc.duration
     full = dur > 0  # a block shorter than a step may be empty
     safe = np.where(full, dur, 1.0)
-    temp = acc["temperature"] / safe
+    temp = acc.temperature / safe
     nu = theory.nu0(run.scene.dim) * np.sqrt(2 * np.where(full, temp, 1.0))
     conv = nu / np.where(full, temp, 1.0)  # eta* = R nu0(T) / T, per particle
-    since = acc["lag"] / safe
+    since = acc.lag / safe
     start = float(run.window[0][0])
     plateau = full & (since + start >= window[0])
     out = {"plain": [], "subtraction": [], "a2": [], "slope": [], "running": []}
     groups = np.minimum((since * RUNNING / (float(run.window[1][0]) - start)).astype(int), RUNNING - 1)
-    twin = acc["response"][0] / safe[0]
+    twin = acc.response[0] / safe[0]
     for k, amplitude in enumerate(a0, start=1):
-        resp, rate = acc["response"][k] / safe[k] / amplitude, acc["rate"][k] / safe[k]
+        resp, rate = acc.response[k] / safe[k] / amplitude, acc.rate[k] / safe[k]
         weight = np.where(plateau[k], dur[k] * rate**2, 0.0)
         total = weight.sum(-1)
         out["plain"].append((weight * -resp * conv[k]).sum(-1) / total)
@@ -137,7 +137,7 @@ def _estimates(run, acc, a0, window, slope_end) -> dict:
         slopes = []
         for i in range(y.shape[0]):
             sel = early[i]
-            design = np.stack([since[k][i, sel], acc["lag2"][k][i, sel] / dur[k][i, sel]], axis=1)
+            design = np.stack([since[k][i, sel], acc.lag2[k][i, sel] / dur[k][i, sel]], axis=1)
             # fewer than two early blocks (a run too small to resolve the start): no slope, null in the JSON
             slopes.append(np.linalg.lstsq(design, y[i, sel], rcond=None)[0][0] if sel.sum() >= 2 else np.nan)
         out["slope"].append(np.array(slopes))
@@ -145,8 +145,8 @@ def _estimates(run, acc, a0, window, slope_end) -> dict:
         # twin subtracted: early on, where a_st is small, the twin still shares the sheared gas's noise
         onehot = groups[k][..., None] == np.arange(RUNNING)  # (R, blocks, RUNNING)
         g_dur = np.einsum("rbg,rb->rg", onehot, dur[k])
-        g_temp = np.einsum("rbg,rb->rg", onehot, acc["temperature"][k]) / g_dur
-        g_resp = -np.einsum("rbg,rb->rg", onehot, acc["response"][k] - acc["response"][0]) / g_dur / amplitude
+        g_temp = np.einsum("rbg,rb->rg", onehot, acc.temperature[k]) / g_dur
+        g_resp = -np.einsum("rbg,rb->rg", onehot, acc.response[k] - acc.response[0]) / g_dur / amplitude
         out["running"].append(g_resp * theory.nu0(run.scene.dim) * np.sqrt(2 * g_temp) / g_temp)
     return {key: np.stack(v, axis=1) for key, v in out.items()}
 

@@ -37,7 +37,7 @@ from jaxdsmc import _host, _validate, distributed, dynamics
 from jaxdsmc import checkpoint as _checkpoint
 from jaxdsmc._validate import BadInput
 from jaxdsmc.scene import Params, Scene
-from jaxdsmc.state import State
+from jaxdsmc.state import ObservationWindow, State
 
 AXIS = "walkers"
 
@@ -225,9 +225,9 @@ class _DeferredInterrupt:
 
 @functools.lru_cache(maxsize=32)
 def _init_fn(scene: Scene, directional):
-    def one(key_data, temperature, settings):
+    def one(key_data, temperature, window):
         key = jax.random.wrap_key_data(key_data)
-        return dynamics.init(scene, key, temperature=temperature, directional=directional, settings=settings)
+        return dynamics.init(scene, key, temperature=temperature, directional=directional, window=window)
 
     return jax.jit(jax.vmap(one, in_axes=(0, None, 0)))
 
@@ -433,8 +433,8 @@ def simulate(
 
     start = _time.perf_counter()
     rep = lambda x: np.repeat(x, scene.replicas)  # noqa: E731
-    settings = {"start": rep(window[0]), "end": rep(window[1]), "speed": rep(speed)}
-    states = kernel.init(_init_fn(scene, directional)(key_data, temperature, settings))
+    observed = ObservationWindow(start=rep(window[0]), end=rep(window[1]), speed=rep(speed))
+    states = kernel.init(_init_fn(scene, directional)(key_data, temperature, observed))
     run_settings = _checkpoint.describe(
         {
             "scene": scene,

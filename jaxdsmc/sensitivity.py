@@ -34,7 +34,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import jax
 import jax.numpy as jnp
@@ -46,11 +46,9 @@ from jaxdsmc._validate import BadInput
 from jaxdsmc.analysis import Unmeasurable
 from jaxdsmc.observables import fourth_cumulant, sum4, sum4_rows
 from jaxdsmc.scene import Params, Scene
-from jaxdsmc.state import State
+from jaxdsmc.state import ObservationWindow, State, pytree
 
 F64 = jnp.float64
-#: Carry keys whose tangents survive the restart of a window (the per-window records).
-RECORD = "record_"
 
 
 def _integral(t0, t1, y0, y1, a, b):
@@ -59,6 +57,60 @@ def _integral(t0, t1, y0, y1, a, b):
     dt = jnp.where(t1 > t0, t1 - t0, 1.0)
     at = lambda t: y0 + (t - t0) / dt * (y1 - y0)  # noqa: E731
     return (hi - lo) * (at(lo) + at(hi)) / 2
+
+
+@pytree
+class TraceRecords:
+    """What a ``Trace`` records, the leaves whose tangents ``simulate`` returns: T and the log-probability of
+    the decisions at the grid points (points,), the integrals of (T, a2) over the blocks (2, blocks) and the
+    log-probability at the last fold."""
+
+    temperature: jax.Array
+    trace_log_prob: jax.Array
+    blocks: jax.Array
+    log_prob: jax.Array
+
+
+@pytree
+class TraceCarry:
+    """The carry of ``Trace``: sum_i |u_i|^4 kept current, the grid times, the next grid point, the grid points
+    a step crossed beyond ``per_step`` (``overflow``), the window [start, end) and the ``records``."""
+
+    sum4: jax.Array
+    grid: jax.Array
+    next: jax.Array
+    overflow: jax.Array
+    start: jax.Array
+    end: jax.Array
+    records: TraceRecords
+
+
+@pytree
+class WindowRecords:
+    """What ``Windows`` records, the leaves whose tangents survive a window's restart: per window the averages
+    of (T, a2) (2, capacity) and the log-probability at its end (capacity,); the log-probability at the last
+    fold."""
+
+    values: jax.Array
+    window_log_prob: jax.Array
+    log_prob: jax.Array
+
+
+@pytree
+class WindowsCarry:
+    """The carry of ``Windows``: sum_i |u_i|^4 kept current, the span [first, last] where windows may lie, the
+    running window's start t0, whether one runs and whether it restarted at the last fold, its integrals
+    ``acc`` of (T, a2) over its last slice, the windows completed and the ``records``."""
+
+    sum4: jax.Array
+    first: jax.Array
+    last: jax.Array
+    t0: jax.Array
+    running: jax.Array
+    restart: jax.Array
+    acc: jax.Array
+    count: jax.Array
+    records: WindowRecords
 
 
 @dataclass(frozen=True)
@@ -70,15 +122,14 @@ class _Interpolated:
 
     def _ends(self, scene, carry, before, after, params, pairs):
         omega0 = jnp.asarray(params.omega0, F64)
-        s4 = carry["sum4"] + pairs.sums["sum4"][0]
-        y0 = jnp.stack(
-            [dynamics.temperature(scene, before, omega0), fourth_cumulant(scene, carry["sum4"], before.energy)]
-        )
+        s4 = carry.sum4 + pairs.sums["sum4"][0]
+        y0 = jnp.stack([dynamics.temperature(scene, before, omega0), fourth_cumulant(scene, carry.sum4, before.energy)])
         y1 = jnp.stack([dynamics.temperature(scene, after, omega0), fourth_cumulant(scene, s4, after.energy)])
         return y0, y1, s4
 
     def on_fold(self, scene, carry, state, params):
-        return {**carry, "sum4": sum4(state.velocities), RECORD + "log_prob": state.log_prob}
+        records = replace(carry.records, log_prob=state.log_prob)
+        return replace(carry, sum4=sum4(state.velocities), records=records)
 
 
 @dataclass(frozen=True)
@@ -106,51 +157,50 @@ class Trace(_Interpolated):
             return np.arange(self.points) / (self.points - 1)
         return np.asarray(self.fractions, np.float64)
 
-    def init(self, scene, state, settings):
+    def init(self, scene, state, settings: ObservationWindow) -> TraceCarry:
         nan = jnp.full((self.points,), jnp.nan, F64)
-        return {
-            "sum4": sum4(state.velocities),
-            "grid": settings["end"] * jnp.asarray(self.grid(), F64),
-            "next": jnp.zeros((), jnp.int32),
-            "overflow": jnp.zeros((), jnp.int32),
-            "start": settings["start"],
-            "end": settings["end"],
-            RECORD + "temperature": nan,
-            RECORD + "trace_log_prob": nan,
-            RECORD + "blocks": jnp.zeros((2, self.blocks), F64),
-            RECORD + "log_prob": state.log_prob,
-        }
+        records = TraceRecords(
+            temperature=nan, trace_log_prob=nan, blocks=jnp.zeros((2, self.blocks), F64), log_prob=state.log_prob
+        )
+        return TraceCarry(
+            sum4=sum4(state.velocities),
+            grid=settings.end * jnp.asarray(self.grid(), F64),
+            next=jnp.zeros((), jnp.int32),
+            overflow=jnp.zeros((), jnp.int32),
+            start=settings.start,
+            end=settings.end,
+            records=records,
+        )
 
     def on_step(self, scene, carry, before, after, info, params, pairs):
         y0, y1, sum4 = self._ends(scene, carry, before, after, params, pairs)
         t0, t1 = before.time, after.time
-        idx = carry["next"] + jnp.arange(self.per_step, dtype=jnp.int32)
-        tg = carry["grid"].at[idx].get(mode="fill", fill_value=jnp.inf)
+        idx = carry.next + jnp.arange(self.per_step, dtype=jnp.int32)
+        tg = carry.grid.at[idx].get(mode="fill", fill_value=jnp.inf)
         hit = tg < t1
         value = y0[0] + (jnp.clip(tg, t0, t1) - t0) / jnp.where(t1 > t0, t1 - t0, 1.0) * (y1[0] - y0[0])
 
-        def rec(key, x):
-            old = carry[key].at[idx].get(mode="fill", fill_value=jnp.nan)
-            return carry[key].at[idx].set(jnp.where(hit, x, old), mode="drop")
+        def rec(record, x):
+            old = record.at[idx].get(mode="fill", fill_value=jnp.nan)
+            return record.at[idx].set(jnp.where(hit, x, old), mode="drop")
 
-        length = (carry["end"] - carry["start"]) / self.blocks
-        first = jnp.floor((t0 - carry["start"]) / length).astype(jnp.int32)
-        blocks = carry[RECORD + "blocks"]
+        length = (carry.end - carry.start) / self.blocks
+        first = jnp.floor((t0 - carry.start) / length).astype(jnp.int32)
+        records = carry.records
+        blocks = records.blocks
         for b in (first, first + 1):  # a step is shorter than a block
-            a = carry["start"] + b * length
+            a = carry.start + b * length
             part = _integral(t0, t1, y0, y1, a, a + length)
             blocks = blocks.at[:, b].add(jnp.where((b >= 0) & (b < self.blocks), part, 0.0), mode="drop")
-        nxt = carry["next"] + jnp.sum(hit, dtype=jnp.int32)
-        missed = carry["grid"].at[nxt].get(mode="fill", fill_value=jnp.inf) < t1
-        return {
-            **carry,
-            "sum4": sum4,
-            "next": nxt,
-            "overflow": carry["overflow"] + missed,
-            RECORD + "temperature": rec(RECORD + "temperature", value),
-            RECORD + "trace_log_prob": rec(RECORD + "trace_log_prob", jnp.broadcast_to(after.log_prob, idx.shape)),
-            RECORD + "blocks": blocks,
-        }
+        nxt = carry.next + jnp.sum(hit, dtype=jnp.int32)
+        missed = carry.grid.at[nxt].get(mode="fill", fill_value=jnp.inf) < t1
+        records = replace(
+            records,
+            temperature=rec(records.temperature, value),
+            trace_log_prob=rec(records.trace_log_prob, jnp.broadcast_to(after.log_prob, idx.shape)),
+            blocks=blocks,
+        )
+        return replace(carry, sum4=sum4, next=nxt, overflow=carry.overflow + missed, records=records)
 
 
 @dataclass(frozen=True)
@@ -169,20 +219,23 @@ class Windows(_Interpolated):
     slice: float = 1.0
     capacity: int = 64
 
-    def init(self, scene, state, settings):
-        return {
-            "sum4": sum4(state.velocities),
-            "first": settings["start"],
-            "last": settings["end"],
-            "t0": jnp.zeros((), F64),
-            "running": jnp.zeros((), bool),
-            "restart": jnp.zeros((), bool),
-            "acc": jnp.zeros((2,), F64),
-            "count": jnp.zeros((), jnp.int32),
-            RECORD + "values": jnp.zeros((2, self.capacity), F64),
-            RECORD + "window_log_prob": jnp.zeros((self.capacity,), F64),
-            RECORD + "log_prob": state.log_prob,
-        }
+    def init(self, scene, state, settings: ObservationWindow) -> WindowsCarry:
+        records = WindowRecords(
+            values=jnp.zeros((2, self.capacity), F64),
+            window_log_prob=jnp.zeros((self.capacity,), F64),
+            log_prob=state.log_prob,
+        )
+        return WindowsCarry(
+            sum4=sum4(state.velocities),
+            first=settings.start,
+            last=settings.end,
+            t0=jnp.zeros((), F64),
+            running=jnp.zeros((), bool),
+            restart=jnp.zeros((), bool),
+            acc=jnp.zeros((2,), F64),
+            count=jnp.zeros((), jnp.int32),
+            records=records,
+        )
 
     def _lengths(self, params):
         # the window is a fixed length of time: the derivative is not taken through it
@@ -192,44 +245,43 @@ class Windows(_Interpolated):
     def on_step(self, scene, carry, before, after, info, params, pairs):
         y0, y1, sum4 = self._ends(scene, carry, before, after, params, pairs)
         window, slice_ = self._lengths(params)
-        end = carry["t0"] + window
+        end = carry.t0 + window
         part = _integral(before.time, after.time, y0, y1, end - slice_, end)
-        return {**carry, "sum4": sum4, "acc": carry["acc"] + jnp.where(carry["running"], part, 0.0)}
+        return replace(carry, sum4=sum4, acc=carry.acc + jnp.where(carry.running, part, 0.0))
 
     def on_fold(self, scene, carry, state, params):
         carry = super().on_fold(scene, carry, state, params)
         window, slice_ = self._lengths(params)
-        ended = carry["running"] & (state.time >= carry["t0"] + window)
-        i = jnp.where(ended, carry["count"], self.capacity)  # out of range: dropped
-        values = carry[RECORD + "values"].at[:, i].set(carry["acc"] / slice_, mode="drop")
-        scores = carry[RECORD + "window_log_prob"].at[i].set(state.log_prob, mode="drop")
-        count = carry["count"] + ended
-        running = carry["running"] & ~ended
+        ended = carry.running & (state.time >= carry.t0 + window)
+        i = jnp.where(ended, carry.count, self.capacity)  # out of range: dropped
+        values = carry.records.values.at[:, i].set(carry.acc / slice_, mode="drop")
+        scores = carry.records.window_log_prob.at[i].set(state.log_prob, mode="drop")
+        count = carry.count + ended
+        running = carry.running & ~ended
         # a new window where one fits before the end of the averaging window and in the records
-        room = (state.time >= carry["first"]) & (state.time + window <= carry["last"]) & (count < self.capacity)
+        room = (state.time >= carry.first) & (state.time + window <= carry.last) & (count < self.capacity)
         restart = ~running & room
-        return {
-            **carry,
-            "t0": jnp.where(restart, state.time, carry["t0"]),
-            "running": running | restart,
-            "restart": restart,
-            "acc": jnp.where(restart, 0.0, carry["acc"]),
-            "count": count,
-            RECORD + "values": values,
-            RECORD + "window_log_prob": scores,
-        }
+        return replace(
+            carry,
+            t0=jnp.where(restart, state.time, carry.t0),
+            running=running | restart,
+            restart=restart,
+            acc=jnp.where(restart, 0.0, carry.acc),
+            count=count,
+            records=replace(carry.records, values=values, window_log_prob=scores),
+        )
 
 
 @dataclass
 class SensitivityRun:
-    """A finished run with the tangents of its sensitivity observable, one per parameter of ``wrt``:
-    ``tangents[key]`` has the shape (points, R, len(wrt), ...) of the record ``key``; ``run.states`` holds
-    the engine's states (the primal run)."""
+    """A finished run with the tangents of its sensitivity observable, one per parameter of ``wrt``: ``records``
+    (``TraceRecords`` or ``WindowRecords``), each array (points, R, ...), and ``tangents``, of the same type,
+    each array (points, R, len(wrt), ...); ``run.states`` holds the engine's states (the primal run)."""
 
     run: runner.Run
     wrt: tuple[str, ...]
-    records: dict
-    tangents: dict
+    records: TraceRecords | WindowRecords
+    tangents: TraceRecords | WindowRecords
 
 
 def _partition(state):
@@ -237,7 +289,7 @@ def _partition(state):
     with_path, treedef = jax.tree_util.tree_flatten_with_path(state)
     leaves = [leaf for _, leaf in with_path]
     floats = [i for i, leaf in enumerate(leaves) if jnp.issubdtype(leaf.dtype, jnp.inexact)]
-    records = [any(str(getattr(k, "key", "")).startswith(RECORD) for k in with_path[i][0]) for i in floats]
+    records = [any(getattr(k, "name", None) == "records" for k in with_path[i][0]) for i in floats]
     return leaves, treedef, floats, records
 
 
@@ -282,7 +334,7 @@ class TangentSweep(runner.Sweep):
         jvp = lambda t, dp: jax.jvp(f, (fl, params), (t, dp), has_aux=True)  # noqa: E731
         _, tangents, out = jax.vmap(jvp, out_axes=(None, 0, None))(list(walker.tangents), dparams)
         new = treedef.unflatten(out)
-        restart = new.observables[index].get("restart", jnp.zeros((), bool))
+        restart = getattr(new.observables[index], "restart", jnp.zeros((), bool))
         tangents = tuple(t if r else jnp.where(restart, 0.0, t) for t, r in zip(tangents, records, strict=True))
         return TangentState(new, tangents)
 
@@ -345,16 +397,12 @@ def simulate(
     )
     walkers = run.states
     run = dataclasses.replace(run, states=walkers.state)
-    with_path = jax.tree_util.tree_flatten_with_path(walkers.state)[0]
-    floats = _partition(walkers.state)[2]
-    records, tans = {}, {}
-    for j, t in zip(floats, walkers.tangents, strict=True):
-        path = with_path[j][0]
-        key = str(getattr(path[-1], "key", ""))
-        if path[0].name == "observables" and key.startswith(RECORD):
-            records[key[len(RECORD) :]] = run.per_point(with_path[j][1])
-            tans[key[len(RECORD) :]] = run.per_point(t)
-    return SensitivityRun(run=run, wrt=wrt, records=records, tangents=tans)
+    flags = _partition(walkers.state)[3]
+    stored = walkers.state.observables[0].records
+    tangents = jax.tree.structure(stored).unflatten(
+        [run.per_point(t) for t, record in zip(walkers.tangents, flags, strict=True) if record]
+    )
+    return SensitivityRun(run=run, wrt=wrt, records=jax.tree.map(run.per_point, stored), tangents=tangents)
 
 
 def _leave_one_out(x: np.ndarray) -> np.ndarray:
@@ -385,13 +433,13 @@ def trace_terms(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, np.nd
     """The grid times (G,) of a ``Trace`` and the per-replica terms of Eq. (1) for dE[T(t_g)]/dtheta,
     (R, len(wrt), G): their mean is the derivative, their scatter its noise."""
     obs = srun.run.scene.observables[0]
-    if np.any(srun.run.states.observables[0]["overflow"] > 0):
+    if np.any(srun.run.states.observables[0].overflow > 0):
         raise Unmeasurable(
             "particles: the trace grid is finer than the collision steps of so few particles "
             "(a step crosses several grid points); use more particles or fewer trace points"
         )
     rec, tan = srun.records, srun.tangents
-    terms = score_terms(rec["temperature"][point], tan["temperature"][point], tan["trace_log_prob"][point])
+    terms = score_terms(rec.temperature[point], tan.temperature[point], tan.trace_log_prob[point])
     return obs.grid() * float(srun.run.window[1][point]), terms
 
 
@@ -406,11 +454,11 @@ def jackknife(fn, *per_replica: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def window_terms(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per replica, from the windows of a ``Windows`` run: the window averages of (T, a2) (R, 2), the mean
     over the windows of the terms of Eq. (1) (R, len(wrt), 2), and the windows completed (R,)."""
-    count = srun.run.per_point(srun.run.states.observables[0]["count"])[point]
+    count = srun.run.per_point(srun.run.states.observables[0].count)[point]
     if np.any(count < 1):
         raise BadInput("a replica completed no window: run longer than the transient plus one window")
-    value, tangent = srun.records["values"][point], srun.tangents["values"][point]  # (R, 2, W), (R, P, 2, W)
-    score = srun.tangents["window_log_prob"][point]  # (R, P, W)
+    value, tangent = srun.records.values[point], srun.tangents.values[point]  # (R, 2, W), (R, P, 2, W)
+    score = srun.tangents.window_log_prob[point]  # (R, P, W)
     valid = np.arange(value.shape[-1])[None, :] < count[:, None]  # (R, W)
     sums = np.sum(np.where(valid[:, None], value, 0.0), axis=-1)  # (R, 2)
     others = (sums.sum(axis=0) - sums) / (count.sum() - count)[:, None]  # leave-one-replica-out baseline
@@ -472,7 +520,7 @@ def steady(
         **run_options,
     )
     d = stationary_derivatives(srun)
-    count = srun.run.per_point(srun.run.states.observables[0]["count"])[0]
+    count = srun.run.per_point(srun.run.states.observables[0].count)[0]
     return {
         **{k: {p: _entry(v[p]) for p in v} for k, v in d.items()},
         "estimator": "pathwise tangent + score of the decisions, forward mode, windows restarted at zero",
@@ -520,13 +568,13 @@ def cool(
     rec, tan = srun.records, srun.tangents
     times, value, err = trace_derivative(srun)
     out = {"temperature_trace": {}, "a2": {}}
-    temps = rec["temperature"][0]
-    terms = score_terms(temps, tan["temperature"][0], tan["trace_log_prob"][0])  # (R, P, G)
+    temps = rec.temperature[0]
+    terms = score_terms(temps, tan.temperature[0], tan.trace_log_prob[0])  # (R, P, G)
     length = time / obs.blocks
     first = int(np.searchsorted(np.arange(obs.blocks) * length, transient - 1e-12 * time))
-    a2 = rec["blocks"][0][:, 1, first:].sum(-1) / ((obs.blocks - first) * length)
-    da2 = tan["blocks"][0][:, :, 1, first:].sum(-1) / ((obs.blocks - first) * length)
-    a2_terms = score_terms(a2, da2, tan["log_prob"][0])
+    a2 = rec.blocks[0][:, 1, first:].sum(-1) / ((obs.blocks - first) * length)
+    da2 = tan.blocks[0][:, :, 1, first:].sum(-1) / ((obs.blocks - first) * length)
+    a2_terms = score_terms(a2, da2, tan.log_prob[0])
     sel = times >= transient
     weights = _haff_slope_weights(times[sel])
     if scene.restitution.steady:

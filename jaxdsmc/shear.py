@@ -17,8 +17,9 @@ exact energy balance of the steady flow is zeta* + (2/d) a* P_xy* = 0.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -28,6 +29,7 @@ from jaxdsmc.defaults import components, stress_names
 from jaxdsmc.results import ShearResult
 from jaxdsmc.runner import Run, simulate
 from jaxdsmc.scene import Params, Scene
+from jaxdsmc.state import pytree
 
 F64 = jnp.float64
 
@@ -51,6 +53,33 @@ def _sheared_moments(q: jnp.ndarray, b: jnp.ndarray, dim: int) -> jnp.ndarray:
     return jnp.stack(out)
 
 
+@pytree
+class StressBlocks:
+    """Per block of the window of ``StressAverages`` (float64 arrays (blocks,), ``stress`` (blocks, m)): see there."""
+
+    duration: jax.Array
+    stress: jax.Array
+    temperature: jax.Array
+    heating: jax.Array
+    response: jax.Array
+    rate: jax.Array
+    lag: jax.Array
+    lag2: jax.Array
+    loss: jax.Array
+    collisions: jax.Array
+
+
+@pytree
+class StressCarry:
+    """The carry of ``StressAverages``: the window [start, end), the stored second moments Q kept current and
+    the blocks."""
+
+    start: jax.Array
+    end: jax.Array
+    moments: jax.Array
+    blocks: StressBlocks
+
+
 @dataclass(frozen=True)
 class StressAverages:
     """Time integrals of the pressure tensor of a shearing scene over its window, in ``blocks`` blocks.
@@ -71,14 +100,14 @@ class StressAverages:
         if scene.shear is None:
             raise _validate.BadInput("StressAverages: the scene must shear (Scene(shear='constant' or 'cooling'))")
         m = len(components(scene.dim))
-        zeros = jnp.zeros((self.blocks,), F64)
-        keys = ("duration", "temperature", "heating", "response", "rate", "lag", "lag2", "loss", "collisions")
-        return {
-            "start": settings["start"],
-            "end": settings["end"],
-            "moments": dynamics.particle_sum(_moments(state.velocities, scene.dim).T),
-            "stress": jnp.zeros((self.blocks, m), F64),
-        } | {k: zeros for k in keys}
+        zeros, zeros_m = jnp.zeros((self.blocks,), F64), jnp.zeros((self.blocks, m), F64)
+        blocks = StressBlocks(**{f.name: zeros for f in fields(StressBlocks) if f.name != "stress"}, stress=zeros_m)
+        return StressCarry(
+            start=settings.start,
+            end=settings.end,
+            moments=dynamics.particle_sum(_moments(state.velocities, scene.dim).T),
+            blocks=blocks,
+        )
 
     def step_rows(self, scene, before, after):
         rows = _moments(after, scene.dim) - _moments(before, scene.dim)  # (m, 2, K)
@@ -107,39 +136,39 @@ class StressAverages:
         return [h * (f0 + 4 * f1 + f2) for f0, f1, f2 in zip(*ends, strict=True)]
 
     def on_step(self, scene, carry, before, after, info, params, pairs):
-        x = (info.collision_time - carry["start"]) / (carry["end"] - carry["start"])
+        x = (info.collision_time - carry.start) / (carry.end - carry.start)
         inside = (x >= 0) & (x < 1)
         block = jnp.clip(jnp.floor(x * self.blocks).astype(jnp.int32), 0, self.blocks - 1)
-        q_after = carry["moments"] + pairs.sums["second_moments"]
+        q_after = carry.moments + pairs.sums["second_moments"]
         mid = before.tau + info.dtau / 2
-        first = self._simpson(scene, before, carry["moments"], before.tau, mid, params)
+        first = self._simpson(scene, before, carry.moments, before.tau, mid, params)
         second = self._simpson(scene, before, q_after, mid, after.tau, params)
         stress, temp, heating, response, rate, lag, lag2 = (a + b for a, b in zip(first, second, strict=True))
         s_mid = 1 + jnp.asarray(params.omega0, F64) * mid if scene.streaming else 1.0
         n = scene.particles
-        add = lambda key, v: carry[key].at[block].add(jnp.where(inside, v, 0.0))  # noqa: E731
-        return {
-            **carry,
-            "moments": q_after,
-            "duration": add("duration", info.dt),
-            "stress": add("stress", stress),
-            "temperature": add("temperature", temp),
-            "heating": add("heating", heating),
-            "response": add("response", response),
-            "rate": add("rate", rate),
-            "lag": add("lag", lag),
-            "lag2": add("lag2", lag2),
-            "loss": add("loss", info.energy_loss * s_mid * s_mid / n),
-            "collisions": add("collisions", 2.0 * info.accepted / n),
-        }
+        add = lambda old, v: old.at[block].add(jnp.where(inside, v, 0.0))  # noqa: E731
+        b = carry.blocks
+        blocks = StressBlocks(
+            duration=add(b.duration, info.dt),
+            stress=add(b.stress, stress),
+            temperature=add(b.temperature, temp),
+            heating=add(b.heating, heating),
+            response=add(b.response, response),
+            rate=add(b.rate, rate),
+            lag=add(b.lag, lag),
+            lag2=add(b.lag2, lag2),
+            loss=add(b.loss, info.energy_loss * s_mid * s_mid / n),
+            collisions=add(b.collisions, 2.0 * info.accepted / n),
+        )
+        return replace(carry, moments=q_after, blocks=blocks)
 
     def on_fold(self, scene, carry, state, params):
-        return {**carry, "moments": dynamics.particle_sum(_moments(state.velocities, scene.dim).T)}
+        return replace(carry, moments=dynamics.particle_sum(_moments(state.velocities, scene.dim).T))
 
 
-def _blocks(run: Run):
+def _blocks(run: Run) -> tuple[StressAverages, StressBlocks]:
     obs = next(o for o in run.scene.observables if isinstance(o, StressAverages))
-    return obs, observable(run, StressAverages)
+    return obs, observable(run, StressAverages).blocks
 
 
 def truncation(series: np.ndarray) -> int:
@@ -151,23 +180,23 @@ def truncation(series: np.ndarray) -> int:
     return int(np.argmin(scores))
 
 
-def reduced(acc: dict, dim: int, sel) -> dict[str, np.ndarray]:
+def reduced(acc: StressBlocks, dim: int, sel) -> dict[str, np.ndarray]:
     """Reduced steady-flow quantities per replica from the blocks ``sel``: (points, R) arrays of a_star,
     eta_star, the P*_ab, zeta_star, temperature and energy_balance (see the module docstring)."""
-    dur = acc["duration"][..., sel].sum(-1)
-    mean = lambda key: acc[key][..., sel].sum(-1) / dur  # noqa: E731
-    temp = mean("temperature")
+    dur = acc.duration[..., sel].sum(-1)
+    mean = lambda x: x[..., sel].sum(-1) / dur  # noqa: E731
+    temp = mean(acc.temperature)
     nu = theory.nu0(dim) * np.sqrt(2 * temp)
-    stress = acc["stress"][..., sel, :].sum(-2) / dur[..., None]
-    rate = mean("rate") / nu
+    stress = acc.stress[..., sel, :].sum(-2) / dur[..., None]
+    rate = mean(acc.rate) / nu
     pstar = stress / temp[..., None]
-    zeta = 2 * mean("loss") / (dim * temp) / nu
+    zeta = 2 * mean(acc.loss) / (dim * temp) / nu
     out = {"a_star": rate, "temperature": temp, "zeta_star": zeta}
     names = "xyz"
     for i, (a, b) in enumerate(components(dim)):
         out[f"P{names[a]}{names[b]}_star"] = pstar[..., i]
     out["eta_star"] = -out["Pxy_star"] / rate
-    out["energy_balance"] = zeta + (2 / dim) * mean("heating") / (temp * nu)
+    out["energy_balance"] = zeta + (2 / dim) * mean(acc.heating) / (temp * nu)
     return out
 
 
@@ -184,11 +213,11 @@ def steady_flow(run: Run, transient: float | None = None) -> dict:
     obs, acc = _blocks(run)
     if run.scene.replicas < 2:
         raise Unmeasurable("the steady shear flow needs at least 2 replicas (error bars from their scatter)")
-    reached = np.flatnonzero(acc["duration"][0].sum(0) > 0)
+    reached = np.flatnonzero(acc.duration[0].sum(0) > 0)
     lo, hi = float(run.window[0][0]), float(run.window[1][0])
     if transient is not None:
         reached = reached[lo + (hi - lo) * reached / obs.blocks >= transient - 1e-12 * (hi - lo)]
-    done = np.cumsum(acc["collisions"][0].mean(0)[reached])
+    done = np.cumsum(acc.collisions[0].mean(0)[reached])
     if transient is None:
         reached = reached[np.searchsorted(done, MIN_TRANSIENT_COLLISIONS, side="right") + 1 :]
     if reached.size < 4:
@@ -197,7 +226,7 @@ def steady_flow(run: Run, transient: float | None = None) -> dict:
             f"averaging blocks of {obs.blocks}, fewer than 4: run longer"
         )
     with np.errstate(invalid="ignore", divide="ignore"):
-        temps = (acc["temperature"] / acc["duration"])[0].mean(0)[reached]
+        temps = (acc.temperature / acc.duration)[0].mean(0)[reached]
     sel = reached if transient is not None else reached[truncation(temps) :]
     per = reduced(acc, run.scene.dim, sel)
     out = {"transient": lo + (hi - lo) * int(sel[0]) / obs.blocks}

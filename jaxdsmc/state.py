@@ -1,4 +1,5 @@
-"""Pytrees of the engine: the carried ``State`` of one walker, the per-step ``Draws`` and ``StepInfo``."""
+"""Pytrees of the engine: the carried ``State`` of one walker, the observables' ``ObservationWindow``, the
+per-step ``Draws`` and ``StepInfo``."""
 
 from __future__ import annotations
 
@@ -65,6 +66,16 @@ class State:
     owner: jax.Array
     fold_steps: jax.Array
     observables: tuple
+
+
+@pytree
+class ObservationWindow:
+    """What the observables' ``init`` is handed (traced float64 scalars): ``start`` and ``end`` of the
+    averaging window in real time and ``speed``, the expected thermal speed (the bins of speed histograms)."""
+
+    start: jax.Array
+    end: jax.Array
+    speed: jax.Array
 
 
 @pytree

@@ -16,7 +16,7 @@ import numpy as np
 
 from jaxdsmc import analysis, distribution, greenkubo, theory
 from jaxdsmc.correlations import SHEAR, Flux, FluxCorrelation, components
-from jaxdsmc.observables import StationaryAverages
+from jaxdsmc.observables import AverageBlocks, StationaryAverages
 from jaxdsmc.runner import Run
 
 
@@ -96,7 +96,7 @@ def flux_sums(carry, obs: FluxCorrelation, flux: Flux) -> dict:
     return {k: np.asarray(v, np.float64) for k, v in out.items()}
 
 
-def block_sums(carry, obs: FluxCorrelation, stat: dict, stat_blocks: int) -> dict | None:
+def block_sums(carry, obs: FluxCorrelation, stat: AverageBlocks, stat_blocks: int) -> dict | None:
     """For decorrelated origins, the lag-0 sums of every flux and v0_st over the jackknife subsets of the
     time blocks (``correlations.EqualTimeBlocks``: the whole ensemble in each block, all blocks, then each
     filled block left out), as {"sums": {flux name: sums as ``flux_sums``' at one lag}, "v0": (B + 1,)};
@@ -123,10 +123,10 @@ def block_sums(carry, obs: FluxCorrelation, stat: dict, stat_blocks: int) -> dic
         for fl, (c0, sa0, sb, s0) in zip(obs.fluxes, blocks.parts, strict=True)
     }
     if stat_blocks % obs.blocks:
-        temperature = np.full(sw.shape, stat["temperature"].sum() / stat["duration"].sum())
+        temperature = np.full(sw.shape, stat.temperature.sum() / stat.duration.sum())
     else:
         coarse = lambda x: x.reshape(x.shape[0], obs.blocks, -1).sum(-1)  # noqa: E731
-        temperature = pooled(coarse(stat["temperature"])) / pooled(coarse(stat["duration"]))
+        temperature = pooled(coarse(stat.temperature)) / pooled(coarse(stat.duration))
     return {"sums": sums, "v0": np.sqrt(2 * temperature)}
 
 
@@ -176,7 +176,7 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
             if obs.renewed
             else f"no time origin of the correlations yet: the run stopped at t = {run.time:g}, before t = {lo:g}"
         )
-    stat = {k: v[point] for k, v in analysis.observable(run, StationaryAverages).items()}
+    stat = jax.tree.map(lambda v: v[point], analysis.observable(run, StationaryAverages).blocks)
     blocks = next(o for o in scene.observables if isinstance(o, StationaryAverages)).blocks
     first = int(np.searchsorted(lo + (hi - lo) * np.arange(blocks) / blocks, lo if start is None else start))
     n, dim, reps = scene.particles, scene.dim, scene.replicas
@@ -184,10 +184,10 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
     warnings = [] if reps >= 2 else ["one replica: the jackknife error bars are null (use 2 or more replicas)"]
     per_rep = {fl.name: flux_sums(carry, obs, fl) for fl in obs.fluxes}
     sums = {name: {k: _subsets(v) for k, v in d.items()} for name, d in per_rep.items()}
-    temperature = _subsets(stat["temperature"][:, first:].sum(-1)) / _subsets(stat["duration"][:, first:].sum(-1))
+    temperature = _subsets(stat.temperature[:, first:].sum(-1)) / _subsets(stat.duration[:, first:].sum(-1))
     v0 = np.sqrt(2 * temperature)  # (R + 1,)
     with np.errstate(invalid="ignore", divide="ignore"):  # no fold in the window yet: NaN (null)
-        a2 = _subsets(stat["a2"][:, first:].sum(-1)) / _subsets(stat["duration"][:, first:].sum(-1))
+        a2 = _subsets(stat.a2[:, first:].sum(-1)) / _subsets(stat.duration[:, first:].sum(-1))
     hist, hist_rep = next(iter(sums.values())), next(iter(per_rep.values()))
 
     dv = float(np.asarray(carry.dv)[0])

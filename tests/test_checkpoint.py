@@ -86,7 +86,9 @@ def test_sensitivity_run_killed_then_resumed_is_bitwise(tmp_path, monkeypatch):
     assert _same(reference.run, resumed.run)
     for name in ("records", "tangents"):
         a, b = getattr(reference, name), getattr(resumed, name)
-        assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k], equal_nan=True) for k in a), name
+        assert jax.tree.structure(a) == jax.tree.structure(b), name
+        pairs = zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True)
+        assert all(np.array_equal(x, y, equal_nan=True) for x, y in pairs), name
 
 
 def test_refusals(tmp_path, reference):

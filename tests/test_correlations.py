@@ -14,7 +14,7 @@ from jaxdsmc.viscosity import flux_sums
 
 
 def _run_recorded(scene, params, sweeps, start, seed=0):
-    state = jd.init(scene, jax.random.key(seed), settings={"start": start, "end": math.inf, "speed": 1.0})
+    state = jd.init(scene, jax.random.key(seed), window=jd.ObservationWindow(start=start, end=math.inf, speed=1.0))
     events = [(0.0, np.asarray(state.velocities, np.float64), 0.0)]  # (time, stored u, fold time of u's units)
     folds = []  # (time, folded velocities, vmax2, processed candidates per step so far)
     base = jax.random.key(seed + 1)

@@ -125,7 +125,7 @@ def test_same_seed_same_result_and_replicas_differ():
     runs = [jd.simulate(scene, jd.Params(alpha=0.7), time=3.0, seed=5, progress=False) for _ in range(2)]
     a, b = (np.asarray(r.states.velocities) for r in runs)
     assert np.array_equal(a, b)
-    assert np.array_equal(runs[0].states.observables[0]["a2"], runs[1].states.observables[0]["a2"])
+    assert np.array_equal(runs[0].states.observables[0].blocks.a2, runs[1].states.observables[0].blocks.a2)
     assert not np.array_equal(a[0], a[1])
     other = jd.simulate(scene, jd.Params(alpha=0.7), time=3.0, seed=6, progress=False)
     assert not np.array_equal(a, np.asarray(other.states.velocities))
@@ -171,3 +171,25 @@ def test_only_the_requested_effects_are_compiled():
     assert "log" in prims(score=True)
     observed = prims(observables=(jd.StationaryAverages(),))
     assert "scatter-add" in observed and "scatter-add" not in plain
+
+
+def test_every_observable_carries_named_fields():
+    """The carries of the package's observables are pytrees of named fields (dataclasses, tuples), not dicts
+    keyed by strings, and ``init`` hands them the typed ``ObservationWindow``: every leaf's path in the state is
+    attribute names and positions only."""
+    from jaxdsmc import experiments, sensitivity
+    from jaxdsmc.shear import StressAverages
+
+    scenes = [
+        jd.Scene(particles=64, observables=(jd.StationaryAverages(), jd.TemperatureTrace())),
+        experiments.viscosity_scene(jd.Scene(particles=64)),
+        experiments.transport_scene(jd.Scene(particles=64)),
+        jd.Scene(particles=64, shear="constant", observables=(StressAverages(),)),
+        jd.Scene(particles=64, observables=(sensitivity.Trace(),)),
+        jd.Scene(particles=64, observables=(sensitivity.Windows(),)),
+    ]
+    for scene in scenes:
+        state = jax.eval_shape(lambda k, scene=scene: jd.init(scene, k), jax.random.key(0))
+        paths = [path for path, _ in jax.tree_util.tree_flatten_with_path(state.observables)[0]]
+        keyed = [jax.tree_util.keystr(p) for p in paths if any(isinstance(k, jax.tree_util.DictKey) for k in p)]
+        assert paths and not keyed, (scene.observables, keyed)

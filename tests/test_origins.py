@@ -4,6 +4,7 @@ J(t) of Eq. (25) of the seed paper, whose J2(0) vanishes where the natural origi
 import json
 import math
 
+import jax
 import numpy as np
 import pytest
 from conftest import conforms
@@ -112,7 +113,7 @@ def test_equal_time_errors_come_from_the_time_blocks():
     run = jd.simulate(scene, jd.Params(alpha=1.0), time=80.0, window=(4.0, 80.0), progress=False, **renewal)
     m = viscosity.measure(run)
     blocks = run.states.observables[1].blocks
-    stat = {k: np.asarray(v, np.float64) for k, v in run.states.observables[0].items() if k != "start"}
+    stat = jax.tree.map(lambda v: np.asarray(v, np.float64), run.states.observables[0].blocks)
     filled = np.asarray(blocks.SW).sum(axis=0) > 0
     pool = lambda x: np.asarray(x, np.float64).sum(axis=0)[filled]  # noqa: E731
     c0, sa0, sb, s0 = blocks.parts[0]
@@ -122,8 +123,8 @@ def test_equal_time_errors_come_from_the_time_blocks():
         "sa0": pool(sa0),
         "sb": pool(sb).sum(axis=(1, 2)),
         "s0": pool(s0).sum(axis=(1, 2, 3)),
-        "t": pool(stat["temperature"].reshape(4, 50, 2).sum(-1)),
-        "dur": pool(stat["duration"].reshape(4, 50, 2).sum(-1)),
+        "t": pool(stat.temperature.reshape(4, 50, 2).sum(-1)),
+        "dur": pool(stat.duration.reshape(4, 50, 2).sum(-1)),
     }
     loo = {k: v.sum(axis=0) - v for k, v in per.items()}
     n, n_comp = scene.particles, 2

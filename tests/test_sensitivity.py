@@ -105,7 +105,7 @@ def test_free_cooling_maxwellian_short_time_slope():
     sensitivity.simulate(scene, jd.Params(alpha=0.7), wrt=("alpha",), time=0.2, observable=obs, progress=False)
     assert len(obs.counter) == traced >= 1
     rec, tan = sr.records, sr.tangents
-    terms = sensitivity.score_terms(rec["temperature"][0], tan["temperature"][0], tan["trace_log_prob"][0])[:, 0]
+    terms = sensitivity.score_terms(rec.temperature[0], tan.temperature[0], tan.trace_log_prob[0])[:, 0]
     times = np.linspace(0, 0.2, 11)[1:]
     slope = np.polyfit(times, (terms[:, 1:] / times).T, 1)[-1]
     m, e = jd.analysis.mean_sem(slope)
@@ -122,7 +122,7 @@ def test_the_score_has_mean_zero():
     sr = sensitivity.simulate(
         scene, jd.Params(alpha=0.6), wrt=("alpha",), time=1.0, observable=sensitivity.Trace(points=5), progress=False
     )
-    score = sr.tangents["trace_log_prob"][0][:, 0, 1:]  # (replicas, times after t = 0)
+    score = sr.tangents.trace_log_prob[0][:, 0, 1:]  # (replicas, times after t = 0)
     m, e = jd.analysis.mean_sem(score)
     assert np.all(np.abs(m) < 4 * e), (m, e)
 
@@ -135,10 +135,10 @@ def _fd_steady(n, replicas, time, h, seed, start):
     per = []
     for a in (0.6 - h, 0.6 + h):
         run = jd.simulate(scene, jd.Params(alpha=a, omega0=omega0), time=time, seed=seed, progress=False)
-        acc = jd.analysis.observable(run, jd.StationaryAverages)
+        acc = jd.analysis.observable(run, jd.StationaryAverages).blocks
         first = int(np.ceil(start / time * 100))
-        temp = acc["temperature"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
-        a2 = acc["a2"][0, :, first:].sum(-1) / acc["duration"][0, :, first:].sum(-1)
+        temp = acc.temperature[0, :, first:].sum(-1) / acc.duration[0, :, first:].sum(-1)
+        a2 = acc.a2[0, :, first:].sum(-1) / acc.duration[0, :, first:].sum(-1)
         per.append((temp, a2))
     (t0, a0), (t1, a1) = per
     zeta = lambda t: 2 * omega0 / np.sqrt(2 * t)  # noqa: E731
@@ -185,7 +185,7 @@ def test_free_cooling_alpha_derivative_against_finite_differences():
     h, runs = 0.02, []
     for a in (0.6 - h, 0.6 + h):
         run = jd.simulate(scene.replace(observables=(obs,)), jd.Params(alpha=a), time=10.0, seed=32, progress=False)
-        runs.append(jd.analysis.observable(run, sensitivity.Trace)["record_temperature"][0])
+        runs.append(jd.analysis.observable(run, sensitivity.Trace).records.temperature[0])
     fd, fd_err = jd.analysis.mean_sem((runs[1] - runs[0]) / (2 * h))
     for t in (0.5, 2.0, 10.0):
         i = int(np.argmin(np.abs(times - t)))
@@ -213,7 +213,7 @@ def test_exponential_law_derivatives_against_finite_differences():
         for s in (-1, 1):
             p = jd.Params(**(params | {name: params[name] + s * h}))
             run = jd.simulate(scene.replace(observables=(obs,)), p, time=4.0, seed=42, progress=False)
-            runs.append(jd.analysis.observable(run, sensitivity.Trace)["record_temperature"][0])
+            runs.append(jd.analysis.observable(run, sensitivity.Trace).records.temperature[0])
         fd, fd_err = jd.analysis.mean_sem((runs[1] - runs[0]) / (2 * h))
         for i in (1, 4):
             z = (value[j, i] - fd[i]) / np.hypot(err[j, i], fd_err[i])
@@ -261,8 +261,8 @@ def test_cool_zeta0_and_a2_derivatives_against_finite_differences():
     per = []
     for a in (0.6 - h, 0.6 + h):
         run = jd.simulate(scene.replace(observables=(obs,)), jd.Params(alpha=a), time=10.0, seed=52, progress=False)
-        acc = jd.analysis.observable(run, sensitivity.Trace)
-        per.append((acc["record_temperature"][0], acc["record_blocks"][0][:, 1, 25:].sum(-1) / 7.5))
+        rec = jd.analysis.observable(run, sensitivity.Trace).records
+        per.append((rec.temperature[0], rec.blocks[0][:, 1, 25:].sum(-1) / 7.5))
     times = np.linspace(0, 10, 41)
     sel = times >= transient
 
@@ -290,7 +290,7 @@ def test_trace_at_given_fractions_records_the_uniform_grids_values():
     records = []
     for obs in (sensitivity.Trace(points=21), sensitivity.Trace(fractions=fractions)):
         run = jd.simulate(scene.replace(observables=(obs,)), jd.Params(alpha=0.7), time=2.0, seed=3, progress=False)
-        records.append((obs.grid(), jd.analysis.observable(run, sensitivity.Trace)["record_temperature"][0]))
+        records.append((obs.grid(), jd.analysis.observable(run, sensitivity.Trace).records.temperature[0]))
     (t_u, rec_u), (t_f, rec_f) = records
     pick = [0, 3, 10, 20]
     np.testing.assert_array_equal(t_f, t_u[pick])
