@@ -57,8 +57,8 @@ def main() -> None:
         wall = time.perf_counter()
         run = jd.simulate(scene, jd.Params(alpha=1.0), time=t, seed=seed, progress=False)
         st = jd.analysis.stationary(run)
-        a2, err = (float(x[0]) for x in st["a2"])
-        rate, rate_err = (float(x[0]) for x in st["collision_rate"])
+        a2, err = (float(x[0]) for x in st.a2)
+        rate, rate_err = (float(x[0]) for x in st.collision_rate)
         exact = -2 / (d * (n - 1) + 2)
         row = {
             "N": n,

@@ -8,6 +8,7 @@ correlation time; with neither, the error is NaN (reported as null).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import jax
 import numpy as np
@@ -93,21 +94,30 @@ def stationary_blocks(run: Run, start: float | None = None) -> tuple[AverageBloc
     return jax.tree.map(lambda v: v[..., first:], acc.blocks), float(edges[first])
 
 
-def stationary(run: Run, start: float | None = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Time averages from ``start`` (default: the window start) to the window end.
+@dataclass(frozen=True)
+class Stationary:
+    """Time averages of a run over its ``StationaryAverages`` blocks from ``start`` (the block edge used) to the
+    window end, each a (value, standard error) pair of arrays with one entry per parameter point (errors from
+    the replicas, or from the blocks with one replica: ``ratio_stats``): the temperature, zeta0 from the energy
+    loss, (dE/dt) / (E v0) (Eq. 7 of the seed paper), a2 and the collision rate per particle."""
 
-    Averages over the blocks of ``StationaryAverages`` whose left edge is >= ``start``: temperature,
-    zeta0 from the energy loss, a2, collision rate per particle. Returns a dict of (value, error) with one
-    entry per parameter point, plus ``"start"``, the block edge actually used.
-    """
+    temperature: tuple[np.ndarray, np.ndarray]
+    zeta0_energy: tuple[np.ndarray, np.ndarray]
+    a2: tuple[np.ndarray, np.ndarray]
+    collision_rate: tuple[np.ndarray, np.ndarray]
+    start: float
+
+
+def stationary(run: Run, start: float | None = None) -> Stationary:
+    """Time averages from ``start`` (default: the window start) to the window end: see ``Stationary``."""
     sel, edge = stationary_blocks(run, start)
-    return {
-        "temperature": ratio_stats(sel.temperature, sel.duration),
-        "zeta0_energy": ratio_stats(sel.loss, sel.loss_norm),
-        "a2": ratio_stats(sel.a2, sel.duration),
-        "collision_rate": ratio_stats(sel.collisions, sel.duration),
-        "start": edge,
-    }
+    return Stationary(
+        temperature=ratio_stats(sel.temperature, sel.duration),
+        zeta0_energy=ratio_stats(sel.loss, sel.loss_norm),
+        a2=ratio_stats(sel.a2, sel.duration),
+        collision_rate=ratio_stats(sel.collisions, sel.duration),
+        start=edge,
+    )
 
 
 def temperature_trace(run: Run) -> tuple[np.ndarray, np.ndarray]:

@@ -99,10 +99,10 @@ def _common(run: Run) -> dict:
     }
 
 
-def _hcs_averages(st: dict | None, alpha: float, dim: int) -> dict:
+def _hcs_averages(st: analysis.Stationary | None, alpha: float, dim: int) -> dict:
     """zeta0 from the energy loss and a2 with their errors (None without averages), and their first
     Sonine values (theory)."""
-    get = (lambda key, i: None) if st is None else (lambda key, i: _num(st[key][i]))  # noqa: E731
+    get = (lambda key, i: None) if st is None else (lambda key, i: _num(getattr(st, key)[i]))  # noqa: E731
     return {
         "zeta0_energy": get("zeta0_energy", 0),
         "zeta0_energy_err": get("zeta0_energy", 1),
@@ -173,7 +173,7 @@ def cool(
             cpp = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t_ok))])
             transient = float(min(np.interp(TRANSIENT_COLLISIONS, cpp, t_ok), time / 2))
     st = _measured(warnings, "zeta0 (energy loss rate) and a2", analysis.stationary, run, transient)
-    transient = transient if st is None else st["start"]
+    transient = transient if st is None else st.start
     with np.errstate(invalid="ignore"):
         t_mean, t_err = analysis.mean_sem(temps[0], axis=0)
     fit = _measured(warnings, "zeta0 (Haff fit)", analysis.haff_fit, times, temps[0], transient)
@@ -240,8 +240,8 @@ def steady(
     st = _measured(warnings, "T_st, v0_st, zeta0 and a2", analysis.stationary, run, transient)
     t_st = t_err = v0 = v0_err = zeta0 = zeta0_err = None
     if st is not None:
-        transient = st["start"]
-        t_st, t_err = (_num(x) for x in st["temperature"])
+        transient = st.start
+        t_st, t_err = (_num(x) for x in st.temperature)
         v0 = math.sqrt(2 * t_st)
         zeta0 = 2 * omega0 / v0
         if t_err is not None:
@@ -262,8 +262,8 @@ def steady(
             "zeta0": zeta0,
             "zeta0_err": zeta0_err,
             **_hcs_averages(st, alpha, scene.dim),
-            "collision_rate": None if st is None else _num(st["collision_rate"][0]),
-            "collision_rate_err": None if st is None else _num(st["collision_rate"][1]),
+            "collision_rate": None if st is None else _num(st.collision_rate[0]),
+            "collision_rate_err": None if st is None else _num(st.collision_rate[1]),
             "times": times.tolist(),
             "temperature_trace": [_num(x) for x in t_mean],
             "temperature_trace_err": [_num(e) for e in t_trace_err],

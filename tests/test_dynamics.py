@@ -82,7 +82,7 @@ def test_collision_frequency_is_beta_mean_relative_speed(dim):
     n = 2000
     scene = jd.Scene(dim=dim, particles=n, replicas=8, observables=(jd.StationaryAverages(),))
     run = jd.simulate(scene, jd.Params(alpha=1.0), time=8.0, seed=1, progress=False)
-    rate, err = (float(x[0]) for x in jd.analysis.stationary(run)["collision_rate"])
+    rate, err = (float(x[0]) for x in jd.analysis.stationary(run).collision_rate)
     t = 0.5 * n / (n - 1)
     expected = 2 * np.sqrt(np.pi * t) if dim == 2 else np.pi * 4 * np.sqrt(t / np.pi)
     assert abs(rate - expected) < 4 * err, (rate, err, expected)
@@ -100,7 +100,7 @@ def test_a2_is_the_exact_microcanonical_value_in_a_tiny_elastic_gas():
         particles=6, pairs=1, steps_per_fold=20, replicas=512, dtype="float64", observables=(jd.StationaryAverages(),)
     )
     run = jd.simulate(scene, jd.Params(alpha=1.0), time=4000.0, seed=2, progress=False)
-    a2, err = (float(x[0]) for x in jd.analysis.stationary(run)["a2"])
+    a2, err = (float(x[0]) for x in jd.analysis.stationary(run).a2)
     assert abs(a2 + 1 / 6) < 3 * err and err < 2e-4, (a2, err)
 
 

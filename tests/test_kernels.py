@@ -56,5 +56,7 @@ def test_accelerator_route_same_statistics(monkeypatch):
         run = jd.simulate(SCENE, jd.Params(alpha=0.7, omega0=0.32), time=150.0, seed=seed, progress=False)
         stats[route] = analysis.stationary(run, 20.0)
     for key in ("temperature", "a2", "collision_rate"):
-        (m1, e1), (m2, e2) = (np.asarray(stats[r][key], float).reshape(2, -1)[:, 0] for r in ("cpu", "accelerator"))
+        (m1, e1), (m2, e2) = (
+            np.asarray(getattr(stats[r], key), float).reshape(2, -1)[:, 0] for r in ("cpu", "accelerator")
+        )
         assert abs(m1 - m2) < 4 * math.hypot(e1, e2), (key, m1, e1, m2, e2)
