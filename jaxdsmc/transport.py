@@ -37,7 +37,16 @@ from jaxdsmc.analysis import Unmeasurable
 from jaxdsmc.correlations import HEAT, components
 from jaxdsmc.results import TransportResult, ViscosityResult
 from jaxdsmc.runner import Run
-from jaxdsmc.viscosity import _jackknife, block_equal_time, correlation, jackknifed, prepare, replica_errors, shear
+from jaxdsmc.viscosity import (
+    Prepared,
+    _jackknife,
+    block_equal_time,
+    correlation,
+    jackknifed,
+    prepare,
+    replica_errors,
+    shear,
+)
 
 #: Fit window of G_kappa(t) in units of the first-Sonine decay time 1 / lambda_S (``theory.heat_decay_rate``).
 FIT_WINDOW = 1.5
@@ -99,18 +108,18 @@ def _or_nan(fn, *args, **kwargs):
 COEFFICIENTS = ("kappa_star", "mu_star")
 
 
-def heat(ctx: dict) -> dict:
+def heat(ctx: Prepared) -> dict:
     """kappa*, mu*, the equal-time checks (against the measured a2) and the correlations of a
     ``jaxdsmc.viscosity.prepare``d point."""
-    scene, obs, v0, omega0, alpha = ctx["scene"], ctx["obs"], ctx["v0"], ctx["omega0"], ctx["alpha"]
+    scene, obs, v0, omega0, alpha = ctx.scene, ctx.obs, ctx.v0, ctx.omega0, ctx.alpha
     n, dim = scene.particles, scene.dim
     n_comp = components(dim, HEAT)
-    s = ctx["sums"][HEAT.name]
+    s = ctx.sums[HEAT.name]
     t = np.arange(obs.lags) * obs.lag_time
     corr, errs = {}, {}
     for kind in ("kappa", "mu"):
         fn = heat_weights(dim, kind)
-        corr[kind] = correlation(s, *fn(ctx["psi_b"], v0), n, ctx["n_self"], n_comp)
+        corr[kind] = correlation(s, *fn(ctx.psi_b, v0), n, ctx.n_self, n_comp)
         errs[kind] = replica_errors(ctx, HEAT.name, fn)
     lam_s = float(theory.heat_decay_rate(alpha, dim))
     nu0 = theory.nu0(dim)
@@ -118,8 +127,8 @@ def heat(ctx: dict) -> dict:
         _or_nan(
             coefficients,
             t,
-            corr["kappa"]["j"][i],
-            corr["mu"]["j"][i],
+            corr["kappa"].j[i],
+            corr["mu"].j[i],
             errs["kappa"],
             omega0=omega0,
             v0=v0[i],
@@ -134,33 +143,33 @@ def heat(ctx: dict) -> dict:
         raise Unmeasurable("G_kappa(t) exp(+omega0 t) does not decay in the fit window for any replica subset")
     fits = [f if f is not None else dict.fromkeys(keys, math.nan) for f in fits]
     # the running integral of the kappa* integrand without a tail, K nu0 v0 Integral_0^t_k (the cut-off study)
-    f = corr["kappa"]["j"] * np.exp(omega0 * t)
+    f = corr["kappa"].j * np.exp(omega0 * t)
     k_pref = 4 * (dim - 1) / (dim * (dim + 2)) * nu0 * v0[:, None]
     running = k_pref * np.concatenate(
         [np.zeros((v0.size, 1)), np.cumsum(0.5 * (f[:, 1:] + f[:, :-1]) * np.diff(t), axis=1)], axis=1
     )
     running, running_err = _jackknife(running)
 
-    def equal_time(c, v0):
+    def equal_time(c, sums, v0):
         # the exact equal-time values for the distribution the origins sampled (moments of c = v / v0_st from
         # the same sums): (2/d) <c^4> - ((d+2)/d) <c^2> + (d+2)/4 and (1/d) <c^4> - ((d+2)/d) <c^2> + (d+2)/4,
         # i.e. (d+2)(1 + 2 a2)/4 and (d+2) a2/4 with a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 when <c^2> = d/2
-        s0, norm = c["sums"]["S0"], c["sums"]["SW"] * n
+        s0, norm = sums.S0, sums.SW * n
         m2 = s0[:, :, 1, 0].sum(-1) / norm / v0**2
         m4 = s0[:, :, 0, 0].sum(-1) / norm / v0**4
         exact_k = 2 / dim * m4 - (dim + 2) / dim * m2 + (dim + 2) / 4
         exact_mu = m4 / dim - (dim + 2) / dim * m2 + (dim + 2) / 4
         k, mu = c["kappa"], c["mu"]
         return {
-            "g_kappa_0": k["j"][:, 0],
-            "g_mu_0": mu["j"][:, 0],
-            "g_kappa_self_0": k["j1_0"],
-            "g_mu_self_0": mu["j1_0"],
+            "g_kappa_0": k.j[:, 0],
+            "g_mu_0": mu.j[:, 0],
+            "g_kappa_self_0": k.j1_0,
+            "g_mu_self_0": mu.j1_0,
             "a2_origins": dim / (dim + 2) * m4 / m2**2 - 1,
             "g_kappa_self_0_exact": exact_k,
             "g_mu_self_0_exact": exact_mu,
-            "g_kappa_self_0_deviation": k["j1_0"] - exact_k,
-            "g_mu_self_0_deviation": mu["j1_0"] - exact_mu,
+            "g_kappa_self_0_deviation": k.j1_0 - exact_k,
+            "g_mu_self_0_deviation": mu.j1_0 - exact_mu,
         }
 
     # decorrelated origins: the equal-time errors from the time blocks
@@ -171,16 +180,16 @@ def heat(ctx: dict) -> dict:
             # the exponential fit against the direct integral on the same data: the fit's bias, with the
             # jackknife error of the difference (smaller than either error: the two share the early decay)
             **{f"{c}_fit_minus_direct": np.array([f[f"{c}_fit"] - f[c] for f in fits]) for c in COEFFICIENTS},
-            **equal_time({"sums": s, **corr}, v0),
+            **equal_time(corr, s, v0),
         },
         blocks,
     )
     out = {
         **val,
         **sonine(alpha, dim),
-        "g_kappa": corr["kappa"]["j"][0].tolist(),
+        "g_kappa": corr["kappa"].j[0].tolist(),
         "g_kappa_err": errs["kappa"].tolist(),
-        "g_mu": corr["mu"]["j"][0].tolist(),
+        "g_mu": corr["mu"].j[0].tolist(),
         "g_mu_err": errs["mu"].tolist(),
         "kappa_running": running.tolist(),
         "kappa_running_err": running_err.tolist(),
@@ -207,11 +216,11 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
     distribution; ``start`` as in ``jaxdsmc.viscosity.measure``."""
     ctx = prepare(run, point, start)
     out = shear(ctx)
-    warnings = ctx["warnings"] + out.pop("warnings")
+    warnings = ctx.warnings + out.pop("warnings")
     try:
         out |= heat(ctx)
     except Unmeasurable as exc:
         out |= {k: None for k in TransportResult.unmeasured() if k not in ViscosityResult.unmeasured()}
-        out |= sonine(ctx["alpha"], ctx["scene"].dim)
+        out |= sonine(ctx.alpha, ctx.scene.dim)
         warnings.append(f"kappa* and mu* are null: {exc}")
-    return out | {"distribution": ctx["distribution"], "fast_fraction": ctx["fast_fraction"], "warnings": warnings}
+    return out | {"distribution": ctx.distribution, "fast_fraction": ctx.fast_fraction, "warnings": warnings}

@@ -10,6 +10,7 @@ fitted g(v) = d ln f / dv of the speed density as psi(c) = v0_st^2 g(v) / v (v =
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import jax
 import numpy as np
@@ -18,6 +19,8 @@ from jaxdsmc import analysis, distribution, greenkubo, theory
 from jaxdsmc.correlations import SHEAR, Flux, FluxCorrelation, components
 from jaxdsmc.observables import AverageBlocks, StationaryAverages
 from jaxdsmc.runner import Run
+from jaxdsmc.scene import Scene
+from jaxdsmc.state import pytree
 
 
 def _jackknife(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -75,32 +78,100 @@ def _green_kubo(t, j_prime, jp_err, *, omega0, v0, nu0, lambda_guess, dim) -> tu
     return out, warnings
 
 
-def flux_sums(carry, obs: FluxCorrelation, flux: Flux) -> dict:
+@pytree
+class FluxSums:
+    """The accumulated sums of one flux (float64; leading axis: replicas, or the jackknife subsets once pooled
+    with ``_subsets``), as ``correlations.Collective`` and ``correlations.Origins`` define them: C, SA, SB and S0 of
+    the flux, the lag weights W and the origin weight SW, the speed histogram H of the origins with its weight HW
+    (None in the time blocks' sums, ``block_sums``) and, with a self part (``correlations.SelfPart``), C1, W1
+    and T1 (None without)."""
+
+    C: np.ndarray
+    W: np.ndarray
+    SA: np.ndarray
+    SB: np.ndarray
+    SW: np.ndarray
+    S0: np.ndarray
+    H: np.ndarray | None = None
+    HW: np.ndarray | None = None
+    C1: np.ndarray | None = None
+    W1: np.ndarray | None = None
+    T1: np.ndarray | None = None
+
+
+@pytree
+class Correlation:
+    """A flux correlation (``correlation``) over the leading axes of its sums: J(t) at the lags ``j``, its
+    equal-time self part ``j1_0`` and, if measured, the self part at the lag bins ``j1`` with their mean lags
+    ``j1_lag``."""
+
+    j: np.ndarray
+    j1_0: np.ndarray
+    j1: np.ndarray | None = None
+    j1_lag: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class BlockSums:
+    """The lag-0 sums of every flux (by flux name) and v0_st over the jackknife subsets of the time blocks of
+    a run with decorrelated origins (``block_sums``)."""
+
+    sums: dict[str, FluxSums]
+    v0: np.ndarray
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """What every flux analysis of one parameter point needs (``prepare``): the scene and its correlation
+    observable, alpha and omega0, v0_st, T_st and a2 over the jackknife subsets (all replicas, then each left
+    out), psi at the bin centres per subset, the pooled sums per flux name (``sums``; per replica:
+    ``per_rep``), the time blocks' sums of decorrelated origins (None otherwise), the particles the self part
+    follows, the fraction of particles faster than the last bin, the warnings so far and the distribution
+    (Fig. 1 of the seed paper, JSON-ready)."""
+
+    scene: Scene
+    obs: FluxCorrelation
+    alpha: float
+    omega0: float
+    v0: np.ndarray
+    temperature: np.ndarray
+    a2: np.ndarray
+    psi_b: np.ndarray
+    sums: dict[str, FluxSums]
+    per_rep: dict[str, FluxSums]
+    blocks: BlockSums | None
+    n_self: int
+    fast_fraction: float
+    warnings: list[str]
+    distribution: dict
+
+
+def flux_sums(carry, obs: FluxCorrelation, flux: Flux) -> FluxSums:
     """The accumulated sums of ``flux`` per replica (R, ...), with the origins still in the ring contracted
-    as the fold would have: C, W, SA, SB, SW, S0, H, HW and, with a self part, C1, W1, T1."""
+    as the fold would have."""
     i = obs.index(flux)
     part, o = carry.collective[i], carry.origins
     ring = jax.vmap(lambda a, b, w, k: FluxCorrelation.contract(a, b, w, k, obs.lags))(part.o_a, part.o_b, o.w, o.k)
-    out = {
-        "C": part.C + np.asarray(ring[0]),
-        "W": o.W + np.asarray(ring[1]),
-        "SA": part.SA + np.asarray(ring[2]),
-        "SB": part.SB,
-        "SW": o.SW,
-        "S0": part.S0,
-        "H": carry.H,
-        "HW": carry.HW,
-    }
-    if carry.own is not None:
-        out |= {"C1": carry.own_fluxes[i].C1, "W1": carry.own.W1, "T1": carry.own.T1}
-    return {k: np.asarray(v, np.float64) for k, v in out.items()}
+    own = {} if carry.own is None else {"C1": carry.own_fluxes[i].C1, "W1": carry.own.W1, "T1": carry.own.T1}
+    sums = FluxSums(
+        C=part.C + np.asarray(ring[0]),
+        W=o.W + np.asarray(ring[1]),
+        SA=part.SA + np.asarray(ring[2]),
+        SB=part.SB,
+        SW=o.SW,
+        S0=part.S0,
+        H=carry.H,
+        HW=carry.HW,
+        **own,
+    )
+    return jax.tree.map(lambda v: np.asarray(v, np.float64), sums)
 
 
-def block_sums(carry, obs: FluxCorrelation, stat: AverageBlocks, stat_blocks: int) -> dict | None:
+def block_sums(carry, obs: FluxCorrelation, stat: AverageBlocks, stat_blocks: int) -> BlockSums | None:
     """For decorrelated origins, the lag-0 sums of every flux and v0_st over the jackknife subsets of the
     time blocks (``correlations.EqualTimeBlocks``: the whole ensemble in each block, all blocks, then each
-    filled block left out), as {"sums": {flux name: sums as ``flux_sums``' at one lag}, "v0": (B + 1,)};
-    None for natural origins or fewer than two filled blocks. v0_st per subset needs the stationary blocks
+    filled block left out), the sums as ``flux_sums``' at one lag and v0 (B + 1,); None for natural origins
+    or fewer than two filled blocks. v0_st per subset needs the stationary blocks
     to nest in the correlation's (full-sample v0_st otherwise)."""
     blocks = carry.blocks
     if blocks is None:
@@ -112,14 +183,9 @@ def block_sums(carry, obs: FluxCorrelation, stat: AverageBlocks, stat_blocks: in
     pooled = lambda x: _subsets(np.asarray(x, np.float64).sum(0)[filled])  # noqa: E731
     sw = pooled(blocks.SW)
     sums = {
-        fl.name: {
-            "C": pooled(c0)[:, None],
-            "W": sw[:, None],
-            "SA": pooled(sa0)[:, None],
-            "SB": pooled(sb),
-            "SW": sw,
-            "S0": pooled(s0),
-        }
+        fl.name: FluxSums(
+            C=pooled(c0)[:, None], W=sw[:, None], SA=pooled(sa0)[:, None], SB=pooled(sb), SW=sw, S0=pooled(s0)
+        )
         for fl, (c0, sa0, sb, s0) in zip(obs.fluxes, blocks.parts, strict=True)
     }
     if stat_blocks % obs.blocks:
@@ -127,10 +193,10 @@ def block_sums(carry, obs: FluxCorrelation, stat: AverageBlocks, stat_blocks: in
     else:
         coarse = lambda x: x.reshape(x.shape[0], obs.blocks, -1).sum(-1)  # noqa: E731
         temperature = pooled(coarse(stat.temperature)) / pooled(coarse(stat.duration))
-    return {"sums": sums, "v0": np.sqrt(2 * temperature)}
+    return BlockSums(sums=sums, v0=np.sqrt(2 * temperature))
 
 
-def correlation(s: dict, weights, coef, coef_own, n: int, n_self: int, n_comp: int) -> dict:
+def correlation(s: FluxSums, weights, coef, coef_own, n: int, n_self: int, n_comp: int) -> Correlation:
     """A flux correlation (1/N) <A(t) sum_j Phi(c_j(0))> / n_comp from pooled sums ``s`` (leading axes:
     subsets or replicas), for the modified flux Phi = sum_f weights[..., b, f] b_f at the bin centres and
     the A side ``coef`` (...) times the collective features: at the lags, its equal-time self part
@@ -138,26 +204,21 @@ def correlation(s: dict, weights, coef, coef_own, n: int, n_self: int, n_comp: i
     (followed on ``n_self`` particles)."""
     coef, coef_own = np.asarray(coef), np.asarray(coef_own)
     with np.errstate(invalid="ignore", divide="ignore"):  # lags not reached yet (W = 0): NaN, reported as null
-        cov = s["C"] / s["W"][..., None, None] - np.einsum(
-            "...kc,...bfc->...kbf", s["SA"] / s["W"][..., None], s["SB"] / s["SW"][..., None, None, None]
+        cov = s.C / s.W[..., None, None] - np.einsum(
+            "...kc,...bfc->...kbf", s.SA / s.W[..., None], s.SB / s.SW[..., None, None, None]
         )
-    out = {
-        "j": coef[..., None] * np.einsum("...kbf,...bf->...k", cov, weights) / (n * n_comp),
-        "j1_0": np.einsum("...bhf,...bf,...h->...", s["S0"], weights, coef_own) / (s["SW"] * n * n_comp),
-    }
-    if "C1" in s:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            c1 = np.einsum("...kbhf,...bf,...h->...k", s["C1"], weights, coef_own)
-            out["j1"] = c1 / (s["W1"] * n_self * n_comp)
-            out["j1_lag"] = s["T1"] / s["W1"]
-    return out
+    j = coef[..., None] * np.einsum("...kbf,...bf->...k", cov, weights) / (n * n_comp)
+    j1_0 = np.einsum("...bhf,...bf,...h->...", s.S0, weights, coef_own) / (s.SW * n * n_comp)
+    if s.C1 is None:
+        return Correlation(j=j, j1_0=j1_0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c1 = np.einsum("...kbhf,...bf,...h->...k", s.C1, weights, coef_own)
+        return Correlation(j=j, j1_0=j1_0, j1=c1 / (s.W1 * n_self * n_comp), j1_lag=s.T1 / s.W1)
 
 
-def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
-    """What every flux analysis of one parameter point needs: the pooled sums per flux, v0_st and psi at
-    the bin centres for every jackknife subset (all replicas, then each left out), and the distribution
-    with its fit (Fig. 1), and the warnings of what the run cannot give. Raises ``analysis.Unmeasurable``
-    when it gives no correlation at all."""
+def prepare(run: Run, point: int = 0, start: float | None = None) -> Prepared:
+    """What every flux analysis of one parameter point needs (``Prepared``), with the warnings of what the run
+    cannot give. Raises ``analysis.Unmeasurable`` when it gives no correlation at all."""
     scene = run.scene
     obs = next(o for o in scene.observables if isinstance(o, FluxCorrelation))
     carry = jax.tree.map(lambda x: x[point], analysis.observable(run, FluxCorrelation))
@@ -183,7 +244,7 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
     alpha, omega0 = float(run.params.alpha[point]), float(run.params.omega0[point])
     warnings = [] if reps >= 2 else ["one replica: the jackknife error bars are null (use 2 or more replicas)"]
     per_rep = {fl.name: flux_sums(carry, obs, fl) for fl in obs.fluxes}
-    sums = {name: {k: _subsets(v) for k, v in d.items()} for name, d in per_rep.items()}
+    sums = {name: jax.tree.map(_subsets, d) for name, d in per_rep.items()}
     temperature = _subsets(stat.temperature[:, first:].sum(-1)) / _subsets(stat.duration[:, first:].sum(-1))
     v0 = np.sqrt(2 * temperature)  # (R + 1,)
     with np.errstate(invalid="ignore", divide="ignore"):  # no fold in the window yet: NaN (null)
@@ -194,9 +255,9 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
     edges_v = dv * np.arange(obs.bins + 1)
     centres_v = 0.5 * (edges_v[1:] + edges_v[:-1])
     # the speed density per shell (the last shell also holds the overflow: left out of the fit)
-    frac = hist["H"][:, :-1] / (hist["HW"][:, None] * n)
+    frac = hist.H[:, :-1] / (hist.HW[:, None] * n)
     shells = distribution.shell_volume(edges_v[:-2], edges_v[1:-1], dim)
-    dens, dens_rep = frac / shells, hist_rep["H"][:, :-1] / (hist_rep["HW"][:, None] * n) / shells
+    dens, dens_rep = frac / shells, hist_rep.H[:, :-1] / (hist_rep.HW[:, None] * n) / shells
     if reps >= 2:
         dens_err = analysis.mean_sem(dens_rep, axis=0)[1]
     else:  # fit weights only: Poisson, as if the N particles of every time origin were independent samples
@@ -227,23 +288,23 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> dict:
             f"a fraction {fast:.2g} of the particles (time-weighted) had speeds above the last speed bin, "
             f"c > {dv * obs.bins / v0[0]:.3g}: counted in that bin, which the distribution fit leaves out"
         )
-    return {
-        "scene": scene,
-        "obs": obs,
-        "alpha": alpha,
-        "omega0": omega0,
-        "v0": v0,
-        "temperature": temperature,
-        "a2": a2,
-        "psi_b": psi_b,
-        "sums": sums,
-        "per_rep": per_rep,
-        "blocks": block_sums(carry, obs, stat, blocks),
-        "n_self": min(n, obs.self_particles),
-        "fast_fraction": fast,
-        "warnings": warnings,
-        "distribution": _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian),
-    }
+    return Prepared(
+        scene=scene,
+        obs=obs,
+        alpha=alpha,
+        omega0=omega0,
+        v0=v0,
+        temperature=temperature,
+        a2=a2,
+        psi_b=psi_b,
+        sums=sums,
+        per_rep=per_rep,
+        blocks=block_sums(carry, obs, stat, blocks),
+        n_self=min(n, obs.self_particles),
+        fast_fraction=fast,
+        warnings=warnings,
+        distribution=_distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian),
+    )
 
 
 def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian) -> dict:
@@ -280,33 +341,29 @@ def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian) -
     return out
 
 
-def replica_errors(ctx: dict, name: str, weights_fn) -> np.ndarray:
+def replica_errors(ctx: Prepared, name: str, weights_fn) -> np.ndarray:
     """Standard errors of a flux correlation at the lags from the replica scatter, with the full-sample
     psi and v0 (the weights of the exponential fits). ``weights_fn(psi_b, v0) -> (weights, coef, coef_own)``."""
-    reps = ctx["scene"].replicas
-    if reps < 2:
-        return np.full(ctx["obs"].lags, np.nan)
-    w, coef, coef_own = weights_fn(ctx["psi_b"][0], ctx["v0"][0])
-    s = ctx["per_rep"][name]
-    fl = next(f for f in ctx["obs"].fluxes if f.name == name)
-    per = correlation(s, w, coef, coef_own, ctx["scene"].particles, ctx["n_self"], components(ctx["scene"].dim, fl))
-    return analysis.mean_sem(per["j"], axis=0)[1]
+    if ctx.scene.replicas < 2:
+        return np.full(ctx.obs.lags, np.nan)
+    w, coef, coef_own = weights_fn(ctx.psi_b[0], ctx.v0[0])
+    fl = next(f for f in ctx.obs.fluxes if f.name == name)
+    n_comp = components(ctx.scene.dim, fl)
+    per = correlation(ctx.per_rep[name], w, coef, coef_own, ctx.scene.particles, ctx.n_self, n_comp)
+    return analysis.mean_sem(per.j, axis=0)[1]
 
 
-def block_equal_time(ctx: dict, flux: Flux, weights_fns: dict, equal_time) -> dict:
-    """``equal_time({"sums": sums, kind: correlation, ...}, v0) -> {key: values}`` over the time-block subsets
-    of a run with decorrelated origins (``block_sums``; full-sample psi), one correlation of ``flux`` per
-    modified flux ``weights_fns[kind]``; their jackknife errors replace the replicas' for those keys ({} for
-    natural origins)."""
-    blocks = ctx["blocks"]
-    if blocks is None:
+def block_equal_time(ctx: Prepared, flux: Flux, weights_fns: dict, equal_time) -> dict:
+    """``equal_time({kind: Correlation, ...}, sums, v0) -> {key: values}`` over the time-block subsets of a run
+    with decorrelated origins (``block_sums``; full-sample psi), one correlation of ``flux`` per modified flux
+    ``weights_fns[kind]``; their jackknife errors replace the replicas' for those keys ({} for natural
+    origins)."""
+    if ctx.blocks is None:
         return {}
-    v0, sums = blocks["v0"], blocks["sums"][flux.name]
-    n, n_comp = ctx["scene"].particles, components(ctx["scene"].dim, flux)
-    corr = {
-        kind: correlation(sums, *fn(ctx["psi_b"][0], v0), n, ctx["n_self"], n_comp) for kind, fn in weights_fns.items()
-    }
-    return equal_time({"sums": sums, **corr}, v0)
+    v0, sums = ctx.blocks.v0, ctx.blocks.sums[flux.name]
+    n, n_comp = ctx.scene.particles, components(ctx.scene.dim, flux)
+    corr = {kind: correlation(sums, *fn(ctx.psi_b[0], v0), n, ctx.n_self, n_comp) for kind, fn in weights_fns.items()}
+    return equal_time(corr, sums, v0)
 
 
 def jackknifed(values: dict, block_values: dict) -> dict:
@@ -336,27 +393,26 @@ def measure(run: Run, point: int = 0, start: float | None = None) -> dict:
     ctx = prepare(run, point, start)
     out = shear(ctx)
     return out | {
-        "distribution": ctx["distribution"],
-        "fast_fraction": ctx["fast_fraction"],
-        "warnings": ctx["warnings"] + out.pop("warnings"),
+        "distribution": ctx.distribution,
+        "fast_fraction": ctx.fast_fraction,
+        "warnings": ctx.warnings + out.pop("warnings"),
     }
 
 
-def shear(ctx: dict) -> dict:
+def shear(ctx: Prepared) -> dict:
     """The eta* part of ``measure`` from a ``prepare``d point."""
-    scene, obs, v0 = ctx["scene"], ctx["obs"], ctx["v0"]
+    scene, obs, v0 = ctx.scene, ctx.obs, ctx.v0
     n, dim = scene.particles, scene.dim
-    alpha, omega0 = ctx["alpha"], ctx["omega0"]
+    alpha, omega0 = ctx.alpha, ctx.omega0
     n_comp = components(dim, SHEAR)
-    corr = correlation(ctx["sums"][SHEAR.name], *shear_weights(ctx["psi_b"], v0), n, ctx["n_self"], n_comp)
-    corr["j_prime"] = corr.pop("j")
+    corr = correlation(ctx.sums[SHEAR.name], *shear_weights(ctx.psi_b, v0), n, ctx.n_self, n_comp)
     t = np.arange(obs.lags) * obs.lag_time
     # J'(t) errors for the fit weights: replica scatter with the full-sample psi
     jp_err = replica_errors(ctx, SHEAR.name, shear_weights)
-    temperature = ctx["temperature"]
+    temperature = ctx.temperature
     nu0 = theory.nu0(dim)
     lam_s = float(theory.shear_decay_rate(alpha, dim))
-    gk, warnings = _green_kubo(t, corr["j_prime"], jp_err, omega0=omega0, v0=v0, nu0=nu0, lambda_guess=lam_s, dim=dim)
+    gk, warnings = _green_kubo(t, corr.j, jp_err, omega0=omega0, v0=v0, nu0=nu0, lambda_guess=lam_s, dim=dim)
     lam = gk[0]["lambda_eta"]
     if lam > 0 and greenkubo.CUTOFF / lam > t[-1]:
         warnings.append(
@@ -365,9 +421,9 @@ def shear(ctx: dict) -> dict:
         )
     stack = lambda key: np.array([g[key] for g in gk])  # noqa: E731
 
-    def equal_time(c, v0):
-        # the exact J1(0) = v0_st^2 / 2, with the error of the difference
-        j0, j1 = c["eta"]["j"][:, 0], c["eta"]["j1_0"]
+    def equal_time(c, sums, v0):
+        # J'(0) and J1(0), and the exact J1(0) = v0_st^2 / 2, with the error of the difference
+        j0, j1 = c["eta"].j[:, 0], c["eta"].j1_0
         return {"j_prime_0": j0, "j1_0": j1, "j1_0_deviation": j1 - v0**2 / 2, "j2_0": j0 - j1}
 
     val = jackknifed(
@@ -375,7 +431,7 @@ def shear(ctx: dict) -> dict:
             "v0": v0,
             "temperature": temperature,
             "zeta0": 2 * omega0 / v0,
-            **equal_time({"eta": {"j": corr["j_prime"], "j1_0": corr["j1_0"]}}, v0),
+            **equal_time({"eta": corr}, ctx.sums[SHEAR.name], v0),
             "j_prime_0_fit": stack("j_prime_0_fit"),
             "lambda_eta": stack("lambda_eta"),
             "eta_star_fit": stack("eta_star_fit"),
@@ -393,12 +449,12 @@ def shear(ctx: dict) -> dict:
         "lambda_eta_sonine": lam_s,
         "fit_window": greenkubo.FIT_WINDOW / lam_s,
         "times": t.tolist(),
-        "j_prime": corr["j_prime"][0].tolist(),
+        "j_prime": corr.j[0].tolist(),
         "j_prime_err": jp_err.tolist(),
         "warnings": warnings,
     }
-    if "j1" in corr:
-        j1, j1_err = _jackknife(corr["j1"])
+    if corr.j1 is not None:
+        j1, j1_err = _jackknife(corr.j1)
         ok = np.isfinite(j1)
-        out |= {"j1_times": corr["j1_lag"][0][ok].tolist(), "j1": j1[ok].tolist(), "j1_err": j1_err[ok].tolist()}
+        out |= {"j1_times": corr.j1_lag[0][ok].tolist(), "j1": j1[ok].tolist(), "j1_err": j1_err[ok].tolist()}
     return out

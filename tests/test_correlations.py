@@ -94,10 +94,10 @@ def test_binned_correlations_match_their_definition(dim):
     for flux in (SHEAR, HEAT):
         i = obs.index(flux)
         sums = flux_sums(jax.tree.map(lambda x: np.asarray(x)[None], acc), obs, flux)
-        sums = {k: v[0] for k, v in sums.items()}
-        c_ref, w_ref = np.zeros_like(sums["C"]), np.zeros_like(sums["W"])
-        sa_ref, sb_ref, s0_ref = np.zeros_like(sums["SA"]), np.zeros_like(sums["SB"]), np.zeros_like(sums["S0"])
-        c1_ref, w1_ref = np.zeros_like(sums["C1"]), np.zeros_like(sums["W1"])
+        sums = jax.tree.map(lambda v: v[0], sums)
+        c_ref, w_ref = np.zeros_like(sums.C), np.zeros_like(sums.W)
+        sa_ref, sb_ref, s0_ref = np.zeros_like(sums.SA), np.zeros_like(sums.SB), np.zeros_like(sums.S0)
+        c1_ref, w1_ref = np.zeros_like(sums.C1), np.zeros_like(sums.W1)
         flux_at = _flux(events, omega0, flux)
         for t_o, w, bins, u0 in origins:
             b = _per_bin(np.asarray(flux.origin(u0)), bins, obs.bins)  # (bins, F, comp)
@@ -119,13 +119,13 @@ def test_binned_correlations_match_their_definition(dim):
                     c1_ref[row] += w * _per_bin(x, bins, obs.bins)
                     w1_ref[row] += w
         tiny = lambda x: 1e-12 * np.abs(x).max()  # noqa: E731
-        np.testing.assert_allclose(sums["W"], w_ref, rtol=1e-12)
-        np.testing.assert_allclose(sums["C"], c_ref, rtol=1e-9, atol=tiny(c_ref))
-        np.testing.assert_allclose(sums["SA"], sa_ref, rtol=1e-9, atol=tiny(sa_ref))
-        np.testing.assert_allclose(sums["SB"], sb_ref, rtol=1e-9, atol=tiny(sb_ref))
-        np.testing.assert_allclose(sums["S0"], s0_ref, rtol=1e-9, atol=tiny(s0_ref))
-        np.testing.assert_allclose(sums["W1"], w1_ref, rtol=1e-12)
-        np.testing.assert_allclose(sums["C1"], c1_ref, rtol=1e-9, atol=tiny(c1_ref))
+        np.testing.assert_allclose(sums.W, w_ref, rtol=1e-12)
+        np.testing.assert_allclose(sums.C, c_ref, rtol=1e-9, atol=tiny(c_ref))
+        np.testing.assert_allclose(sums.SA, sa_ref, rtol=1e-9, atol=tiny(sa_ref))
+        np.testing.assert_allclose(sums.SB, sb_ref, rtol=1e-9, atol=tiny(sb_ref))
+        np.testing.assert_allclose(sums.S0, s0_ref, rtol=1e-9, atol=tiny(s0_ref))
+        np.testing.assert_allclose(sums.W1, w1_ref, rtol=1e-12)
+        np.testing.assert_allclose(sums.C1, c1_ref, rtol=1e-9, atol=tiny(c1_ref))
         assert w_ref[-1] > 0 and np.count_nonzero(w1_ref) > 5 and i == (flux is HEAT)
 
 
@@ -140,10 +140,10 @@ def test_short_time_decay_is_the_exact_initial_rate():
     scene = experiments.viscosity_scene(jd.Scene(dim=3, particles=500, replicas=16, pairs=50))
     run = jd.simulate(scene, jd.Params(alpha=1.0, omega0=0.0), time=300.0, seed=5, progress=False)
     ctx = viscosity.prepare(run)
-    weights = viscosity.shear_weights(ctx["psi_b"][0], ctx["v0"][0])
+    weights = viscosity.shear_weights(ctx.psi_b[0], ctx.v0[0])
     n_comp = viscosity.components(3, SHEAR)
-    j = viscosity.correlation(ctx["per_rep"][SHEAR.name], *weights, 500, ctx["n_self"], n_comp)["j"]  # (R, lags)
-    h = ctx["obs"].lag_time
+    j = viscosity.correlation(ctx.per_rep[SHEAR.name], *weights, 500, ctx.n_self, n_comp).j  # (R, lags)
+    h = ctx.obs.lag_time
     ratio, err = jd.analysis.mean_sem(j[:, 1] / j[:, 0])
     exact = math.exp(-float(theory.shear_decay_rate(1.0, 3)) * h)
     print(f"J'(h)/J'(0) = {ratio:.5f} +- {err:.5f}, exp(-lambda_S h) = {exact:.5f}")

@@ -88,14 +88,14 @@ def test_time_blocks_hold_the_equal_time_sums():
     sums = viscosity.flux_sums(carry, corr, corr.fluxes[0])
     c0, sa0, sb, s0 = (np.asarray(x, np.float64).sum(axis=1) for x in blocks.parts[0])
     close = lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)  # noqa: E731
-    close(np.asarray(blocks.SW).sum(axis=1), sums["SW"])
-    close(sb, sums["SB"])
-    close(s0, sums["S0"])
+    close(np.asarray(blocks.SW).sum(axis=1), sums.SW)
+    close(sb, sums.SB)
+    close(s0, sums.S0)
     # every origin has reached lag 0 (a fold came after the last renewal): the lag-0 weight is all the origins'
     # weight, so C and SA there hold them all
-    close(sums["W"][:, 0], sums["SW"])
-    close(c0, sums["C"][:, 0])
-    close(sa0, sums["SA"][:, 0])
+    close(sums.W[:, 0], sums.SW)
+    close(c0, sums.C[:, 0])
+    close(sa0, sums.SA[:, 0])
     renewals = np.array([k * every for k in range(1, 10) if 4.0 <= k * every < 40.0])
     filled = np.flatnonzero(np.asarray(blocks.SW)[0] > 0)
     assert filled.size == renewals.size, (filled, renewals)
