@@ -16,7 +16,8 @@ nothing.
   JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS says otherwise), so the directory grows with the scene shapes run,
   by some megabytes each; delete it to start afresh. A default directory that cannot be made means no
   cache; a JAXDSMC_CACHE that cannot be made is a bad input. The results are the same with or without it
-  (the cache holds compiled programs, keyed by the program, the options and the JAX version).
+  (the cache holds compiled programs, keyed by the program, the options and the JAX version). Entries are
+  written whole or not at all (``_atomic_cache_writes``).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from __future__ import annotations
 import os
 import sys
 
+from jaxdsmc import _io
 from jaxdsmc._validate import BadInput
 
 #: Values of JAXDSMC_KERNELS (see ``cpu_kernels``).
@@ -52,6 +54,35 @@ def configure() -> None:
         # every program, not only those over JAX's default second: the analysis compiles many small ones
         if "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS" not in os.environ:
             jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+        _atomic_cache_writes()
+
+
+def _atomic_cache_writes() -> None:
+    """Make the cache's entries appear whole or not at all (temporary file, fsync, rename: ``_io.write_atomic``).
+
+    JAX (0.10) writes an entry with a plain write and never rewrites one that exists, so a process stopped
+    during the write (Ctrl-C in the first compilation) left a truncated entry that every later run failed to
+    read, with a warning, and compiled again. Only JAX's unbounded local cache (no ``jax_compilation_cache_max_size``,
+    whose eviction locks and counts the files itself) is changed; a JAX whose cache class is not the one this was
+    written for is left as it is."""
+    try:
+        from jax._src import lru_cache
+    except ImportError:
+        return
+    cls = getattr(lru_cache, "LRUCache", None)
+    put, suffix = getattr(cls, "put", None), getattr(lru_cache, "_CACHE_SUFFIX", None)
+    if put is None or suffix is None or getattr(put, "atomic", False):
+        return
+
+    def atomic_put(self, key: str, value: bytes) -> None:
+        if getattr(self, "eviction_enabled", True) or not key or not isinstance(value, bytes):
+            return put(self, key, value)
+        path = os.path.join(os.fspath(self.path), f"{key}{suffix}")
+        if not os.path.exists(path):  # as JAX: an entry, once there, is kept
+            _io.write_atomic(path, value)
+
+    atomic_put.atomic = True
+    cls.put = atomic_put
 
 
 #: The value of JAXDSMC_CACHE that turns the compilation cache off.

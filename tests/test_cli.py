@@ -261,6 +261,41 @@ def test_help_answers_without_importing_jax(command):
     assert "usage: jaxdsmc" in out.stdout
 
 
+def test_a_cache_entry_is_written_whole_or_not_at_all(tmp_path, monkeypatch):
+    """A compiled program's cache entry that a process stops writing halfway (Ctrl-C during the first
+    compilation; here a write that raises KeyboardInterrupt after half the bytes) leaves no entry, so the next
+    run stores it whole: JAX's plain write left a truncated one, which it never rewrites and every later run
+    failed to read (``jaxdsmc._host._atomic_cache_writes``)."""
+    import builtins
+    import io
+
+    from jax._src import lru_cache
+
+    from jaxdsmc import _host
+
+    _host._atomic_cache_writes()
+    cache = lru_cache.LRUCache(str(tmp_path), max_size=-1)
+    value = bytes(range(256)) * 64
+    real_open = builtins.open
+
+    class Stopped(io.FileIO):
+        def write(self, data):
+            super().write(bytes(data)[: len(data) // 2])
+            raise KeyboardInterrupt
+
+    def stopping_open(file, mode="r", *args, **kwargs):
+        return Stopped(file, mode) if "w" in mode and "b" in mode else real_open(file, mode, *args, **kwargs)
+
+    with monkeypatch.context() as m:
+        m.setattr(builtins, "open", stopping_open)
+        m.setattr(io, "open", stopping_open)
+        with pytest.raises(KeyboardInterrupt):
+            cache.put("key", value)
+    assert cache.get("key") is None and list(tmp_path.iterdir()) == []
+    cache.put("key", value)
+    assert cache.get("key") == value
+
+
 def test_compiled_programs_are_cached_on_disk_and_change_no_result(tmp_path):
     """The persistent compilation cache (``jaxdsmc._host``): a run writes its compiled programs under
     XDG_CACHE_HOME/jaxdsmc (or JAXDSMC_CACHE); a second run, which loads them, gives the same result key by
