@@ -47,7 +47,7 @@ class TangentStress(StressAverages, _Interpolated):
 def _tangent_run(scene, alpha, times, seed, progress):
     """Per replica: the plateau's time average of P_xy / growth (primal, ~0), its tangent in a0, the score
     (the tangent of log P), and the mean temperature over the plateau."""
-    w, t_on, end = times["omega0"], times["switch_on"], times["end"]
+    w, t_on, end = times.omega0, times.switch_on, times.end
     blocks = max(int(round(response.BLOCKS_PER_TIME * (end - t_on))), 10)
     sc = scene.replace(streaming=w > 0, shear="cooling", score=True, observables=(TangentStress(blocks),))
     params = Params(alpha=alpha, omega0=w, shear=0.0, shear_start=t_on)
@@ -64,7 +64,7 @@ def _tangent_run(scene, alpha, times, seed, progress):
             primal[key], tangent[key] = np.asarray(leaf), np.asarray(t)[:, 0]
     dur = primal["duration"]
     since = primal["lag"] / np.where(dur > 0, dur, 1.0)
-    plateau = (dur > 0) & (since + t_on >= t_on + times["plateau"])
+    plateau = (dur > 0) & (since + t_on >= t_on + times.plateau)
     # the plateau's time averages (its length fixed: the tangent of an average is that of its integral)
     length = np.sum(np.where(plateau, dur, 0), axis=-1)
     avg = lambda x: np.sum(np.where(plateau, x, 0), axis=-1) / length  # noqa: E731  (per replica)

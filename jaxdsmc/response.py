@@ -24,7 +24,9 @@ the amplitudes' estimates (correlated through the common random numbers).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
+import jax
 import numpy as np
 
 from jaxdsmc import _validate, experiments, theory
@@ -34,6 +36,7 @@ from jaxdsmc.results import NavierStokesResult
 from jaxdsmc.runner import simulate
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.shear import StressAverages, _finite
+from jaxdsmc.state import pytree
 
 #: The plateau starts where the missing tail of the response, exp(-rate t), is below this fraction.
 TAIL = 1e-3
@@ -54,7 +57,45 @@ def _settle_time(omega0: float) -> float:
     return 0.0 if omega0 == 0 else min(5.0 / omega0, 50.0)
 
 
-def protocol(alpha: float, dim: int, *, omega0: float | None = None, thermostat: bool = False) -> dict:
+@dataclass(frozen=True)
+class Protocol:
+    """The times of a shear-response run (``protocol``): omega0, the switch-on time, the plateau's delay after
+    it, the window's end, and the decay rate of the response's tail."""
+
+    omega0: float
+    switch_on: float
+    plateau: float
+    end: float
+    rate: float
+
+
+@dataclass(frozen=True)
+class Fit:
+    """The generalised least-squares fit eta*(a*) = eta_star + c a*^2 (``_gls``): the parameters, their
+    standard errors, chi2 and its degrees of freedom."""
+
+    eta_star: float
+    eta_star_err: float
+    c: float
+    c_err: float
+    chi2: float
+    dof: int
+
+
+@pytree
+class ReplicaEstimates:
+    """Per replica and sheared point, (R, k) arrays (``_replica_estimates``): eta* over the plateau by the
+    plain and the subtraction estimator, the weighted a*^2 there, the initial slope in units of T and, (R, k,
+    RUNNING), the running response."""
+
+    plain: np.ndarray
+    subtraction: np.ndarray
+    a2: np.ndarray
+    slope: np.ndarray
+    running: np.ndarray
+
+
+def protocol(alpha: float, dim: int, *, omega0: float | None = None, thermostat: bool = False) -> Protocol:
     """The times of the protocol (the steady temperature is about 1/2 at the default omega0, Eq. 10):
     switch_on, the plateau start after it (the tail exp(-rate t) below ``TAIL``, rate = lambda_eta + omega0,
     or lambda_eta with the thermostat; ``theory.shear_decay_rate``) and the window end (a plateau twice as
@@ -63,7 +104,7 @@ def protocol(alpha: float, dim: int, *, omega0: float | None = None, thermostat:
     rate = float(theory.shear_decay_rate(alpha, dim)) + (0.0 if thermostat else omega0)
     t_on = _settle_time(omega0)
     plateau = math.log(1 / TAIL) / rate
-    return {"omega0": omega0, "switch_on": t_on, "plateau": plateau, "end": t_on + 3 * plateau, "rate": rate}
+    return Protocol(omega0=omega0, switch_on=t_on, plateau=plateau, end=t_on + 3 * plateau, rate=rate)
 
 
 def check_amplitudes(amplitudes) -> tuple[float, ...]:
@@ -76,7 +117,7 @@ def check_amplitudes(amplitudes) -> tuple[float, ...]:
     return tuple(sorted(values))
 
 
-def _gls(x2: np.ndarray, y: np.ndarray) -> dict:
+def _gls(x2: np.ndarray, y: np.ndarray) -> Fit:
     """Fit y = eta + c x2 to the replica rows ``y`` (R, k) by generalised least squares with the covariance of
     the means; chi2 with k - 2 degrees of freedom. Needs R >= k + 3."""
     r, k = y.shape
@@ -90,19 +131,19 @@ def _gls(x2: np.ndarray, y: np.ndarray) -> dict:
     beta_cov = np.linalg.inv(fisher)
     beta = beta_cov @ design.T @ inv @ mean
     resid = mean - design @ beta
-    return {
-        "eta_star": float(beta[0]),
-        "eta_star_err": float(math.sqrt(beta_cov[0, 0])),
-        "c": float(beta[1]),
-        "c_err": float(math.sqrt(beta_cov[1, 1])),
-        "chi2": float(resid @ inv @ resid),
-        "dof": k - 2,
-    }
+    return Fit(
+        eta_star=float(beta[0]),
+        eta_star_err=float(math.sqrt(beta_cov[0, 0])),
+        c=float(beta[1]),
+        c_err=float(math.sqrt(beta_cov[1, 1])),
+        chi2=float(resid @ inv @ resid),
+        dof=k - 2,
+    )
 
 
-def _replica_estimates(run, a0, window, slope_end) -> dict:
+def _replica_estimates(run, a0, window, slope_end) -> ReplicaEstimates:
     """Per replica, (R, k) arrays over the sheared points: eta* over the plateau by both estimators, the
-    weighted a*^2 there, and the initial slope of the subtracted response in units of T.
+    weighted a*^2 there, the initial slope of the subtracted response in units of T and the running response.
 
     eta*(t) = R(t) nu0(T) / T with R = -P_xy / a_st; its noise falls as 1 / a_st, so the plateau's blocks are
     weighted by a_st^2 (inverse variance), and a*^2 is averaged with the same weights for the fit."""
@@ -111,7 +152,7 @@ def _replica_estimates(run, a0, window, slope_end) -> dict:
         return _estimates(run, acc, a0, window, slope_end)
 
 
-def _estimates(run, acc, a0, window, slope_end) -> dict:
+def _estimates(run, acc, a0, window, slope_end) -> ReplicaEstimates:
     dur = acc.duration
     full = dur > 0  # a block shorter than a step may be empty
     safe = np.where(full, dur, 1.0)
@@ -148,7 +189,7 @@ def _estimates(run, acc, a0, window, slope_end) -> dict:
         g_temp = np.einsum("rbg,rb->rg", onehot, acc.temperature[k]) / g_dur
         g_resp = -np.einsum("rbg,rb->rg", onehot, acc.response[k] - acc.response[0]) / g_dur / amplitude
         out["running"].append(g_resp * theory.nu0(run.scene.dim) * np.sqrt(2 * g_temp) / g_temp)
-    return {key: np.stack(v, axis=1) for key, v in out.items()}
+    return ReplicaEstimates(**{key: np.stack(v, axis=1) for key, v in out.items()})
 
 
 def _running(series: np.ndarray, length: float) -> dict:
@@ -198,8 +239,8 @@ def navier_stokes(
             f"got {scene.replicas}"
         )
     times = protocol(alpha, scene.dim, omega0=omega0, thermostat=thermostat)
-    w, t_on, end = times["omega0"], times["switch_on"], times["end"]
-    window = (t_on + times["plateau"], end)
+    w, t_on, end = times.omega0, times.switch_on, times.end
+    window = (t_on + times.plateau, end)
     # the default omega0 makes T_st about 1/2, v0_st about 1 (Eq. 10); the growth exp(omega0 (end - t_on))
     # takes a* to its amplitude at the end of the window
     t_st = 0.5 if w == 0 else 2 * w * w / float(theory.zeta0(alpha, scene.dim)) ** 2
@@ -210,8 +251,8 @@ def navier_stokes(
     sheared = scene.replace(
         streaming=w > 0, shear="constant" if thermostat else "cooling", observables=(StressAverages(blocks),)
     )
-    slope_end = t_on + SLOPE_WINDOW / times["rate"]
-    rows: dict[str, list] = {}
+    slope_end = t_on + SLOPE_WINDOW / times.rate
+    rows: list[ReplicaEstimates] = []
     batches, wall, compile_time, collisions, candidates = 0, 0.0, 0.0, 0.0, 0.0
     checkpoint = run_options.pop("checkpoint", None)
     for batch in range(max_batches):
@@ -232,21 +273,19 @@ def navier_stokes(
         wall, compile_time = wall + run.wall_time, compile_time + run.compile_time
         collisions += float(np.sum(run.states.collisions))
         candidates += float(np.sum(run.states.candidates))
-        for key, v in _replica_estimates(run, a0, window, slope_end).items():
-            rows.setdefault(key, []).append(v)
-        y = np.concatenate(rows[estimator])
-        fit = _gls(np.concatenate(rows["a2"]).mean(0), y)
-        if run.interrupted or target_error is None or fit["eta_star_err"] <= target_error * abs(fit["eta_star"]):
+        rows.append(_replica_estimates(run, a0, window, slope_end))
+        data = jax.tree.map(lambda *batch: np.concatenate(batch), *rows)
+        fit = _gls(data.a2.mean(0), getattr(data, estimator))
+        if run.interrupted or target_error is None or fit.eta_star_err <= target_error * abs(fit.eta_star):
             break
-    data = {k: np.concatenate(v) for k, v in rows.items()}
-    a2 = data["a2"].mean(0)
+    a2 = data.a2.mean(0)
     points = []
     for j, a in enumerate(amps):
-        m, e = mean_sem(data[estimator][:, j])
+        m, e = mean_sem(getattr(data, estimator)[:, j])
         points.append({"a_star_nominal": a, "a_star": math.sqrt(a2[j]), "eta_star": float(m), "eta_star_err": float(e)})
     other = "plain" if estimator == "subtraction" else "subtraction"
-    other_fit = _gls(a2, data[other])
-    slope, slope_err = mean_sem(data["slope"].mean(1))
+    other_fit = _gls(a2, getattr(data, other))
+    slope, slope_err = mean_sem(data.slope.mean(1))
     last = run
     out = experiments._common(last)
     out.update(
@@ -256,30 +295,30 @@ def navier_stokes(
             "estimator": estimator,
             "omega0": w,
             "batches": batches,
-            "replicas_total": int(data[estimator].shape[0]),
+            "replicas_total": int(getattr(data, estimator).shape[0]),
             "seed": seed,
             "seeds": [seed, seed + batches - 1],
             "wall_time_s": wall,
             "compile_time_s": compile_time,
             "collisions_total": collisions,
             "acceptance": collisions / max(candidates, 1.0),  # over all batches
-            "eta_star": _finite(fit["eta_star"]),
-            "eta_star_err": _finite(fit["eta_star_err"]),
+            "eta_star": _finite(fit.eta_star),
+            "eta_star_err": _finite(fit.eta_star_err),
             "fit": {
                 "model": "eta*(a*) = eta_star + c a*^2, a*^2 averaged over the plateau with the weights a_st^2",
-                "c": _finite(fit["c"]),
-                "c_err": _finite(fit["c_err"]),
-                "chi2": _finite(fit["chi2"]),
-                "dof": fit["dof"],
+                "c": _finite(fit.c),
+                "c_err": _finite(fit.c_err),
+                "chi2": _finite(fit.chi2),
+                "dof": fit.dof,
             },
             "points": points,
-            f"eta_star_{estimator}": _finite(fit["eta_star"]),
-            f"eta_star_{estimator}_err": _finite(fit["eta_star_err"]),
-            f"eta_star_{other}": _finite(other_fit["eta_star"]),
-            f"eta_star_{other}_err": _finite(other_fit["eta_star_err"]),
+            f"eta_star_{estimator}": _finite(fit.eta_star),
+            f"eta_star_{estimator}_err": _finite(fit.eta_star_err),
+            f"eta_star_{other}": _finite(other_fit.eta_star),
+            f"eta_star_{other}_err": _finite(other_fit.eta_star_err),
             "window": {"switch_on": t_on, "start": window[0], "end": window[1]},
             "initial_slope": {"value": _finite(slope), "err": _finite(slope_err), "exact": 1.0},
-            "running": _running(data["running"], end - t_on),
+            "running": _running(data.running, end - t_on),
             # the thermostatted gas: the unweighted integral of an exponential at lambda_eta = nu0 (nu_eta* - zeta*)
             "eta_star_sonine": float(theory.eta_star(alpha, scene.dim))
             if not thermostat
@@ -287,9 +326,9 @@ def navier_stokes(
             "warnings": experiments._run_warnings(last),
         }
     )
-    if fit["dof"] > 0 and fit["chi2"] > 3 * fit["dof"] + 3 * math.sqrt(2 * fit["dof"]):
+    if fit.dof > 0 and fit.chi2 > 3 * fit.dof + 3 * math.sqrt(2 * fit.dof):
         out["warnings"].append(
-            f"the fit eta* + c a*^2 has chi2 = {fit['chi2']:.3g} for {fit['dof']} degrees of freedom: "
+            f"the fit eta* + c a*^2 has chi2 = {fit.chi2:.3g} for {fit.dof} degrees of freedom: "
             "smaller amplitudes are needed"
         )
     return NavierStokesResult.build(out)

@@ -18,23 +18,23 @@ def test_gls_recovers_a_line_in_a_squared():
     x2 = np.array([0.01, 0.0225, 0.04])
     cov = 0.02**2 * (np.eye(3) + 0.5)
     fits = [response._gls(x2, 1.1 - 2 * x2 + rng.multivariate_normal(np.zeros(3), cov, size=32)) for _ in range(40)]
-    est = np.array([f["eta_star"] for f in fits])
-    err = np.array([f["eta_star_err"] for f in fits])
+    est = np.array([f.eta_star for f in fits])
+    err = np.array([f.eta_star_err for f in fits])
     z = np.abs(est - 1.1) / err
     # coverage within the binomial scatter of 40 sets (0.68 +- 0.07, 0.95 +- 0.03)
     assert 0.68 - 0.15 < np.mean(z < 1) < 0.68 + 0.15 and np.mean(z < 2) > 0.95 - 0.1
     assert np.std(est, ddof=1) == pytest.approx(np.mean(err), rel=0.25)
-    assert np.mean([f["chi2"] for f in fits]) == pytest.approx(1.0, abs=0.5)
+    assert np.mean([f.chi2 for f in fits]) == pytest.approx(1.0, abs=0.5)
 
 
 def test_protocol_window():
     """The plateau starts where the tail exp(-(lambda_eta + omega0) t) of the response is below 1e-3; the
     thermostatted gas's tail has no omega0."""
     p = response.protocol(0.6, 2)
-    rate = float(theory.shear_decay_rate(0.6, 2)) + p["omega0"]
-    assert np.exp(-rate * p["plateau"]) == pytest.approx(response.TAIL, rel=1e-12)
-    assert response.protocol(0.6, 2, thermostat=True)["plateau"] > p["plateau"]
-    assert response.protocol(1.0, 2)["switch_on"] == 0.0
+    rate = float(theory.shear_decay_rate(0.6, 2)) + p.omega0
+    assert np.exp(-rate * p.plateau) == pytest.approx(response.TAIL, rel=1e-12)
+    assert response.protocol(0.6, 2, thermostat=True).plateau > p.plateau
+    assert response.protocol(1.0, 2).switch_on == 0.0
 
 
 @pytest.mark.parametrize("alpha", [0.6, 0.2])
