@@ -1,8 +1,10 @@
 """The command line: results, JSON keys, and bad input (one line on stderr, exit 2, no file)."""
 
 import json
+import re
 import subprocess
 import sys
+from collections import Counter
 
 import pytest
 from conftest import conforms
@@ -332,15 +334,21 @@ def test_compiled_programs_are_cached_on_disk_and_change_no_result(tmp_path):
             cwd=tmp_path,
         )
 
+    def compiled(stderr):  # the programs JAX compiled, by name, from its compile log (JAX_LOG_COMPILES)
+        return Counter(f"jit_{m}" for m in re.findall(r"Finished XLA compilation of jit\((\w+)\)", stderr))
+
     home = tmp_path / "xdg"
-    first = run(tmp_path / "a.json", XDG_CACHE_HOME=str(home))
+    first = run(tmp_path / "a.json", XDG_CACHE_HOME=str(home), JAX_LOG_COMPILES="1")
     assert first.returncode == 0, first.stderr
     entries = sorted(p.name for p in (home / "jaxdsmc").iterdir())
-    assert any(name.startswith("jit_chunk") for name in entries), entries
-    # the small programs too (of this run, JAX's default threshold of a second of compilation keeps one)
-    assert len(entries) > 5, entries
-    second = run(tmp_path / "b.json", XDG_CACHE_HOME=str(home))
+    # every program the run compiled is stored, the small ones too (JAX's default threshold of a second of
+    # compilation keeps one of them)
+    assert Counter(name.rsplit("-", 2)[0] for name in entries) == compiled(first.stderr), entries
+    second = run(tmp_path / "b.json", XDG_CACHE_HOME=str(home), JAX_LOG_COMPILES="1")
     assert second.returncode == 0, second.stderr
+    # and the second run loads every one of them, storing nothing new
+    assert second.stderr.count("Persistent compilation cache hit") == len(entries), second.stderr[-2000:]
+    assert sorted(p.name for p in (home / "jaxdsmc").iterdir()) == entries
     a, b = (json.loads((tmp_path / f"{x}.json").read_text()) for x in "ab")
     assert {k: v for k, v in a.items() if k not in TIMING} == {k: v for k, v in b.items() if k not in TIMING}
     chosen = tmp_path / "chosen"
