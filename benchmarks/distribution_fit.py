@@ -2,22 +2,29 @@
 
 Runs short Green-Kubo scenes (d = 2 and 3, alpha from 0 to 0.95, N from 20 to 2000, viscosity and transport),
 keeps the speed histograms their analysis fits (the pooled curve and the R jackknife curves), and compares the
-chi^2 of ``jaxdsmc.distribution.fit_log_chi`` with a reference: the lowest chi^2 of 96 further starts (kappa,
+chi^2 of ``jaxdsmc.distribution.fit_log_chi`` as the analysis calls it (``jackknife=True``: the jackknife curves
+searched from the pooled curve's search) with a reference: the lowest chi^2 of 96 further starts (kappa,
 p, q, s over up to seven decades) after 300 Levenberg-Marquardt iterations each. Also shown: the same
 iterations from the Maxwellian start alone, and, with ``--compare FILE``, another version of the module (for
 the fit before 2026-12-23, Adam then Levenberg-Marquardt: ``git show 826c582:jaxdsmc/distribution.py >
 old.py``), with the shift of eta* between the two analyses of the same runs in units of its standard error.
-Wall times: three calls of each fit on each run's curves after a first (compilation), on the same machine.
+Wall times: three calls of each fit on each run's curves after a first (compilation), on the same machine; also
+of the search of every curve from every start (``jackknife=False``).
 
     python benchmarks/distribution_fit.py [--compare old.py] [--json benchmarks/results/distribution_fit.json]
+    # the jackknife fit against the one before it (2026-12-24; about 10 minutes):
+    git show 4a99cb0:jaxdsmc/distribution.py > old.py
+    python benchmarks/distribution_fit.py --compare old.py --json benchmarks/results/distribution_fit_jackknife.json
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import inspect
 import os
 import time
+from functools import partial
 
 import jaxdsmc as jd
 
@@ -82,6 +89,9 @@ def _load(path):
     spec = importlib.util.spec_from_file_location("compared_distribution", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    fit = module.fit_log_chi
+    if "jackknife" not in inspect.signature(fit).parameters:  # a version from before the option: fits every curve
+        module.fit_log_chi = lambda c, chi, err, max_rel_err=0.2, **_: fit(c, chi, err, max_rel_err)
     return module
 
 
@@ -94,9 +104,9 @@ def main() -> None:
     fitted, runs = [], []
     fit, measure = distribution.fit_log_chi, shear_analysis.measure
 
-    def keep_fit(c, chi, chi_err, max_rel_err=0.2):
+    def keep_fit(c, chi, chi_err, max_rel_err=0.2, **options):
         fitted.append((np.asarray(c), np.asarray(chi, np.float64), np.asarray(chi_err)))
-        return fit(c, chi, chi_err, max_rel_err)
+        return fit(c, chi, chi_err, max_rel_err, **options)
 
     def keep_run(run, point=0, start=None):
         runs.append(run)
@@ -112,11 +122,13 @@ def main() -> None:
         c, chi, err = fitted[-1]
         log_chi, weight, dof = _inputs(chi, err)
         reference = np.minimum(_lowest(GRID, c, log_chi, weight), _lowest(distribution.STARTS, c, log_chi, weight))
-        _, reduced = fit(c, chi, err)
+        analysis_fit = partial(fit, jackknife=True)  # as the analysis fits them (``viscosity.prepare``)
+        _, reduced = analysis_fit(c, chi, err)
         row = {
             "case": {"command": command, "d": dim, "alpha": alpha, "t": t, "N": n, "replicas": reps},
             "curves": int(chi.shape[0]),
-            "fit_wall_s": _walls(fit, c, chi, err),
+            "fit_wall_s": _walls(analysis_fit, c, chi, err),
+            "full_search_wall_s": _walls(fit, c, chi, err),
             "reduced_chi2": [float(np.min(reduced)), float(np.max(reduced))],
             "fit_above_reference": float(np.max(reduced * dof / reference - 1)),
             "maxwellian_start_above_reference": float(

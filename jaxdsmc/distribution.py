@@ -18,7 +18,6 @@ the parameters from several starts, the best kept.
 from __future__ import annotations
 
 import math
-from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -113,41 +112,55 @@ def _start(theta, grid, log_chi, weight):
     return params, jnp.asarray(1e-3, F64), _chi2(params, grid, log_chi, weight)
 
 
-def _levenberg_marquardt(state, grid, log_chi, weight, steps: int):
-    """``steps`` Levenberg-Marquardt iterations on one curve: a step is kept only where it lowers chi^2 (then
-    the damping falls)."""
+#: Damping past which a curve's iterations stop: steps were refused some 20 times in a row (the damping is
+#: multiplied by 4 at each), which happens only at the minimum, to round-off. A margin: stopped at the first refused
+#: step, the fits of tests/test_greenkubo.py still reached their minima to 1e-9.
+STUCK = 1e10
 
-    def step(state, _):
-        p, damping, value = state
+
+def _levenberg_marquardt(state, grid, log_chi, weight, steps, stuck=jnp.inf):
+    """At most ``steps`` Levenberg-Marquardt iterations on one curve: a step is kept only where it lowers chi^2
+    (then the damping falls), and the iterations stop once the damping exceeds ``stuck``. ``steps`` may be
+    traced: one compiled loop then serves every stage of a fit."""
+
+    def step(carry):
+        i, (p, damping, value) = carry
         jac, r = jax.jacfwd(lambda x: (_residuals(x, grid, log_chi, weight),) * 2, has_aux=True)(p)
         a = jac.T @ jac
         trial = p + jnp.linalg.solve(a + damping * jnp.diag(jnp.diag(a) + 1e-12), -jac.T @ r)
         trial_value = _chi2(trial, grid, log_chi, weight)
         better = trial_value < value  # False for a NaN trial: it is never kept
-        return (
+        return i + 1, (
             jnp.where(better, trial, p),
             jnp.where(better, damping / 3, damping * 4),
             jnp.where(better, trial_value, value),
-        ), None
+        )
 
-    return jax.lax.scan(step, state, None, length=steps)[0]
+    return jax.lax.while_loop(lambda carry: (carry[0] < steps) & (carry[1][1] <= stuck), step, (0, state))[1]
 
 
 @jax.jit
-def _fit(log_chi, weight, fine, hi, w):
-    """Every curve (rows of ``log_chi``) from every start, then its best start polished: parameters, chi^2."""
+def _iterate(theta, rows, log_chi, weight, fine, hi, w, steps):
+    """Levenberg-Marquardt from each ``theta[m]`` (with its best offset) on the curve ``rows[m]`` of ``log_chi``,
+    ``steps`` times: parameters (M, 5) and chi^2 (M,). Compiled once per M: ``fit_log_chi`` pads its stages to
+    two sizes."""
     grid = (fine, hi, w)
 
-    def search(theta, lc, wt):
-        return _levenberg_marquardt(_start(theta, grid, lc, wt), grid, lc, wt, SEARCH_STEPS)
+    def one(th, row):
+        lc, wt = log_chi[row], weight[row]
+        return _levenberg_marquardt(_start(th, grid, lc, wt), grid, lc, wt, steps, STUCK)
 
-    over_curves = jax.vmap(search, in_axes=(None, 0, 0))
-    states = jax.vmap(over_curves, in_axes=(0, None, None))(jnp.log(jnp.asarray(STARTS, F64)), log_chi, weight)
-    best = jnp.argmin(jnp.where(jnp.isnan(states[2]), jnp.inf, states[2]), axis=0)
-    state = jax.tree.map(lambda x: jnp.take_along_axis(x, best.reshape((1, -1) + (1,) * (x.ndim - 2)), 0)[0], states)
-    polish = jax.vmap(partial(_levenberg_marquardt, grid=grid, steps=POLISH_STEPS))
-    params, _, value = polish(state, log_chi=log_chi, weight=weight)
+    params, _, value = jax.vmap(one)(theta, rows)
     return params, value
+
+
+#: The jackknife subsets (``fit_log_chi(..., jackknife=True)``) are searched from the end points of the full sample's
+#: search, ``SUBSET_SEARCH_STEPS`` iterations each. Subsets of the same runs have their least chi^2 in different
+#: local minima: on a viscosity run at d = 3, alpha = 0.6, iterated from the full sample's optimum alone one of 16
+#: stopped 2.5% above its own minimum however long, and five of a transport run at d = 2, alpha = 0.8 by up to 0.4%;
+#: from the end points 5 iterations (then 40 from the best) already reached every subset's minimum to 3e-14 there.
+#: Over the runs of ``benchmarks/distribution_fit.py``: docs/validation.md, "The distribution fit".
+SUBSET_SEARCH_STEPS = 10
 
 
 def fit_inputs(chi: np.ndarray, chi_err: np.ndarray, max_rel_err: float = 0.2):
@@ -162,23 +175,50 @@ def fit_inputs(chi: np.ndarray, chi_err: np.ndarray, max_rel_err: float = 0.2):
     return log_chi, weight, ok
 
 
-def fit_log_chi(c: np.ndarray, chi: np.ndarray, chi_err: np.ndarray, max_rel_err: float = 0.2):
+def fit_log_chi(
+    c: np.ndarray, chi: np.ndarray, chi_err: np.ndarray, max_rel_err: float = 0.2, *, jackknife: bool = False
+):
     """Fit the rational form of (ln chi)' to ln chi(c) by weighted least squares (Levenberg-Marquardt from
     each of ``STARTS``, the best one iterated on).
 
     ``chi`` may hold several curves (..., shells) that share ``c`` and ``chi_err``; each is fitted on
-    its own. Shells with a relative error above ``max_rel_err`` (the sparse tail) are left out. Returns
-    the log-parameters (..., 4) and the reduced chi^2 per curve.
+    its own. With ``jackknife``, ``chi`` (curves, shells) is a full sample and its jackknife subsets, small
+    perturbations of it: only ``chi[0]`` is searched from ``STARTS``, then every curve from where that search
+    ended, with fewer iterations (``SUBSET_SEARCH_STEPS``). Shells with a relative error above
+    ``max_rel_err`` (the sparse tail) are left out. Returns the log-parameters (..., 4) and the reduced chi^2
+    per curve.
     """
     chi = np.asarray(chi, np.float64)
     log_chi, weight, ok = fit_inputs(chi, chi_err, max_rel_err)
     shells = chi.shape[-1]
-    params, value = _fit(
-        jnp.asarray(log_chi.reshape(-1, shells)), jnp.asarray(weight.reshape(-1, shells)), *quadrature_grid(c)
-    )
+    log_chi, weight = jnp.asarray(log_chi.reshape(-1, shells)), jnp.asarray(weight.reshape(-1, shells))
+    grid = quadrature_grid(c)
+    curves, starts = log_chi.shape[0], np.log(np.asarray(STARTS))
+    sizes = sorted({max(len(STARTS), curves), len(STARTS) * curves})  # the two sizes M that ``_iterate`` compiles
+
+    def iterate(theta, rows, steps):
+        m = theta.shape[0]
+        pad = next(size for size in sizes if size >= m) - m  # repeats of the last row, dropped after
+        theta, rows = np.concatenate([theta, theta[-1:].repeat(pad, 0)]), np.concatenate([rows, rows[-1:].repeat(pad)])
+        params, value = _iterate(theta, rows.astype(np.int32), log_chi, weight, *grid, np.int32(steps))
+        return np.asarray(params)[:m], np.asarray(value)[:m]
+
+    def search(thetas, rows, steps):
+        """Every start of ``thetas`` (starts, 4) on every curve of ``rows``: parameters and chi^2 (starts, rows)."""
+        params, value = iterate(np.repeat(thetas, rows.size, 0), np.tile(rows, thetas.shape[0]), steps)
+        return params.reshape(thetas.shape[0], rows.size, -1), value.reshape(thetas.shape[0], rows.size)
+
+    every = np.arange(curves)
+    if jackknife and chi.ndim == 2 and curves > 1:
+        ends, _ = search(starts, every[:1], SEARCH_STEPS)
+        params, value = search(ends[:, 0, :N_PARAMS], every, SUBSET_SEARCH_STEPS)
+    else:
+        params, value = search(starts, every, SEARCH_STEPS)
+    best = np.argmin(np.where(np.isnan(value), np.inf, value), axis=0)
+    params, value = iterate(params[best, every, :N_PARAMS], every, POLISH_STEPS)
     dof = np.maximum(ok.sum(-1) - N_PARAMS - 1, 1)
-    theta = np.asarray(params[:, :N_PARAMS]).reshape(chi.shape[:-1] + (N_PARAMS,))
-    return theta, np.asarray(value).reshape(chi.shape[:-1]) / dof
+    theta = params[:, :N_PARAMS].reshape(chi.shape[:-1] + (N_PARAMS,))
+    return theta, value.reshape(chi.shape[:-1]) / dof
 
 
 def tail_rate(theta) -> float:

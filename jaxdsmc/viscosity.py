@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import jax
 import numpy as np
@@ -146,12 +147,18 @@ class Prepared:
     distribution: dict
 
 
+@partial(jax.jit, static_argnums=4)
+def _contract_ring(o_a, o_b, o_w, o_k, lags: int):
+    """``FluxCorrelation.contract`` per replica, compiled (traced op by op, it took 0.1 s at every error check)."""
+    return jax.vmap(lambda a, b, w, k: FluxCorrelation.contract(a, b, w, k, lags))(o_a, o_b, o_w, o_k)
+
+
 def flux_sums(carry, obs: FluxCorrelation, flux: Flux) -> FluxSums:
     """The accumulated sums of ``flux`` per replica (R, ...), with the origins still in the ring contracted
     as the fold would have."""
     i = obs.index(flux)
     part, o = carry.collective[i], carry.origins
-    ring = jax.vmap(lambda a, b, w, k: FluxCorrelation.contract(a, b, w, k, obs.lags))(part.o_a, part.o_b, o.w, o.k)
+    ring = _contract_ring(part.o_a, part.o_b, o.w, o.k, obs.lags)
     own = {} if carry.own is None else {"C1": carry.own_fluxes[i].C1, "W1": carry.own.W1, "T1": carry.own.T1}
     sums = FluxSums(
         C=part.C + np.asarray(ring[0]),
@@ -268,7 +275,7 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> Prepared:
         psi_b = np.full((v0.size, obs.bins), -2.0)
         theta = None
     else:
-        theta = distribution.fit_log_chi(centres_v[:-1], dens, dens_err)[0]
+        theta = distribution.fit_log_chi(centres_v[:-1], dens, dens_err, jackknife=reps >= 2)[0]
         # the fitted form is -kappa c at c << 1/sqrt(q) (in units of v0_st): below the first bin no data
         # fix kappa, and on sparse histograms the parameters drift there along a nearly flat direction
         q = float(distribution.parameters(theta[0])[2])

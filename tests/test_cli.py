@@ -351,11 +351,22 @@ def test_compiled_programs_are_cached_on_disk_and_change_no_result(tmp_path):
     assert sorted(p.name for p in (home / "jaxdsmc").iterdir()) == entries
     a, b = (json.loads((tmp_path / f"{x}.json").read_text()) for x in "ab")
     assert {k: v for k, v in a.items() if k not in TIMING} == {k: v for k, v in b.items() if k not in TIMING}
+    # where the cache goes, and that "off" writes none: one small program (a run of the command compiles ~30)
+    tiny = "\n".join(
+        ["import jaxdsmc", "jaxdsmc.configure()", "import jax", "", "@jax.jit", "def plus_one(x):", "    return x + 1"]
+    )
+    tiny += "\n\nprint(plus_one(1))"
+
+    def compile_one(**env):
+        full = {k: v for k, v in os.environ.items() if k != "JAXDSMC_CACHE"} | env
+        done = subprocess.run([sys.executable, "-c", tiny], capture_output=True, text=True, env=full, cwd=tmp_path)
+        assert done.returncode == 0 and done.stdout == "2\n", done.stderr
+
     chosen = tmp_path / "chosen"
-    assert run(tmp_path / "c.json", JAXDSMC_CACHE=str(chosen)).returncode == 0
-    assert any(p.name.startswith("jit_chunk") for p in chosen.iterdir())
+    compile_one(JAXDSMC_CACHE=str(chosen))
+    assert [p.name.rsplit("-", 2)[0] for p in chosen.iterdir()] == ["jit_plus_one"]
     unused = tmp_path / "unused"
-    assert run(tmp_path / "d.json", XDG_CACHE_HOME=str(unused), JAXDSMC_CACHE="off").returncode == 0
+    compile_one(XDG_CACHE_HOME=str(unused), JAXDSMC_CACHE="off")
     assert not unused.exists() and not (tmp_path / "off").exists()
     blocked = tmp_path / "file"
     blocked.write_text("")

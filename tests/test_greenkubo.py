@@ -159,6 +159,19 @@ def test_psi_is_the_documented_form_with_its_exponential_tail():
     assert abs(far / -distribution.tail_rate(theta) - 1) < 1e-3, (far, distribution.tail_rate(theta))
 
 
+@pytest.mark.parametrize("run", ["viscosity_d3_alpha0.6", "transport_d2_alpha0.8"])
+def test_jackknife_subsets_reach_their_own_minimum(run):
+    """A full sample and jackknife subsets of DSMC runs (tests/data/chi_jackknife.json) whose least chi^2 lies
+    in another local minimum than the full sample's: searched from the full sample's end points, each subset
+    reaches the chi^2 of its own search from every start (from the full sample's optimum alone they stopped
+    0.2% to 2.5% above it)."""
+    data = json.loads((Path(__file__).parent / "data" / "chi_jackknife.json").read_text())["curves"][run]
+    c, chi, err = (np.asarray(data[k]) for k in ("c", "chi", "chi_err"))
+    _, reduced = distribution.fit_log_chi(c, chi, err, jackknife=True)
+    _, own = distribution.fit_log_chi(c, chi, err)
+    np.testing.assert_allclose(reduced, own, rtol=1e-9)
+
+
 @pytest.mark.parametrize("curve", ["d3_alpha0.2", "d2_alpha0.9"])
 def test_fit_reaches_the_least_squares_minimum_of_a_dsmc_distribution(curve):
     """chi of DSMC runs (tests/data/chi_dsmc.json says which): the fit's chi^2 is the lowest that 96 further
