@@ -51,10 +51,12 @@ def machine() -> dict:
     }
 
 
-def jaxdsmc_row(dim: int, n: int, replicas: int, dtype: str, seconds: float, pairs: int | None = None) -> dict:
-    scene = jd.Scene(dim=dim, particles=n, replicas=replicas, dtype=dtype, streaming=True, pairs=pairs)
-    omega0 = float(jd.theory.zeta0(ALPHA, dim)) / 2
-    params = jd.Params(alpha=ALPHA, omega0=omega0)
+def jaxdsmc_row(
+    dim: int, n: int, replicas: int, dtype: str, seconds: float, pairs: int | None = None, alpha: float = ALPHA
+) -> dict:
+    scene = jd.Scene(dim=dim, particles=n, replicas=replicas, dtype=dtype, streaming=alpha < 1, pairs=pairs)
+    omega0 = float(jd.theory.zeta0(alpha, dim)) / 2
+    params = jd.Params(alpha=alpha, omega0=omega0)
     # the first run compiles; a second, short one measures the pace for sizing the measured run
     compile_s = jd.simulate(scene, params, time=0.1, progress=False).compile_time
     pace = jd.simulate(scene, params, time=2.0, progress=False, chunks=4)
@@ -64,6 +66,7 @@ def jaxdsmc_row(dim: int, n: int, replicas: int, dtype: str, seconds: float, pai
     s = run.states
     return {
         "implementation": "jaxdsmc",
+        "alpha": alpha,
         "dim": dim,
         "particles": n,
         "replicas": replicas,
