@@ -9,8 +9,16 @@ centre-of-mass velocity removed at every rescaling. Each candidate advances the 
 - ``numpy_steady``: what a typical user writes: vectorised over candidates in blocks, with collisions of
   repeated particles in a block resolved by processing only the first occurrence (np.unique).
 - ``numba_steady``: what an expert writes: a serial loop compiled with Numba (optional ``bench`` extra).
+- ``classes_steady``: the serial loop with a tighter exact majorant, speed classes (issue 16's candidate):
+  particle i holds the bound W_c(i) of the lowest class whose bound its speed does not exceed, a candidate's
+  first particle is drawn with probability W_c(i) / S (S = sum_i W_c(i)), its partner uniformly, and the pair is
+  accepted with |g| / (W_c(i) + W_c(j)); the internal time per candidate is 1 / (beta S). Pair (i, j) is then
+  proposed at rate beta (W_c(i) + W_c(j)) / (N - 1) and collides at beta |g| / (N - 1), the rate of the simple
+  loop, whatever the classes. After a collision each particle moves to the class of its new speed (O(1): the
+  classes are member lists); the top class's bound follows the fastest particle, as g_max does. Compiled with
+  Numba if installed, else run as plain Python (slow: tests only).
 
-Both return (candidates, accepted collisions, final velocities).
+All return (candidates, accepted collisions, final velocities).
 """
 
 from __future__ import annotations
@@ -78,6 +86,11 @@ def numpy_steady(v: np.ndarray, alpha: float, omega0: float, candidates: int, se
     return candidates, accepted, v
 
 
+#: The serial loops fold (rescale, remove the centre of mass and renew the bound) when omega0 tau > 0.05 or after
+#: this many times N candidates, whichever comes first: without streaming (alpha = 1) the bound would otherwise
+#: only ratchet up; at alpha <= 0.8 the first comes first (about N candidates at alpha = 0.6 and 2 N at 0.8).
+FOLD_CANDIDATES = 5
+
 try:
     import numba
 except ImportError:  # the bench extra is optional
@@ -94,6 +107,37 @@ def _max_speed2(v):  # pragma: no cover - compiled by numba
     return vmax2
 
 
+def _impulse(g, g2, alpha, d):  # pragma: no cover - compiled by numba
+    """d = (1 + alpha)/2 (s.g) s for a random contact direction s (as jaxdsmc.collision); g2 = |g|^2."""
+    f = 0.5 * (1 + alpha)
+    if g.size == 2:
+        w = 2 * np.random.random() - 1
+        c2 = 1 - w * w
+        ws = w * math.sqrt(c2)
+        d[0] = f * (c2 * g[0] - ws * g[1])
+        d[1] = f * (c2 * g[1] + ws * g[0])
+    else:
+        z = 2 * np.random.random() - 1
+        phi = 2 * math.pi * np.random.random()
+        rho = math.sqrt(1 - z * z)
+        gn = math.sqrt(g2)
+        d[0] = f * (g[0] - gn * rho * math.cos(phi)) / 2
+        d[1] = f * (g[1] - gn * rho * math.sin(phi)) / 2
+        d[2] = f * (g[2] - gn * z) / 2
+
+
+def _rescale(v, scale):  # pragma: no cover - compiled by numba
+    """A fold: the centre-of-mass velocity removed, then the deferred streaming scale applied, in place."""
+    n, dim = v.shape
+    for a in range(dim):
+        m = 0.0
+        for k in range(n):
+            m += v[k, a]
+        m /= n
+        for k in range(n):
+            v[k, a] = (v[k, a] - m) * scale
+
+
 def _numba_kernel(v, alpha, omega0, candidates, seed):  # pragma: no cover - compiled by numba
     np.random.seed(seed)
     n, dim = v.shape
@@ -104,7 +148,9 @@ def _numba_kernel(v, alpha, omega0, candidates, seed):  # pragma: no cover - com
     accepted = 0
     g = np.empty(dim)
     d = np.empty(dim)
+    since = 0
     for _ in range(candidates):
+        since += 1
         i = np.random.randint(n)
         j = np.random.randint(n - 1)
         if j >= i:
@@ -116,21 +162,7 @@ def _numba_kernel(v, alpha, omega0, candidates, seed):  # pragma: no cover - com
         tau += 2.0 / (n * beta * gmax)
         if np.random.random() * gmax * gmax < math.sqrt(g2) * gmax:
             accepted += 1
-            f = 0.5 * (1 + alpha)
-            if dim == 2:
-                w = 2 * np.random.random() - 1
-                c2 = 1 - w * w
-                ws = w * math.sqrt(c2)
-                d[0] = f * (c2 * g[0] - ws * g[1])
-                d[1] = f * (c2 * g[1] + ws * g[0])
-            else:
-                z = 2 * np.random.random() - 1
-                phi = 2 * math.pi * np.random.random()
-                rho = math.sqrt(1 - z * z)
-                gn = math.sqrt(g2)
-                d[0] = f * (g[0] - gn * rho * math.cos(phi)) / 2
-                d[1] = f * (g[1] - gn * rho * math.sin(phi)) / 2
-                d[2] = f * (g[2] - gn * z) / 2
+            _impulse(g, g2, alpha, d)
             si = 0.0
             sj = 0.0
             for a in range(dim):
@@ -142,26 +174,156 @@ def _numba_kernel(v, alpha, omega0, candidates, seed):  # pragma: no cover - com
             if s > vmax2:
                 vmax2 = s
                 gmax = 2 * math.sqrt(vmax2)
-        if omega0 * tau > 0.05:
-            scale = 1 + omega0 * tau
-            for a in range(dim):
-                m = 0.0
-                for k in range(n):
-                    m += v[k, a]
-                m /= n
-                for k in range(n):
-                    v[k, a] = (v[k, a] - m) * scale
+        if omega0 * tau > 0.05 or since >= FOLD_CANDIDATES * n:
+            _rescale(v, 1 + omega0 * tau)
             vmax2 = _max_speed2(v)
             gmax = 2 * math.sqrt(vmax2)
             tau = 0.0
+            since = 0
     return accepted
+
+
+def _classes_kernel(v, alpha, omega0, candidates, seed, ratios, counts):  # pragma: no cover - numba
+    """The speed-class loop (module docstring). ``ratios``: the bounds of the regular classes over the thermal
+    speed v0 = sqrt(2 E / (N d)), increasing; the top class above them has the running bound of the fastest
+    particle. ``counts`` (N,): each particle's collisions are added to it. Returns (accepted, violated, internal
+    time)."""
+    np.random.seed(seed)
+    n, dim = v.shape
+    beta = 2.0 if dim == 2 else math.pi
+    top = ratios.size
+    nc = top + 1
+    w = np.empty(nc)
+    w2 = np.empty(top)  # the regular bounds squared: a class is found without a square root
+    cw = np.empty(nc)  # size_c w_c (a product, exactly 0 for an empty class)
+    members = np.empty((nc, n), np.int64)
+    size = np.zeros(nc, np.int64)
+    cls = np.empty(n, np.int64)
+    pos = np.empty(n, np.int64)
+    g = np.empty(dim)
+    d = np.empty(dim)
+    accepted = 0
+    violated = 0
+    tau_total = 0.0
+    tau = 0.0
+    rebuild = True
+    s_total = 0.0
+    since = 0
+    for _ in range(candidates):
+        since += 1
+        if rebuild:  # classes from the speeds (at the start and after every rescaling)
+            e = 0.0
+            vmax2 = 0.0
+            for k in range(n):
+                s2 = 0.0
+                for a in range(dim):
+                    s2 += v[k, a] * v[k, a]
+                e += s2
+                vmax2 = max(vmax2, s2)
+            v0 = math.sqrt(e / (n * dim) * 2)
+            for c in range(top):
+                w[c] = ratios[c] * v0
+                w2[c] = w[c] * w[c]
+            w[top] = math.sqrt(vmax2) * (1 + 1e-12)
+            size[:] = 0
+            for k in range(n):
+                sk = 0.0
+                for a in range(dim):
+                    sk += v[k, a] * v[k, a]
+                c = 0
+                while c < top and sk > w2[c]:
+                    c += 1
+                cls[k] = c
+                pos[k] = size[c]
+                members[c, size[c]] = k
+                size[c] += 1
+            s_total = 0.0
+            for c in range(nc):
+                cw[c] = size[c] * w[c]
+                s_total += cw[c]
+            rebuild = False
+        # first particle: class c with probability size_c w_c / S, then uniform in it
+        x = np.random.random() * s_total
+        c = 0
+        while c < top and x >= cw[c]:
+            x -= cw[c]
+            c += 1
+        if size[c] == 0:  # round-off at the end of the scan: the last non-empty class
+            c = top
+            while size[c] == 0:
+                c -= 1
+        i = members[c, min(int(x / w[c]), size[c] - 1)]
+        j = np.random.randint(n - 1)
+        if j >= i:
+            j += 1
+        dtau = 1.0 / (beta * s_total)
+        tau += dtau
+        tau_total += dtau
+        bound = w[cls[i]] + w[cls[j]]
+        g2 = 0.0
+        for a in range(dim):
+            g[a] = v[i, a] - v[j, a]
+            g2 += g[a] * g[a]
+        gn = math.sqrt(g2)
+        if gn > bound:
+            violated += 1
+        if np.random.random() * bound < gn:
+            accepted += 1
+            counts[i] += 1
+            counts[j] += 1
+            _impulse(g, g2, alpha, d)
+            for k, sign in ((i, -1.0), (j, 1.0)):
+                sk = 0.0
+                for a in range(dim):
+                    v[k, a] += sign * d[a]
+                    sk += v[k, a] * v[k, a]
+                c = 0
+                while c < top and sk > w2[c]:
+                    c += 1
+                if c == top and sk > w[top] * w[top]:  # the top bound follows the fastest particle
+                    raised = math.sqrt(sk) * (1 + 1e-12)
+                    s_total += size[top] * (raised - w[top])
+                    w[top] = raised
+                    cw[top] = size[top] * raised
+                old = cls[k]
+                if c != old:  # swap-remove from the old class, append to the new one
+                    last = members[old, size[old] - 1]
+                    members[old, pos[k]] = last
+                    pos[last] = pos[k]
+                    size[old] -= 1
+                    cw[old] = size[old] * w[old]
+                    members[c, size[c]] = k
+                    pos[k] = size[c]
+                    size[c] += 1
+                    cw[c] = size[c] * w[c]
+                    cls[k] = c
+                    s_total += w[c] - w[old]
+        if omega0 * tau > 0.05 or since >= FOLD_CANDIDATES * n:
+            _rescale(v, 1 + omega0 * tau)
+            tau = 0.0
+            since = 0
+            rebuild = True
+    return accepted, violated, tau_total
 
 
 if numba is not None:
     _max_speed2 = numba.njit(cache=True)(_max_speed2)
+    _impulse = numba.njit(cache=True)(_impulse)
+    _rescale = numba.njit(cache=True)(_rescale)
     _numba_compiled = numba.njit(cache=True)(_numba_kernel)
+    _classes_compiled = numba.njit(cache=True)(_classes_kernel)
 else:
     _numba_compiled = None
+    _classes_compiled = _classes_kernel
+
+
+def class_ratios(classes: int, dim: int) -> np.ndarray:
+    """Bounds over v0 (the thermal speed) of ``classes`` - 1 regular classes, the top class being the running one:
+    geometric from 0.4 (disks) or 0.6 (spheres) to 6, as in the engine's prototype (docs/performance.md, "Speed
+    classes: a prototype")."""
+    if classes < 2:
+        return np.zeros(0)
+    return np.geomspace(0.4 if dim == 2 else 0.6, 6.0, classes - 1)
 
 
 def numba_steady(v: np.ndarray, alpha: float, omega0: float, candidates: int, seed: int):
@@ -170,3 +332,20 @@ def numba_steady(v: np.ndarray, alpha: float, omega0: float, candidates: int, se
         raise ImportError("numba is not installed: pip install '.[bench]'")
     v = np.ascontiguousarray(v, dtype=np.float64)
     return candidates, int(_numba_compiled(v, alpha, omega0, candidates, seed)), v
+
+
+def classes_steady(
+    v: np.ndarray, alpha: float, omega0: float, candidates: int, seed: int, classes: int = 12, counts=None
+):
+    """The speed-class loop (module docstring), compiled with Numba if installed. ``counts``: optional int64 (N,)
+    array to which each particle's collisions are added. Returns (candidates, accepted, final velocities)."""
+    v = np.ascontiguousarray(v, dtype=np.float64)
+    counts = np.zeros(v.shape[0], np.int64) if counts is None else counts
+    acc, _, _ = classes_run(v, alpha, omega0, candidates, seed, classes, counts)
+    return candidates, acc, v
+
+
+def classes_run(v, alpha, omega0, candidates, seed, classes, counts):
+    """``_classes_kernel`` on ``v`` in place: (accepted, violated, internal time)."""
+    acc, bad, tau = _classes_compiled(v, alpha, omega0, candidates, seed, class_ratios(classes, v.shape[1]), counts)
+    return int(acc), int(bad), float(tau)

@@ -1,5 +1,7 @@
 """Collision throughput of jaxdsmc against a plain NumPy and a serial Numba implementation of the same
-algorithm (benchmarks/baselines.py), measured side by side in one run, after compilation.
+algorithm (benchmarks/baselines.py), and against the serial Numba loop with the tighter majorant of speed classes
+(``baselines.classes_steady``, 6 classes, its fastest on this machine: benchmarks/serial_classes.py), measured
+side by side in one run, after compilation.
 
 The scene is the steady state of the HCS (accelerating streaming) at alpha = 0.6 from a Maxwellian at
 T = 1/2. Proposals are the candidate pairs processed (tested for acceptance), collisions the accepted ones.
@@ -79,8 +81,16 @@ def jaxdsmc_row(
     }
 
 
+#: The serial baselines by name; "numba-classes" is the speed-class loop with 6 classes.
+BASELINES = {
+    "numpy": baselines.numpy_steady,
+    "numba": baselines.numba_steady,
+    "numba-classes": lambda v, alpha, omega0, count, seed: baselines.classes_steady(v, alpha, omega0, count, seed, 6),
+}
+
+
 def baseline_row(name: str, dim: int, n: int, seconds: float) -> dict:
-    fn = {"numpy": baselines.numpy_steady, "numba": baselines.numba_steady}[name]
+    fn = BASELINES[name]
     omega0 = float(jd.theory.zeta0(ALPHA, dim)) / 2
     v = baselines.maxwellian(n, dim, 0)
     start = time.perf_counter()
@@ -127,7 +137,10 @@ def main(argv=None) -> int:
     info = machine()
     print(f"# {info['cpu']}, {info['cores']} cores, JAX {info['jax']} on {info['devices']} CPU devices", flush=True)
     for dim, n in base:
-        for name in ("numpy", "numba"):
+        for name in BASELINES:
+            if name == "numba-classes" and baselines.numba is None:
+                print("# numba-classes skipped: numba is not installed")
+                continue
             try:
                 rows.append(baseline_row(name, dim, n, seconds))
             except ImportError as exc:
@@ -137,19 +150,20 @@ def main(argv=None) -> int:
     for dim, n, r, dt in configs:
         rows.append(jaxdsmc_row(dim, n, r, dt, seconds))
         _print(rows[-1])
-    numba = {(r["dim"], r["particles"]): r for r in rows if r["implementation"] == "numba"}
-    for r in rows:
-        ref = numba.get((r["dim"], r["particles"]))
-        if ref:
-            r["collisions_vs_numba"] = r["collisions_per_s"] / ref["collisions_per_s"]
+    for base, key in (("numba", "collisions_vs_numba"), ("numba-classes", "collisions_vs_numba_classes")):
+        ref = {(r["dim"], r["particles"]): r for r in rows if r["implementation"] == base}
+        for r in rows:
+            if (r["dim"], r["particles"]) in ref:
+                r[key] = r["collisions_per_s"] / ref[(r["dim"], r["particles"])]["collisions_per_s"]
     if args.json:  # written before the table is printed: what it shows is on disk
         _io.write_json(args.json, {"machine": info, "alpha": ALPHA, "rows": rows})
-    print("\nimplementation  d      N   R  dtype    proposals/s  collisions/s  vs numba  compile s")
+    print("\nimplementation  d      N   R  dtype    proposals/s  collisions/s  vs numba  vs classes  compile s")
     for r in rows:
         print(
             f"{r['implementation']:14s} {r['dim']:2d} {r['particles']:6d} {r['replicas']:3d}  {r['dtype']:7s} "
             f"{r['proposals_per_s']:12.3e} {r['collisions_per_s']:13.3e} "
             f"{r.get('collisions_vs_numba', float('nan')):8.2f}"
+            f"{r.get('collisions_vs_numba_classes', float('nan')):11.2f}"
             f"  {r['compile_s']:8.2f}"
         )
     return 0
