@@ -35,6 +35,7 @@ from jaxdsmc import _pairs, _validate, dynamics
 from jaxdsmc._self_part import SelfCorrelation, SelfFlux, SelfPart
 from jaxdsmc._validate import BadInput
 from jaxdsmc.fluxes import HEAT, SHEAR, Flux, components, cubic, traceless, traceless_components
+from jaxdsmc.observables import window_block
 from jaxdsmc.state import pytree
 
 __all__ = [
@@ -271,8 +272,7 @@ class FluxCorrelation:
 
     def _add_to_block(self, blocks, start, t, w, collective, b_bins, s0_bins) -> EqualTimeBlocks:
         """The equal-time sums of the origin at ``t`` (weight ``w``, zero if none was taken) into its block."""
-        x = (t - start) / (blocks.end - start)
-        blk = jnp.clip(jnp.floor(x * self.blocks).astype(jnp.int32), 0, self.blocks - 1)
+        blk, _ = window_block(t, start, blocks.end, self.blocks)  # (outside the window w is 0)
         parts = []
         for part, (c0, sa0, sb, s0), b, s in zip(collective, blocks.parts, b_bins, s0_bins, strict=True):
             b = b.reshape(sb.shape[1:])

@@ -50,6 +50,19 @@ def fourth_cumulant(scene, sum4: jax.Array, energy: jax.Array) -> jax.Array:
     return (d / (d + 2)) * scene.particles * sum4 / energy**2 - 1
 
 
+def window_block(t: jax.Array, start: jax.Array, end: jax.Array, blocks: int) -> tuple[jax.Array, jax.Array]:
+    """The block of the averaging window [start, end), cut in ``blocks`` equal blocks, that holds time t, and
+    whether t lies inside the window (outside it the block is clipped to the nearest, and nothing is added)."""
+    x = (t - start) / (end - start)
+    inside = (x >= 0) & (x < 1)
+    return jnp.clip(jnp.floor(x * blocks).astype(jnp.int32), 0, blocks - 1), inside
+
+
+def add_in_block(block: jax.Array, inside: jax.Array):
+    """``add(old, x)``: x added to ``old[block]`` if ``inside`` (``window_block``), else ``old`` unchanged."""
+    return lambda old, x: old.at[block].add(jnp.where(inside, x, 0.0))
+
+
 def _scale_at(scene, state: State, t: jax.Array, omega0: jax.Array) -> jax.Array:
     """Streaming scale of ``state``'s stored velocities at real time t (between its steps)."""
     if not scene.streaming:
@@ -158,14 +171,9 @@ class StationaryAverages:
     def step_rows(self, scene, before, after) -> dict:
         return sum4_rows(before, after)
 
-    def _block(self, carry, t):
-        x = (t - carry.start) / (carry.end - carry.start)
-        inside = (x >= 0) & (x < 1)
-        return jnp.clip(jnp.floor(x * self.blocks).astype(jnp.int32), 0, self.blocks - 1), inside
-
     def on_step(self, scene, carry: AveragesCarry, before: State, after: State, info: StepInfo, params, pairs):
         n, d = scene.particles, scene.dim
-        block, inside = self._block(carry, info.collision_time)
+        block, inside = window_block(info.collision_time, carry.start, carry.end, self.blocks)
         omega0 = jnp.asarray(params.omega0, F64)
         t_before, t_after = before.energy / (n * d), after.energy / (n * d)
         # kinetic energy x thermal speed of the stored velocities (scale 1)
@@ -198,7 +206,7 @@ class StationaryAverages:
         a2_after = fourth_cumulant(scene, s4, after.energy)
         a2_integral = info.dt * ((1 - after_share) * a2_before + after_share * a2_after)
         blocks = carry.blocks
-        add = lambda old, x: old.at[block].add(jnp.where(inside, x, 0.0))  # noqa: E731
+        add = add_in_block(block, inside)
         blocks = AverageBlocks(
             duration=add(blocks.duration, info.dt),
             temperature=add(blocks.temperature, t_integral),

@@ -26,6 +26,7 @@ import numpy as np
 from jaxdsmc import _validate, dynamics, theory
 from jaxdsmc.analysis import Unmeasurable, mean_sem, observable
 from jaxdsmc.defaults import components, stress_names
+from jaxdsmc.observables import add_in_block, window_block
 from jaxdsmc.results import ShearResult
 from jaxdsmc.runner import Run, simulate
 from jaxdsmc.scene import Params, Scene
@@ -136,9 +137,7 @@ class StressAverages:
         return [h * (f0 + 4 * f1 + f2) for f0, f1, f2 in zip(*ends, strict=True)]
 
     def on_step(self, scene, carry, before, after, info, params, pairs):
-        x = (info.collision_time - carry.start) / (carry.end - carry.start)
-        inside = (x >= 0) & (x < 1)
-        block = jnp.clip(jnp.floor(x * self.blocks).astype(jnp.int32), 0, self.blocks - 1)
+        block, inside = window_block(info.collision_time, carry.start, carry.end, self.blocks)
         q_after = carry.moments + pairs.sums["second_moments"]
         mid = before.tau + info.dtau / 2
         first = self._simpson(scene, before, carry.moments, before.tau, mid, params)
@@ -146,7 +145,7 @@ class StressAverages:
         stress, temp, heating, response, rate, lag, lag2 = (a + b for a, b in zip(first, second, strict=True))
         s_mid = 1 + jnp.asarray(params.omega0, F64) * mid if scene.streaming else 1.0
         n = scene.particles
-        add = lambda old, v: old.at[block].add(jnp.where(inside, v, 0.0))  # noqa: E731
+        add = add_in_block(block, inside)
         b = carry.blocks
         blocks = StressBlocks(
             duration=add(b.duration, info.dt),
