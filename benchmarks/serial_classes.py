@@ -100,6 +100,8 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0, help="measured seconds per run")
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
+    if args.rounds < 1 or not args.seconds > 0:
+        ap.error(f"--rounds must be >= 1 and --seconds > 0, got {args.rounds} and {args.seconds}")
     if baselines.numba is None:
         sys.exit("numba is not installed: pip install '.[bench]'")
     points = [("simple", d, 10_000, 0.6, 1) for d in (2, 3)]
