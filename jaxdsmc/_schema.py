@@ -58,6 +58,18 @@ class Result(Mapping):
         return cls(**{k: _convert(v, hints[k]) for k, v in data.items()})
 
     @classmethod
+    def read(cls, data: Mapping) -> Result:
+        """``build`` for a file that an earlier layout may have written: a declared key it lacks is null where
+        its type allows null (a value added to the results later); any other difference still fails."""
+        hints = _hints(cls)
+        absent = {
+            f.name: None
+            for f in dataclasses.fields(cls)
+            if f.name not in data and _is_union(hints[f.name]) and type(None) in typing.get_args(hints[f.name])
+        }
+        return cls.build({**absent, **data})
+
+    @classmethod
     def unmeasured(cls) -> dict[str, None]:
         """Every measured key of this result, null: what a run that cannot measure them reports."""
         return {f.name: None for f in dataclasses.fields(cls) if f.metadata.get("measured")}

@@ -435,6 +435,48 @@ class CalibrateResult(Result):
     warnings: list[str] = field("caveats of the fit")
 
 
+def _routes_field(doc: str, number: bool = True):
+    """A column of the routes table (every key is a CSV column); ``number``: null where a run cannot give it."""
+    return field(doc, measured=number, csv=True)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class RoutesRow(Result):
+    """``jaxdsmc reproduce --routes``: one row of routes.json and routes.csv, the Navier-Stokes eta* at one (d,
+    alpha) by three routes (docs/shear.md, "Routes to eta*"): the shear response (``jaxdsmc shear
+    --navier-stokes``), the Green-Kubo integral of J'(t) (Eqs. 24 and 27 of the seed paper, natural origins)
+    and that of the one-particle J(t) (Eq. 25, decorrelated origins)."""
+
+    SCHEMA = "routes"
+    dim: int = _routes_field("dimension d: 2 (disks) or 3 (spheres)", number=False)
+    alpha: float = _routes_field("restitution coefficient", number=False)
+    eta_star_response: Number = _routes_field("eta* by shear response (a* -> 0)")
+    eta_star_response_err: Number = _routes_field("its standard error")
+    eta_star_gk_direct: Number = _routes_field("eta* by the direct integral of J'(t) (Eq. 24)")
+    eta_star_gk_direct_err: Number = _routes_field("its standard error")
+    eta_star_gk_fit: Number = _routes_field("eta* by the exponential fit of J'(t) (Eq. 27)")
+    eta_star_gk_fit_err: Number = _routes_field("its standard error")
+    eta_star_gk1_direct: Number = _routes_field("eta* by the direct integral of the one-particle J(t) (Eq. 25)")
+    eta_star_gk1_direct_err: Number = _routes_field("its standard error")
+    eta_star_gk1_fit: Number = _routes_field("eta* by the exponential fit of the one-particle J(t)")
+    eta_star_gk1_fit_err: Number = _routes_field("its standard error")
+    response_minus_gk_direct: Number = _routes_field("eta_star_response - eta_star_gk_direct")
+    response_minus_gk_direct_err: Number = _routes_field("its standard error (the two errors combined)")
+    response_minus_gk1_direct: Number = _routes_field("eta_star_response - eta_star_gk1_direct")
+    response_minus_gk1_direct_err: Number = _routes_field("its standard error (the two errors combined)")
+    j2_0: Number = _routes_field("J2(0) of the J'(t) run, in units of v0_st^2")
+    j2_0_err: Number = _routes_field("its standard error")
+    j2_0_decorrelated: Number = _routes_field("J2(0) of the decorrelated-origin run (mixed away: near 0)")
+    j2_0_decorrelated_err: Number = _routes_field("its standard error")
+    initial_slope: Number = _routes_field("K(0)/T of the response run, exactly 1")
+    initial_slope_err: Number = _routes_field("its standard error")
+    eta_star_sonine: float = _routes_field("first Sonine eta*", number=False)
+    eta_star_modified_sonine: float = _routes_field("modified first Sonine eta*", number=False)
+    wall_time_response_s: float = _routes_field("wall time of the response run, in seconds", number=False)
+    wall_time_gk_s: float = _routes_field("wall time of the J'(t) run, in seconds", number=False)
+    wall_time_gk1_s: float = _routes_field("wall time of the decorrelated-origin run, in seconds", number=False)
+
+
 #: The JSON Schema files of docs/schema/: name -> (result type, a list of them?).
 SCHEMAS: dict[str, tuple[type[Result], bool]] = {
     "cool": (CoolResult, False),
@@ -445,25 +487,34 @@ SCHEMAS: dict[str, tuple[type[Result], bool]] = {
     "shear_navier_stokes": (NavierStokesResult, False),
     "calibrate": (CalibrateResult, False),
     "reproduce": (TransportResult, True),
+    "routes": (RoutesRow, True),
 }
 
 
 def schema(name: str) -> dict:
     """The JSON Schema of the result file ``name`` (``SCHEMAS``); ``reproduce``'s results.json is a list of
-    viscosity rows, or of transport rows with --heat."""
+    viscosity rows, or of transport rows with --heat, and ``reproduce --routes``'s routes.json a list of routes
+    rows."""
     cls, listed = SCHEMAS[name]
     if not listed:
         return cls.json_schema()
-    rows = [ViscosityResult.json_schema(), TransportResult.json_schema()]
+    kinds = [ViscosityResult, TransportResult] if name == "reproduce" else [cls]
+    rows = [k.json_schema() for k in kinds]
     for r in rows:
         r.pop("$schema")
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": "reproduce",
-        "description": "``jaxdsmc reproduce``: results.json, one row per alpha (transport rows with --heat)",
+        "title": name,
+        "description": _LISTED[name],
         "type": "array",
-        "items": {"anyOf": rows},
+        "items": {"anyOf": rows} if len(rows) > 1 else rows[0],
     }
+
+
+_LISTED = {
+    "reproduce": "``jaxdsmc reproduce``: results.json, one row per alpha (transport rows with --heat)",
+    "routes": "``jaxdsmc reproduce --routes``: routes.json, one row per dimension and alpha",
+}
 
 
 def write_schemas(folder: str) -> None:

@@ -12,10 +12,13 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
 from jaxdsmc import _io, experiments, response, theory
+from jaxdsmc._schema import Result
+from jaxdsmc.results import NavierStokesResult, RoutesRow, ViscosityResult
 from jaxdsmc.scene import Scene
 
 #: The alphas of the table, per dimension.
@@ -25,35 +28,6 @@ QUICK_ALPHAS = {2: (1.0, 0.6, 0.2), 3: (1.0,)}
 #: one-particle route needs about six times the time of the J' route for a given error, measured at alpha = 1).
 GREEN_KUBO_TIME = 3000.0
 ONE_PARTICLE_TIME = 12000.0
-COLUMNS = (
-    "dim",
-    "alpha",
-    "eta_star_response",
-    "eta_star_response_err",
-    "eta_star_gk_direct",
-    "eta_star_gk_direct_err",
-    "eta_star_gk_fit",
-    "eta_star_gk_fit_err",
-    "eta_star_gk1_direct",
-    "eta_star_gk1_direct_err",
-    "eta_star_gk1_fit",
-    "eta_star_gk1_fit_err",
-    "response_minus_gk_direct",
-    "response_minus_gk_direct_err",
-    "response_minus_gk1_direct",
-    "response_minus_gk1_direct_err",
-    "j2_0",
-    "j2_0_err",
-    "j2_0_decorrelated",
-    "j2_0_decorrelated_err",
-    "initial_slope",
-    "initial_slope_err",
-    "eta_star_sonine",
-    "eta_star_modified_sonine",
-    "wall_time_response_s",
-    "wall_time_gk_s",
-    "wall_time_gk1_s",
-)
 #: The one-particle route's error relative to the others': its decorrelated origins come once per correlation
 #: window and replica instead of at every fold, so a given error costs it about six times the J' route's time.
 ONE_PARTICLE_ERROR = 2.0
@@ -65,14 +39,19 @@ def _difference(a, ea, b, eb):
     return a - b, math.sqrt(ea * ea + eb * eb)
 
 
-def _cached(out: str | None, name: str, settings: dict, compute) -> dict:
-    """``compute()``, or its saved result in OUT/points/NAME.json when that was made with ``settings``."""
+def _cached(out: str | None, name: str, settings: dict, kind: type[Result], compute: Callable[[], Result]) -> Result:
+    """``compute()``, or its saved result in OUT/points/NAME.json when that was made with ``settings`` and reads as
+    a ``kind`` (``Result.read``: a value added to the results since is null; a file that differs otherwise is
+    computed again)."""
     path = None if out is None else os.path.join(out, "points", f"{name}.json")
     if path is not None and os.path.exists(path):
         with open(path) as f:
             saved = json.load(f)
         if saved.get("settings") == settings:
-            return saved["result"]
+            try:
+                return kind.read(saved["result"])
+            except TypeError:
+                pass
     result = compute()
     if path is not None:
         os.makedirs(os.path.dirname(path), exist_ok=True)
@@ -102,73 +81,72 @@ def point(
     tag = f"d{dim}-a{alpha:g}"
 
     def gk(origins, error, time):
-        return lambda: _io.to_strict(
-            experiments.viscosity(
-                scene,
-                alpha,
-                time=time,
-                target_error=error,
-                seed=seed,
-                progress=progress,
-                origins=origins,
-            )[0]
-        )
+        return lambda: experiments.viscosity(
+            scene, alpha, time=time, target_error=error, seed=seed, progress=progress, origins=origins
+        )[0]
 
     gk2 = _cached(
         out,
         f"gk-{tag}",
         common | {"target_error": target_error, "time": GREEN_KUBO_TIME},
+        ViscosityResult,
         gk("natural", target_error, GREEN_KUBO_TIME),
     )
     gk1 = _cached(
         out,
         f"gk1-{tag}",
         common | {"target_error": e1, "time": one_particle_time},
+        ViscosityResult,
         gk("decorrelated", e1, one_particle_time),
     )
     ns = _cached(
         out,
         f"response-{tag}",
         common | {"target_error": target_error},
-        lambda: _io.to_strict(
-            response.navier_stokes(scene, alpha, target_error=target_error, seed=seed, progress=progress)
-        ),
+        NavierStokesResult,
+        lambda: response.navier_stokes(scene, alpha, target_error=target_error, seed=seed, progress=progress),
     )
-    diff = _difference(ns["eta_star"], ns["eta_star_err"], gk2["eta_star"], gk2["eta_star_err"])
-    diff1 = _difference(ns["eta_star"], ns["eta_star_err"], gk1["eta_star"], gk1["eta_star_err"])
-    row = {
-        "dim": dim,
-        "alpha": alpha,
-        "eta_star_response": ns["eta_star"],
-        "eta_star_response_err": ns["eta_star_err"],
-        "eta_star_gk_direct": gk2["eta_star"],
-        "eta_star_gk_direct_err": gk2["eta_star_err"],
-        "eta_star_gk_fit": gk2["eta_star_fit"],
-        "eta_star_gk_fit_err": gk2["eta_star_fit_err"],
-        "eta_star_gk1_direct": gk1["eta_star"],
-        "eta_star_gk1_direct_err": gk1["eta_star_err"],
-        "eta_star_gk1_fit": gk1["eta_star_fit"],
-        "eta_star_gk1_fit_err": gk1["eta_star_fit_err"],
-        "response_minus_gk_direct": diff[0],
-        "response_minus_gk_direct_err": diff[1],
-        "response_minus_gk1_direct": diff1[0],
-        "response_minus_gk1_direct_err": diff1[1],
-        "j2_0": gk2["j2_0"],
-        "j2_0_err": gk2["j2_0_err"],
-        "j2_0_decorrelated": gk1["j2_0"],
-        "j2_0_decorrelated_err": gk1["j2_0_err"],
-        "initial_slope": ns["initial_slope"]["value"],
-        "initial_slope_err": ns["initial_slope"]["err"],
-        "eta_star_sonine": float(theory.eta_star(alpha, dim)),
-        "eta_star_modified_sonine": float(theory.eta_star(alpha, dim, "modified")),
-        "wall_time_response_s": ns["wall_time_s"],
-        "wall_time_gk_s": gk2["wall_time_s"],
-        "wall_time_gk1_s": gk1["wall_time_s"],
-    }
-    return row, (gk2, gk1), ns
+    return table_row(dim, alpha, gk2, gk1, ns), (gk2, gk1), ns
 
 
-def running_gk(gk: dict) -> tuple[np.ndarray, np.ndarray]:
+def table_row(dim: int, alpha: float, gk2: ViscosityResult, gk1: ViscosityResult, ns: NavierStokesResult) -> RoutesRow:
+    """The table's row from the three runs at (``dim``, ``alpha``): the J'(t) run ``gk2``, the decorrelated one
+    ``gk1`` and the response ``ns``; a value that is not finite is null, as in the runs' JSON."""
+    diff = _difference(ns.eta_star, ns.eta_star_err, gk2.eta_star, gk2.eta_star_err)
+    diff1 = _difference(ns.eta_star, ns.eta_star_err, gk1.eta_star, gk1.eta_star_err)
+    values = dict(
+        dim=dim,
+        alpha=float(alpha),
+        eta_star_response=ns.eta_star,
+        eta_star_response_err=ns.eta_star_err,
+        eta_star_gk_direct=gk2.eta_star,
+        eta_star_gk_direct_err=gk2.eta_star_err,
+        eta_star_gk_fit=gk2.eta_star_fit,
+        eta_star_gk_fit_err=gk2.eta_star_fit_err,
+        eta_star_gk1_direct=gk1.eta_star,
+        eta_star_gk1_direct_err=gk1.eta_star_err,
+        eta_star_gk1_fit=gk1.eta_star_fit,
+        eta_star_gk1_fit_err=gk1.eta_star_fit_err,
+        response_minus_gk_direct=diff[0],
+        response_minus_gk_direct_err=diff[1],
+        response_minus_gk1_direct=diff1[0],
+        response_minus_gk1_direct_err=diff1[1],
+        j2_0=gk2.j2_0,
+        j2_0_err=gk2.j2_0_err,
+        j2_0_decorrelated=gk1.j2_0,
+        j2_0_decorrelated_err=gk1.j2_0_err,
+        initial_slope=ns.initial_slope.value,
+        initial_slope_err=ns.initial_slope.err,
+        eta_star_sonine=float(theory.eta_star(alpha, dim)),
+        eta_star_modified_sonine=float(theory.eta_star(alpha, dim, "modified")),
+        wall_time_response_s=ns.wall_time_s,
+        wall_time_gk_s=gk2.wall_time_s,
+        wall_time_gk1_s=gk1.wall_time_s,
+    )
+    return RoutesRow.build(_io.to_strict(values))
+
+
+def running_gk(gk: Mapping) -> tuple[np.ndarray, np.ndarray]:
     """The running Green-Kubo integral (2 nu0 / v0_st) Integral_0^t J'(u) exp(-omega0 u) du (Eq. 24) on the
     lag grid of a viscosity result."""
     t, j = np.asarray(gk["times"], float), np.asarray(gk["j_prime"], float)
@@ -177,16 +155,15 @@ def running_gk(gk: dict) -> tuple[np.ndarray, np.ndarray]:
     return t, 2 * theory.nu0(gk["dim"]) * cum / gk["v0"]
 
 
-def write(rows: list[dict], out: str) -> None:
+def write(rows: list[RoutesRow], out: str) -> None:
     """results/routes.json and .csv (atomically)."""
     _io.write_json(os.path.join(out, "routes.json"), [_io.stamped(r) for r in rows])
-    lines = [",".join(COLUMNS)]
-    for r in rows:
-        lines.append(",".join("" if r[k] is None else f"{r[k]:.6g}" for k in COLUMNS))
-    _io.write_atomic(os.path.join(out, "routes.csv"), "\n".join(lines) + "\n")
+    _io.write_atomic(os.path.join(out, "routes.csv"), RoutesRow.csv_text(rows))
 
 
-def figure(rows: list[dict], running: tuple[dict, dict] | None, path: str) -> None:
+def figure(
+    rows: list[RoutesRow], running: tuple[tuple[ViscosityResult, ViscosityResult], NavierStokesResult] | None, path: str
+) -> None:
     """eta* against alpha by the three routes with the Sonine curves (one panel per dimension), and, at the
     strongest dissipation measured, the running response against the running Green-Kubo integrals of J' and J."""
     import matplotlib
@@ -256,7 +233,7 @@ def reproduce(
     seed: int = 0,
     figure_path: str | None = None,
     progress: bool = True,
-) -> list[dict]:
+) -> list[RoutesRow]:
     """The table at every alpha of ``ALPHAS`` (``QUICK_ALPHAS`` and a 5% target with ``quick``; the
     one-particle route to ``ONE_PARTICLE_ERROR`` times that), the table saved after each point and every run in
     OUT/points/ (reused by a later call with the same settings); the figure (default OUT/eta_routes.png)."""

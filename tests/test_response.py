@@ -1,6 +1,7 @@
 """The Navier-Stokes viscosity by shear response (jaxdsmc.response, docs/shear.md): the fit, the protocol, the
 exact initial slope K(0) = T, and (slow) the elastic Chapman-Enskog values."""
 
+import json
 import math
 
 import numpy as np
@@ -79,6 +80,44 @@ def test_running_green_kubo_integral():
     _, running = routes.running_gk(gk)
     assert running[0] == 0
     assert running[-1] == pytest.approx(2 * theory.nu0(2) * 0.5 / 2.2, rel=1e-4)
+
+
+def test_routes_row_and_files(tmp_path):
+    """The routes table from three typed runs: the differences and their combined errors, null where a run
+    cannot give a value (missing or not finite), the CSV columns in order, routes.json under its schema, and the
+    points' cache: reused with the same settings (a file without a value added to the results since reads it as
+    null), computed again for other settings or a file that lacks a value that cannot be null."""
+    from test_results import _sample
+
+    from jaxdsmc import results, routes
+
+    gk2 = _sample(results.ViscosityResult).replace(eta_star=1.10, eta_star_err=0.03, j2_0=0.02, j2_0_err=0.004)
+    gk1 = gk2.replace(eta_star=None, eta_star_err=None, j2_0=float("nan"))
+    ns = _sample(results.NavierStokesResult).replace(eta_star=1.06, eta_star_err=0.04)
+    row = routes.table_row(2, 0.6, gk2, gk1, ns)
+    assert row.response_minus_gk_direct == pytest.approx(-0.04) and row.response_minus_gk_direct_err == 0.05
+    assert row.response_minus_gk1_direct is None and row.j2_0_decorrelated is None
+    assert (row.j2_0, row.eta_star_sonine) == (0.02, pytest.approx(float(theory.eta_star(0.6, 2))))
+    routes.write([row, row.replace(alpha=0.2)], str(tmp_path))
+    data = json.loads((tmp_path / "routes.json").read_text())
+    conforms(data, "routes")
+    lines = (tmp_path / "routes.csv").read_text().splitlines()
+    assert lines[0].split(",")[:4] == ["dim", "alpha", "eta_star_response", "eta_star_response_err"]
+    assert lines[1].split(",")[:5] == ["2", "0.6", "1.06", "0.04", "1.1"] and ",," in lines[1]
+    calls = []
+    compute = lambda: calls.append(1) or gk2  # noqa: E731
+    first = routes._cached(str(tmp_path), "gk", {"a": 1}, results.ViscosityResult, compute)
+    again = routes._cached(str(tmp_path), "gk", {"a": 1}, results.ViscosityResult, compute)
+    assert len(calls) == 1 and isinstance(again, results.ViscosityResult) and again.to_data() == first.to_data()
+    routes._cached(str(tmp_path), "gk", {"a": 2}, results.ViscosityResult, compute)
+    path = tmp_path / "points" / "gk.json"
+    path.write_text(json.dumps({"settings": {"a": 2}, "result": {"eta_star": 1.0}}))
+    routes._cached(str(tmp_path), "gk", {"a": 2}, results.ViscosityResult, compute)
+    assert len(calls) == 3
+    older = {k: v for k, v in _io.to_strict(gk2).items() if k != "eta_star_fit"}  # a value added since
+    path.write_text(json.dumps({"settings": {"a": 2}, "result": older}))
+    read = routes._cached(str(tmp_path), "gk", {"a": 2}, results.ViscosityResult, compute)
+    assert len(calls) == 3 and read.eta_star_fit is None and read.eta_star == 1.10
 
 
 def test_routes_bad_input(tmp_path, capsys):
