@@ -236,6 +236,19 @@ IMPLAUSIBLE = 1e-3
 TOLERANCE = 0.05
 
 
+@dataclass(frozen=True)
+class _Evaluation:
+    """One model run of the descent at z (the parameters' unconstrained coordinates): the run, the weights w
+    and residuals r of chi2 = sum w r^2, and the Jacobian jz of the model's curve in z."""
+
+    z: np.ndarray
+    run: _Curve
+    w: np.ndarray
+    r: np.ndarray
+    chi2: float
+    jz: np.ndarray
+
+
 def calibrate(
     data: CoolingData,
     *,
@@ -291,8 +304,7 @@ def calibrate(
         # without T_err, relative least squares during the descent
         w = 1 / (var_data + var_sim) if var_data is not None else 1 / y**2
         r = run.mean - y
-        return {"z": z, "run": run, "w": w, "r": r, "chi2": float(np.sum(w * r * r)),
-                "jz": run.jac * _dtheta_dz(theta, names)}  # fmt: skip
+        return _Evaluation(z=z, run=run, w=w, r=r, chi2=float(np.sum(w * r * r)), jz=run.jac * _dtheta_dz(theta, names))
 
     z = np.array([math.log(START[n] / (1 - START[n])) if n == "alpha" else math.log(START[n]) for n in names])
     if "g_c" in names:  # START["g_c"] is in units of sqrt(T(0)/m)
@@ -301,26 +313,26 @@ def calibrate(
     # towards gradient descent where it is not (the alpha_inf-g_c valley of the exponential law)
     here, damping, history, converged, runs = evaluate(z), 1e-3, [], False, 1
     step = np.zeros_like(z)
-    history.append(here["chi2"])
+    history.append(here.chi2)
     while runs < iterations:
-        jz, w = here["jz"], here["w"]
+        jz, w = here.jz, here.w
         a = jz.T @ (w[:, None] * jz)
-        step = np.linalg.solve(a + damping * np.diag(np.diag(a)), jz.T @ (w * here["r"]))
+        step = np.linalg.solve(a + damping * np.diag(np.diag(a)), jz.T @ (w * here.r))
         # trust region: at most MAX_STEP in z per iteration (a noisy, ill-conditioned J^T W J can overshoot)
         step *= min(1.0, MAX_STEP / max(float(np.max(np.abs(step))), 1e-300))
         if np.all(np.abs(step) < TOLERANCE * np.sqrt(np.diag(np.linalg.inv(a)))):
             converged = True
             break
-        trial = evaluate(here["z"] - step)
+        trial = evaluate(here.z - step)
         runs += 1
-        history.append(trial["chi2"])
-        if trial["chi2"] < here["chi2"]:
+        history.append(trial.chi2)
+        if trial.chi2 < here.chi2:
             here, damping = trial, damping / 3
         else:
             damping *= 4
-    theta = _to_theta(here["z"], names)
-    last = here["run"]
-    last_step = {n: abs(_to_theta(here["z"] - step, names)[n] - theta[n]) for n in names}  # the last proposed
+    theta = _to_theta(here.z, names)
+    last = here.run
+    last_step = {n: abs(_to_theta(here.z - step, names)[n] - theta[n]) for n in names}  # the last proposed
 
     # the final, independent runs: residuals and chi2; with the descent's last run error_runs + 1
     # independent estimates of J and of the curve's covariance, pooled: a noisy J shrinks the errors of
