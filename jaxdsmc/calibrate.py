@@ -478,8 +478,8 @@ def coverage(
         fits.append(calibrate(data, law=law, seed=MODEL_SEEDS + (fit.get("error_runs", ERROR_RUNS) + 1) * k, **fit))
     out = {}
     for name, true in truth.items():
-        value = np.array([f["parameters"][name]["value"] for f in fits])
-        err = np.array([f["parameters"][name]["err"] for f in fits])
+        value = np.array([f.parameters[name].value for f in fits])
+        err = np.array([f.parameters[name].err for f in fits])
         z = (value - true) / err
         ratio = float(np.std(value, ddof=1) / np.mean(err))
         out[name] = {
@@ -494,7 +494,7 @@ def coverage(
             "within_3": float(np.mean(np.abs(z) < 3)),
             "bias": {"value": float(np.mean(value) - true), "err": float(np.std(value, ddof=1) / math.sqrt(sets))},
         }
-    p_values = [f["p_value"] for f in fits]
+    p_values = [f.p_value for f in fits]
     return {
         "law": law,
         "truth": truth,
@@ -504,13 +504,13 @@ def coverage(
         # uniform on [0, 1] if chi2's distribution is right: 5% below 0.05
         "p_values": p_values,
         "below_p_0_05": float(np.mean(np.array(p_values) < 0.05)),
-        "warned": int(sum(bool(f["warnings"]) for f in fits)),
-        "converged": int(sum(f["converged"] for f in fits)),
+        "warned": int(sum(bool(f.warnings) for f in fits)),
+        "converged": int(sum(f.converged for f in fits)),
         "wall_time_s": _time.perf_counter() - start,
     }
 
 
-def plot(data: CoolingData, result: dict, path: str | os.PathLike) -> None:
+def plot(data: CoolingData, result: CalibrateResult, path: str | os.PathLike) -> None:
     """Data with error bars, the fitted curve and the residuals (in units of the combined error)."""
     import matplotlib
 
@@ -519,12 +519,12 @@ def plot(data: CoolingData, result: dict, path: str | os.PathLike) -> None:
 
     from jaxdsmc import _io
 
-    fit, fit_err = np.array(result["temperature"]), np.array(result["temperature_err"])
+    fit, fit_err = np.array(result.temperature), np.array(result.temperature_err)
     err = np.zeros_like(data.T) if data.T_err is None else data.T_err
     fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(6, 5), height_ratios=(3, 1))
     top.errorbar(data.t, data.T, yerr=err, fmt="o", ms=3, label="data")
-    label = ", ".join(f"{k} = {v['value']:.4g} ± {v['err']:.2g}" for k, v in result["parameters"].items())
-    top.plot(data.t, fit, "-", label=f"fit ({result['law']}): {label}")
+    label = ", ".join(f"{k} = {v.value:.4g} ± {v.err:.2g}" for k, v in result.parameters.items())
+    top.plot(data.t, fit, "-", label=f"fit ({result.law}): {label}")
     top.fill_between(data.t, fit - fit_err, fit + fit_err, alpha=0.3)
     top.set_yscale("log")
     top.set_ylabel("T(t)")
@@ -535,7 +535,7 @@ def plot(data: CoolingData, result: dict, path: str | os.PathLike) -> None:
     bottom.plot(data.t[1:], resid[1:], "o", ms=3)
     bottom.set_xlabel("t")
     bottom.set_ylabel("residual / error")
-    bottom.set_title(f"chi2 / dof = {result['chi2']:.1f} / {result['dof']}", fontsize=8)
+    bottom.set_title(f"chi2 / dof = {result.chi2:.1f} / {result.dof}", fontsize=8)
     fig.tight_layout()
     _io.write_with(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
     plt.close(fig)
