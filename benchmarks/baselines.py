@@ -150,6 +150,8 @@ def _numba_kernel(v, alpha, omega0, candidates, seed):  # pragma: no cover - com
     d = np.empty(dim)
     since = 0
     for _ in range(candidates):
+        if gmax <= 0:  # a gas at rest: no candidate can collide, and none ever comes (its rate is 0)
+            break
         since += 1
         i = np.random.randint(n)
         j = np.random.randint(n - 1)
@@ -242,6 +244,8 @@ def _classes_kernel(v, alpha, omega0, candidates, seed, ratios, counts):  # prag
                 cw[c] = size[c] * w[c]
                 s_total += cw[c]
             rebuild = False
+        if s_total <= 0:  # a gas at rest: no candidate can collide, and none ever comes (its rate is 0)
+            break
         # first particle: class c with probability size_c w_c / S, then uniform in it
         x = np.random.random() * s_total
         c = 0

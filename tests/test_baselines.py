@@ -56,13 +56,23 @@ def test_speed_classes_collide_every_pair_at_the_serial_rate(dim):
 
 def test_speed_classes_follow_the_speeds():
     """Inelastic collisions under streaming: every particle's class keeps bounding its speed after it collides
-    (no candidate's |g| above its bound: ``violated``), momentum is conserved, and the acceptance is that of the
-    classes, not of one bound."""
-    v = baselines.maxwellian(60, 2, 0)  # total momentum zero
-    counts = np.zeros(60, np.int64)
+    (no candidate's |g| above its bound: ``violated``), momentum is conserved, the collisions per unit internal
+    time in the steady state are those of one global bound (batch means over 10 pieces after a warm-up, within 4
+    combined standard errors), and
+    the classes accept over 1.5 times as many candidates as one bound."""
     omega0 = 0.4  # of the order of zeta0 / 2 at alpha = 0.6 (Eq. 7 of the seed paper)
-    acc, bad, tau = baselines.classes_run(v, 0.6, omega0, 40_000, 2, 12, counts)
-    assert bad == 0
-    assert counts.min() > 0 and counts.sum() == 2 * acc
-    np.testing.assert_allclose(v.sum(0), 0, atol=1e-9)
-    assert acc / 40_000 > 0.35
+    runs = {}
+    for classes in (1, 12):
+        v = baselines.maxwellian(60, 2, 0)  # total momentum zero
+        counts = np.zeros(60, np.int64)
+        baselines.classes_run(v, 0.6, omega0, 12_000, 9, classes, counts)  # to the steady state (50+ per particle)
+        counts[:] = 0
+        pieces = [baselines.classes_run(v, 0.6, omega0, 6000, 10 + k, classes, counts) for k in range(10)]
+        acc, bad, tau = (np.array(x, float) for x in zip(*pieces, strict=True))
+        assert bad.sum() == 0 and counts.sum() == 2 * acc.sum()
+        np.testing.assert_allclose(v.sum(0), 0, atol=1e-9)
+        rate = acc / tau
+        runs[classes] = (rate.mean(), rate.std(ddof=1) / np.sqrt(rate.size), acc.sum() / 60_000)
+    (r1, e1, a1), (r12, e12, a12) = runs[1], runs[12]
+    assert abs(r12 - r1) < 4 * np.hypot(e1, e12), runs
+    assert a12 > 1.5 * a1, runs
