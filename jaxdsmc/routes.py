@@ -146,6 +146,11 @@ def table_row(dim: int, alpha: float, gk2: ViscosityResult, gk1: ViscosityResult
     return RoutesRow.build(_io.to_strict(values))
 
 
+def _floats(values) -> np.ndarray:
+    """A list of numbers and nulls as floats, NaN for null (matplotlib leaves those points out)."""
+    return np.array([np.nan if x is None else x for x in values], float)
+
+
 def running_gk(gk: Mapping) -> tuple[np.ndarray, np.ndarray]:
     """The running Green-Kubo integral (2 nu0 / v0_st) Integral_0^t J'(u) exp(-omega0 u) du (Eq. 24) on the
     lag grid of a viscosity result."""
@@ -195,27 +200,39 @@ def figure(
     if running is not None:
         (gk, gk1), ns = running
         ax = axes[0][-1]
-        t, y = running_gk(gk)
-        ax.plot(t, y, "C1-", label="running Green-Kubo integral of J'")
-        t1, y1 = running_gk(gk1)
-        ax.plot(t1, y1, "C3-", label="running Green-Kubo integral of J (decorrelated origins)")
-        rt = np.asarray(ns["running"]["t"])
-        j = len(ns["points"]) - 1  # the largest amplitude: the smallest noise
+        ends = []  # the curves' last times and values, for the axes' limits
+        tops = [] if ns.eta_star is None else [ns.eta_star]
+        for run, style, label in (
+            (gk, "C1-", "running Green-Kubo integral of J'"),
+            (gk1, "C3-", "running Green-Kubo integral of J (decorrelated origins)"),
+        ):
+            if run.times is None or run.j_prime is None or run.v0 is None:  # not measured (the run says why)
+                continue
+            t, y = running_gk(run)
+            ax.plot(t, y, style, label=label)
+            ends.append(t[-1])
+            tops.append(y[-1])
+        rt = np.asarray(ns.running.t, float)
+        j = len(ns.points) - 1  # the largest amplitude: the smallest noise
         ax.errorbar(
             rt,
-            ns["running"]["eta_star"][j],
-            ns["running"]["eta_star_err"][j],
+            _floats(ns.running.eta_star[j]),
+            _floats(ns.running.eta_star_err[j]),
             fmt=".",
             ms=3,
-            label=f"running response, a* = {ns['points'][j]['a_star_nominal']:g} (nominal)",
+            label=f"running response, a* = {ns.points[j].a_star_nominal:g} (nominal)",
         )
-        ax.axhline(ns["eta_star"], color="C0", lw=0.8, label="eta* by response (a* -> 0)")
-        ax.axvline(ns["window"]["start"] - ns["window"]["switch_on"], color="grey", lw=0.5, ls=":")
-        ax.set_xlim(0, max(rt[-1], t[-1]))
-        ax.set_ylim(0, 1.6 * max(y[-1], ns["eta_star"]))
+        if ns.eta_star is not None:
+            ax.axhline(ns.eta_star, color="C0", lw=0.8, label="eta* by response (a* -> 0)")
+        ax.axvline(ns.window.start - ns.window.switch_on, color="grey", lw=0.5, ls=":")
+        ends += [rt[-1]] if rt.size else []
+        if ends:
+            ax.set_xlim(0, max(ends))
+        if tops and np.isfinite(max(tops)) and max(tops) > 0:
+            ax.set_ylim(0, 1.6 * max(tops))
         ax.set_xlabel("t (since the switch-on; lag of J')")
         ax.set_ylabel("running eta*")
-        ax.set_title(f"d = {gk['dim']}, alpha = {gk['alpha']:g}")
+        ax.set_title(f"d = {gk.dim}, alpha = {gk.alpha:g}")
         ax.legend(fontsize=6)
     fig.tight_layout()
     _io.write_with(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))

@@ -84,7 +84,8 @@ def test_running_green_kubo_integral():
 
 def test_routes_row_and_files(tmp_path):
     """The routes table from three typed runs: the differences and their combined errors, null where a run
-    cannot give a value (missing or not finite), the CSV columns in order, routes.json under its schema, and the
+    cannot give a value (missing or not finite), the CSV columns in order, routes.json under its schema, the
+    figure drawn where a run has no Green-Kubo curve, and the
     points' cache: reused with the same settings (a file without a value added to the results since reads it as
     null), computed again for other settings or a file that lacks a value that cannot be null."""
     from test_results import _sample
@@ -104,6 +105,9 @@ def test_routes_row_and_files(tmp_path):
     lines = (tmp_path / "routes.csv").read_text().splitlines()
     assert lines[0].split(",")[:4] == ["dim", "alpha", "eta_star_response", "eta_star_response_err"]
     assert lines[1].split(",")[:5] == ["2", "0.6", "1.06", "0.04", "1.1"] and ",," in lines[1]
+    # the figure, with one Green-Kubo curve not measured (N = 2 runs have none): drawn without it
+    routes.figure([row], ((gk2, gk1.replace(times=None, j_prime=None)), ns), str(tmp_path / "eta_routes.png"))
+    assert (tmp_path / "eta_routes.png").stat().st_size > 10_000
     calls = []
     compute = lambda: calls.append(1) or gk2  # noqa: E731
     first = routes._cached(str(tmp_path), "gk", {"a": 1}, results.ViscosityResult, compute)
