@@ -31,11 +31,13 @@ _MODULES = (
     "shear",
     "theory",
     "transport",
+    "waves",
 )
 _NAMES = {
     "Box": "geometry",
     "Draws": "state",
     "Modes": "modes",
+    "ModeTrace": "waves",
     "Params": "scene",
     "Run": "runner",
     "Scene": "scene",
@@ -44,6 +46,7 @@ _NAMES = {
     "StationaryAverages": "observables",
     "StepInfo": "state",
     "TemperatureTrace": "observables",
+    "Wave": "waves",
     "fold": "dynamics",
     "init": "dynamics",
     "make": "dynamics",

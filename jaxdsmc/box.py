@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
-from jaxdsmc import _pairs, cells, dynamics, pairing
+from jaxdsmc import _pairs, cells, dynamics, pairing, waves
 from jaxdsmc.rng import threefry2x32
 from jaxdsmc.state import ObservationWindow, PairUpdate, StepInfo, pytree
 
@@ -67,11 +67,14 @@ def init(
     directional: tuple | None = None,
     window: ObservationWindow | None = None,
 ) -> BoxState:
-    """A walker of a box scene: positions uniform in the box, velocities as ``dynamics.init`` draws them."""
+    """A walker of a box scene: positions uniform in the box, velocities as ``dynamics.init`` draws them, then the
+    box's waves imposed (``jaxdsmc.waves``)."""
     key_r, key_v = jax.random.split(key)
     v = dynamics.maxwellian(scene, key_v, temperature, directional)
     sides = jnp.asarray(scene.box.sides, F64)
     r = cells.wrap((jax.random.uniform(key_r, v.shape, F64) * sides).astype(scene.jnp_dtype), sides.astype(v.dtype))
+    if scene.box.waves:
+        r, v = waves.impose(scene, r, v, temperature)
     zero_f, zero_i = jnp.zeros((), F64), jnp.zeros((), I64)
     state = BoxState(
         positions=r,

@@ -90,6 +90,9 @@ class Box:
         steps of about ``DEFAULT_SAMPLE`` tau_c.
     temperature : float
         Reference temperature of the defaults (the initial one, or T_st of a steady representation), > 0.
+    waves : tuple of Wave
+        Hydrodynamic waves imposed on the initial state (``jaxdsmc.waves``; docs/box.md, "Imposed waves"); none
+        by default (a box without waves draws its initial state as before).
     """
 
     sides: tuple
@@ -97,6 +100,7 @@ class Box:
     dt: float | None = None
     sample_steps: int | None = None
     temperature: float = 0.5
+    waves: tuple = ()
 
     def resolve(self, dim: int, particles: int | None = None) -> Box:
         """This box with its defaults filled in for ``dim`` (and, given ``particles``, default cells holding at
@@ -125,7 +129,10 @@ class Box:
         steps = self.sample_steps
         steps = max(1, round(DEFAULT_SAMPLE * tau / dt)) if steps is None else steps
         steps = _validate.integer("box sample_steps", steps, 1, 10**6)
-        return Box(sides=sides, cells=n_cells, dt=dt, sample_steps=steps, temperature=t_ref)
+        from jaxdsmc import waves
+
+        waves_ = waves.check_all(self.waves, dim)
+        return Box(sides=sides, cells=n_cells, dt=dt, sample_steps=steps, temperature=t_ref, waves=waves_)
 
     @property
     def n_cells(self) -> int:

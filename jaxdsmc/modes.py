@@ -45,12 +45,15 @@ class ModesCarry:
     pairs: jax.Array
 
 
-def amplitudes(scene, positions: jax.Array, velocities: jax.Array) -> tuple[jax.Array, jax.Array]:
+def amplitudes(
+    scene, positions: jax.Array, velocities: jax.Array, harmonic: int = 1
+) -> tuple[jax.Array, jax.Array]:
     """Re and Im of A_m(k_a) = sum_i f_m(i) exp(-i k_a r_ia), (d, d + 2) float64, for the fields
-    f = (1, v_1 .. v_d, |v|^2 / 2) and the smallest wave vector along each axis a."""
+    f = (1, v_1 .. v_d, |v|^2 / 2) and the wave vector k_a = 2 pi ``harmonic`` / L_a along each axis a (the
+    smallest by default)."""
     d = scene.dim
     sides = jnp.asarray(scene.box.sides, positions.dtype)
-    phase = (2 * math.pi) * positions / sides  # (N, d)
+    phase = (2 * math.pi * harmonic) * positions / sides  # (N, d)
     fields = jnp.concatenate(
         [jnp.ones_like(velocities[:, :1]), velocities, dynamics.squared_norm(velocities)[:, None] / 2], axis=1
     )  # (N, d + 2)

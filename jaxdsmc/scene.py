@@ -163,11 +163,12 @@ class Scene:
 
 def box_observables() -> tuple:
     """The observable types a box scene computes: the averages and the trace (which read only the state's
-    energy, time and velocities) and the box's own (``jaxdsmc.modes``)."""
+    energy, time and velocities) and the box's own (``jaxdsmc.modes``, ``jaxdsmc.waves``)."""
     from jaxdsmc.modes import Modes
     from jaxdsmc.observables import StationaryAverages, TemperatureTrace
+    from jaxdsmc.waves import ModeTrace
 
-    return (StationaryAverages, TemperatureTrace, Modes)
+    return (StationaryAverages, TemperatureTrace, Modes, ModeTrace)
 
 
 def _checkable(x) -> bool:

@@ -1,0 +1,326 @@
+"""Hydrodynamic waves imposed on the box at t = 0 and their decay (``Box(waves=...)``, ``ModeTrace``,
+``decay``; docs/box.md, "Imposed waves").
+
+By Onsager's regression hypothesis a small macroscopic perturbation relaxes as the spontaneous fluctuations of
+the same mode do, so an imposed wave measures the hydrodynamic rates that ``jaxdsmc.modes`` reads from the
+fluctuations' time correlations, with a signal that does not shrink with N: a wave of amplitude A in a box of
+N particles stands A sqrt(N) above the thermal noise of its mode, and one decay gives the rate to a few per cent.
+
+A wave of wave number k = 2 pi m / L_a along axis a (``Wave``), on the uniform Maxwellian at T_0:
+
+- "transverse": u_b(r) = A sqrt(T_0) sin(k r_a), b = (a + 1) mod d, a shear wave. Its nonlinear term
+  (u . grad) u vanishes, so it is an exact solution of the Navier-Stokes equations at any amplitude; it decays
+  as exp(-nu k^2 t) with nu = eta / (m n) (the only amplitude effect is the viscous heating, A^2 T_0 / (2 d) at
+  most, which ``decay`` removes by measuring time in units of the changing mean free time);
+- "longitudinal": u_a(r) = A sqrt(T_0) sin(k r_a): the two sound modes, exp(-Gamma k^2 t) cos(c_s k t) at
+  linear order (no heat mode: it holds no velocity);
+- "heat": n(r) = n_0 (1 - A cos(k r_a)) and T(r) = T_0 / (1 - A cos(k r_a)), a uniform pressure: the heat mode
+  alone at linear order (the sound modes need a pressure or a velocity), decaying as exp(-D_T k^2 t),
+  D_T = kappa / (n c_p). Its amplitude is read from q = e - h n, h = (d + 2) T / 2 (which holds no sound mode).
+
+The textbook rates are those of the linearised hydrodynamics (docs/box.md, "Modes"); in the steady
+representation of the cooling gas the anti-drag adds omega0 to a velocity mode's rate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxdsmc import _validate, modes
+from jaxdsmc._validate import BadInput
+from jaxdsmc.state import ObservationWindow, pytree
+
+F64 = jnp.float64
+KINDS = ("transverse", "longitudinal", "heat")
+#: The largest heat-wave amplitude along an axis (the summed A of its heat waves): the density
+#: 1 - sum A cos stays above a half, and the positions' inverse CDF converges as sum A^n.
+MAX_HEAT = 0.5
+
+
+@dataclass(frozen=True)
+class Wave:
+    """A wave imposed at t = 0 (module docstring): ``kind`` one of ``KINDS``, ``amplitude`` A (in units of
+    sqrt(T_0) for the velocity waves, in (0, 10]; relative, in (0, ``MAX_HEAT``], for the heat wave), wave vector
+    along ``axis`` with ``harmonic`` m (k = 2 pi m / L_axis, m in [1, 10**6])."""
+
+    kind: str = "transverse"
+    amplitude: float = 0.1
+    axis: int = 0
+    harmonic: int = 1
+
+    def check(self, dim: int) -> Wave:
+        """This wave checked for a box in ``dim`` dimensions (``BadInput`` naming the field and its range)."""
+        if self.kind not in KINDS:
+            raise BadInput(f"Wave.kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        top = MAX_HEAT if self.kind == "heat" else 10.0
+        amplitude = _validate.real("Wave.amplitude", self.amplitude, 0.0, top, lo_open=True)
+        axis = _validate.integer("Wave.axis", self.axis, 0, dim - 1)
+        harmonic = _validate.integer("Wave.harmonic", self.harmonic, 1, 10**6)
+        return Wave(self.kind, amplitude, axis, harmonic)
+
+
+def check_all(waves, dim: int) -> tuple:
+    """The box's waves checked (a tuple of ``Wave``), the heat waves' summed amplitude per axis at most
+    ``MAX_HEAT``."""
+    if not isinstance(waves, (tuple, list)) or not all(isinstance(w, Wave) for w in waves):
+        raise BadInput(f"box waves must be a tuple of jaxdsmc.Wave, got {waves!r}")
+    waves = tuple(w.check(dim) for w in waves)
+    for a in range(dim):
+        total = sum(w.amplitude for w in waves if w.kind == "heat" and w.axis == a)
+        if total > MAX_HEAT:
+            raise BadInput(f"box waves: the heat waves along axis {a} sum to amplitude {total:g}, at most {MAX_HEAT}")
+    return waves
+
+
+def impose(scene, positions: jax.Array, velocities: jax.Array, temperature) -> tuple[jax.Array, jax.Array]:
+    """The box's waves applied to uniform ``positions`` and Maxwellian ``velocities`` at ``temperature``."""
+    box, d = scene.box, scene.dim
+    r, v = positions.astype(F64), velocities.astype(F64)
+    v0 = jnp.sqrt(jnp.asarray(temperature, F64))
+    scale = jnp.ones(r.shape[:1], F64)
+    for a in range(d):
+        heat = [w for w in box.waves if w.kind == "heat" and w.axis == a]
+        if not heat:
+            continue
+        ks = [2 * math.pi * w.harmonic / box.sides[a] for w in heat]
+
+        # inverse CDF of the density 1 - sum A cos(k x): x = L U + sum A sin(k x) / k, a contraction (sum A < 1)
+        def cdf_step(_, x, base=r[:, a], ks=ks, heat=heat):
+            return base + sum(w.amplitude * jnp.sin(k * x) / k for w, k in zip(heat, ks, strict=True))
+
+        x = jax.lax.fori_loop(0, 80, cdf_step, r[:, a])
+        r = r.at[:, a].set(x)
+        scale = scale / (1 - sum(w.amplitude * jnp.cos(k * x) for w, k in zip(heat, ks, strict=True)))
+    v = v * jnp.sqrt(scale)[:, None]
+    for w in box.waves:
+        if w.kind != "heat":
+            b = w.axis if w.kind == "longitudinal" else (w.axis + 1) % d
+            phase = (2 * math.pi * w.harmonic / box.sides[w.axis]) * r[:, w.axis]
+            v = v.at[:, b].add(w.amplitude * v0 * jnp.sin(phase))
+    sides = jnp.asarray(box.sides, F64)
+    r = jnp.where(r >= sides, r - sides, jnp.where(r < 0, r + sides, r))
+    return r.astype(positions.dtype), v.astype(velocities.dtype)
+
+
+@pytree
+class ModeTraceCarry:
+    """The carry of ``ModeTrace``: the amplitudes (samples, harmonics, d, d + 2) (real and imaginary parts) and
+    the energy sum |v|^2 at the sample times, the times (NaN until reached) and the samples taken."""
+
+    re: jax.Array
+    im: jax.Array
+    energy: jax.Array
+    times: jax.Array
+    count: jax.Array
+
+
+@dataclass(frozen=True)
+class ModeTrace:
+    """The Fourier amplitudes A_m(k, t) of ``jaxdsmc.modes.amplitudes`` at k = 2 pi h / L_a for each ``harmonics``
+    h and axis a, at t = 0 and after every sweep, for the first ``samples`` samples (a box scene only): the
+    record of an imposed wave's decay (``decay``)."""
+
+    samples: int = 200
+    harmonics: tuple = (1,)
+
+    def __post_init__(self):
+        _validate.integer("ModeTrace.samples", self.samples, 2, 10**6)
+        if not isinstance(self.harmonics, tuple) or not self.harmonics:
+            raise BadInput(f"ModeTrace.harmonics must be a non-empty tuple of integers, got {self.harmonics!r}")
+        for h in self.harmonics:
+            _validate.integer("ModeTrace.harmonics", h, 1, 10**6)
+
+    def _record(self, scene, carry: ModeTraceCarry, state) -> ModeTraceCarry:
+        parts = [modes.amplitudes(scene, state.positions, state.velocities, h) for h in self.harmonics]
+        re, im = jnp.stack([p[0] for p in parts]), jnp.stack([p[1] for p in parts])
+        slot = jnp.minimum(carry.count, self.samples - 1).astype(jnp.int32)
+        keep = carry.count < self.samples
+        return replace(
+            carry,
+            re=jnp.where(keep, carry.re.at[slot].set(re), carry.re),
+            im=jnp.where(keep, carry.im.at[slot].set(im), carry.im),
+            energy=jnp.where(keep, carry.energy.at[slot].set(state.energy.astype(F64)), carry.energy),
+            times=jnp.where(keep, carry.times.at[slot].set(state.time), carry.times),
+            count=carry.count + 1,
+        )
+
+    def init(self, scene, state, settings: ObservationWindow) -> ModeTraceCarry:
+        if scene.box is None:
+            raise BadInput("ModeTrace: the trace is of a box scene (Scene(box=...))")
+        d, s = scene.dim, self.samples
+        zeros = jnp.zeros((s, len(self.harmonics), d, d + 2), F64)
+        carry = ModeTraceCarry(
+            re=zeros,
+            im=zeros,
+            energy=jnp.zeros((s,), F64),
+            times=jnp.full((s,), jnp.nan, F64),
+            count=jnp.zeros((), jnp.int32),
+        )
+        return self._record(scene, carry, state)
+
+    def on_step(self, scene, carry, before, after, info, params, pairs):
+        return carry
+
+    def on_fold(self, scene, carry, state, params):
+        return carry
+
+    def on_sweep(self, scene, carry: ModeTraceCarry, state, params) -> ModeTraceCarry:
+        return self._record(scene, carry, state)
+
+
+@dataclass(frozen=True)
+class WaveDecay:
+    """The decay of an imposed wave over the walkers: ``rate`` gamma of its amplitude a(t) ~ exp(-gamma t) (for a
+    "longitudinal" wave the damping of exp(-gamma t) cos(omega t), with ``omega``), jackknife errors over the
+    walkers, the wave number ``k``, the fitted window [``t_min``, ``t_max``], the mean thermal temperature
+    ``temperature`` over it (the rate is at that temperature), and ``times``, ``amplitude`` (walkers' mean a(t) /
+    a(0)) and ``temperatures`` (walkers' mean thermal T(t)) for plotting."""
+
+    kind: str
+    k: float
+    rate: tuple
+    omega: tuple | None
+    t_min: float
+    t_max: float
+    temperature: float
+    walkers: int
+    times: np.ndarray
+    amplitude: np.ndarray
+    temperatures: np.ndarray
+
+
+def _trace(run) -> tuple[ModeTrace, ModeTraceCarry]:
+    from jaxdsmc import analysis
+
+    return analysis._declared(run, ModeTrace), analysis.observable(run, ModeTrace)  # noqa: SLF001
+
+
+def _profile(scene, wave: Wave, obs: ModeTrace, carry, temperature: np.ndarray) -> np.ndarray:
+    """a(t) per walker (W, samples) of ``wave`` from the trace: 2/N times the sine projection of the moving
+    momentum component, or the cosine projection of q = e - h n over h (``temperature`` (W, samples))."""
+    if wave.harmonic not in obs.harmonics:
+        raise BadInput(
+            f"wave: harmonic {wave.harmonic} is not traced (ModeTrace.harmonics = {obs.harmonics}); trace "
+            "every harmonic of the box's waves"
+        )
+    h = obs.harmonics.index(wave.harmonic)
+    d, n = scene.dim, scene.particles
+    re, im = carry.re[:, :, h, wave.axis], carry.im[:, :, h, wave.axis]  # (W, samples, d + 2)
+    if wave.kind == "heat":
+        enthalpy = (d + 2) * temperature / 2
+        return 2 * (re[..., d + 1] - enthalpy * re[..., 0]) / (n * enthalpy)
+    b = wave.axis if wave.kind == "longitudinal" else (wave.axis + 1) % d
+    return -2 * im[..., 1 + b] / n  # A_b = sum u_b exp(-i k x): Im = -sum u_b sin(k x)
+
+
+def _jackknife(fit, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """fit(mean of rows) and its jackknife error over the rows."""
+    w = rows.shape[0]
+    total = rows.sum(axis=0)
+    full = np.asarray(fit(total / w), float)
+    leave = np.array([fit((total - rows[i]) / (w - 1)) for i in range(w)], float)
+    return full, np.sqrt((w - 1) * np.mean((leave - leave.mean(axis=0)) ** 2, axis=0))
+
+
+def decay(run, wave: Wave, t_min: float, floor: float = 0.25) -> WaveDecay:
+    """The ``WaveDecay`` of ``wave`` (one of the box's waves) in a run with ``ModeTrace`` (tracing the harmonics
+    of all the box's waves).
+
+    The fit runs from ``t_min`` (past the kinetic transient, a few mean free times) to the last sample where the
+    walkers' mean amplitude is at least ``floor`` of its start (a longitudinal wave: to the last sample). Without
+    the steady representation's streaming the rate is fitted against the time in units of the mean free time at
+    the window's mean temperature T_w, theta = int sqrt(T(t) / T_w) dt (hard particles: nu, D_T and Gamma scale as
+    sqrt(T), so a wave's viscous heating, and free cooling, drop out), T(t) the thermal temperature (each velocity
+    wave's flow energy a^2 / 2 per particle removed); with the streaming (T steady) against t. A weighted
+    least-squares line of ln a (weights a^2: the noise of a is additive), or a damped cosine for a longitudinal
+    wave."""
+    scene = run.scene
+    if scene.box is None or wave not in scene.box.waves:
+        raise BadInput(f"wave must be one of the run's box waves, got {wave!r}")
+    obs, carry = _trace(run)
+    flat = jax.tree.map(lambda x: np.asarray(x).reshape((-1,) + np.asarray(x).shape[2:]), carry)
+    walkers = flat.times.shape[0]
+    if walkers < 2:
+        raise BadInput(f"run: the jackknife needs at least 2 walkers, got {walkers}")
+    valid = np.all(np.isfinite(flat.times), axis=0)
+    flat = replace(flat, re=flat.re[:, valid], im=flat.im[:, valid], energy=flat.energy[:, valid])
+    times = flat.times[0][valid]
+    d = scene.dim
+    t_total = flat.energy / (scene.particles * d)
+    profiles = {w: _profile(scene, w, obs, flat, t_total) for w in scene.box.waves if w.kind != "heat"}
+    k = 2 * math.pi * wave.harmonic / scene.box.sides[wave.axis]
+
+    def thermal_of(envelope):
+        # the waves' energy per particle, a^2 / 4 each (a^2 / (2 d) in T), is not heat; a sound wave holds half
+        # of its energy in the compression, so its whole energy follows the envelope of its oscillation
+        flow = sum(envelope.get(w, p**2) for w, p in profiles.items())
+        return t_total - flow / (2 * d)
+
+    thermal = thermal_of({})
+    a = _profile(scene, wave, obs, flat, thermal)
+    mean = a.mean(axis=0)
+    below = np.flatnonzero(np.abs(mean) < floor * abs(mean[0]))
+    last = int(below[0]) - 1 if below.size and wave.kind != "longitudinal" else len(mean) - 1
+    window = (times >= t_min) & (np.arange(len(times)) <= last)
+    if np.count_nonzero(window) < 3:
+        raise BadInput(f"t_min: fewer than 3 samples between t_min = {t_min:g} and the wave's decay to {floor:g}")
+    for _ in range(2 if any(w.kind == "longitudinal" for w in profiles) else 1):
+        t_w = float(thermal[:, window].mean())
+        clock = times
+        if not scene.streaming:
+            step = np.sqrt(np.clip(thermal.mean(axis=0), 0, None) / t_w)
+            clock = np.concatenate([[0.0], np.cumsum((step[1:] + step[:-1]) / 2 * np.diff(times))])
+        rate, omega = _fit(wave.kind, clock, window, a, k, t_w)
+        if wave.kind == "longitudinal":
+            damping = {wave: profiles[wave][:, :1] ** 2 * np.exp(-2 * rate[0] * clock)}
+            thermal = thermal_of(damping)
+    t_end = float(times[window][-1])
+    return WaveDecay(
+        wave.kind, k, rate, omega, float(t_min), t_end, t_w, walkers, times, mean / mean[0], thermal.mean(axis=0)
+    )
+
+
+def _fit(kind: str, clock: np.ndarray, window: np.ndarray, a: np.ndarray, k: float, t_w: float):
+    """(rate, omega) with jackknife errors of the walkers' a(t) (rows) over ``window`` against ``clock``."""
+    x = clock[window]
+    if kind == "longitudinal":
+
+        def fit_osc(m):
+            return modes._oscillation(x - x[0], m[window] / m[window][0], 3 * k * math.sqrt(2 * t_w), 2 * k)  # noqa: SLF001
+
+        full, err = _jackknife(fit_osc, a)
+        return (float(full[1]), float(err[1])), (float(full[0]), float(err[0]))
+
+    def fit_line(m):
+        y = m[window]
+        if np.any(y <= 0):
+            return math.nan
+        return -float(np.polyfit(x, np.log(y), 1, w=y)[0])
+
+    full, err = _jackknife(fit_line, a)
+    return (float(full), float(err)), None
+
+
+def elastic_coefficient(decay_: WaveDecay, dim: int) -> dict[str, tuple]:
+    """The elastic gas's coefficients from a decay (docs/box.md, "Modes"): eta* = nu / (l v0 / (2 nu0)) from a
+    transverse wave, kappa* from a heat wave (D_T = kappa* (d / (d - 1)) l v0 / (2 nu0)), c_s = omega / k and
+    Gamma = gamma / k^2 from a longitudinal one; v0 = sqrt(2 T) at the fit's temperature; (value, error) pairs."""
+    from jaxdsmc import theory
+
+    unit = math.sqrt(2 * decay_.temperature) / (2 * theory.nu0(dim))
+    rate, err = decay_.rate
+    k2 = decay_.k**2
+    if decay_.kind == "transverse":
+        return {"eta_star": (rate / k2 / unit, err / k2 / unit)}
+    if decay_.kind == "heat":
+        u = unit * dim / (dim - 1)
+        return {"kappa_star": (rate / k2 / u, err / k2 / u)}
+    return {
+        "sound_speed": (decay_.omega[0] / decay_.k, decay_.omega[1] / decay_.k),
+        "sound_damping": (rate / k2, err / k2),
+    }

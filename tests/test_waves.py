@@ -1,0 +1,142 @@
+"""Waves imposed on the box (``Box(waves=...)``, ``ModeTrace``, ``waves.decay``; docs/box.md, "Imposed waves"):
+the initial profiles, and the elastic gas's decay rates against the Chapman-Enskog coefficients.
+
+Statistical checks are in standard errors (Poisson or thermal noise of a Fourier amplitude, or the jackknife
+over the replicas), fixed seeds.
+"""
+
+import math
+
+import jax
+import numpy as np
+import pytest
+
+import jaxdsmc as jd
+from jaxdsmc import box, modes, waves
+from jaxdsmc._validate import BadInput
+
+Z = 3.0  # standard errors allowed
+ETA_CE, KAPPA_CE = 1.021971, 1.029724  # disks, Chapman-Enskog (docs/box.md, "Modes")
+
+
+def wave_scene(wave, particles=8000, replicas=16, sides=(8.0, 1.0), samples=200):
+    return jd.Scene(
+        dim=2,
+        particles=particles,
+        replicas=replicas,
+        box=jd.Box(sides=sides, waves=(wave,)),
+        observables=(jd.ModeTrace(samples=samples, harmonics=(wave.harmonic,)),),
+    )
+
+
+@pytest.mark.parametrize("kind", ["transverse", "longitudinal", "heat"])
+def test_initial_profiles(kind):
+    amp, n = 0.3, 40000
+    wave = jd.Wave(kind, amp, axis=1, harmonic=2)
+    scene = jd.Scene(dim=2, particles=n, box=jd.Box(sides=(2.0, 5.0), waves=(wave,)))
+    st = box.init(scene, jax.random.key(4), temperature=0.5)
+    r, v = np.asarray(st.positions), np.asarray(st.velocities)
+    assert np.all((r >= 0) & (r < np.array(scene.box.sides)))
+    re, im = (np.asarray(x)[1] for x in modes.amplitudes(scene, st.positions, st.velocities, harmonic=2))
+    # a Fourier sum of N independent particles: standard error sqrt(N <f^2 cos^2>) with <f^2 cos^2> <= <f^2> / 2
+    if kind == "heat":
+        # n(y) = 1 - A cos(k y): sum cos(k y_i) = -A N / 2; the pressure uniform: the energy mode vanishes
+        assert abs(re[0] + amp * n / 2) < Z * math.sqrt(n / 2)
+        assert abs(re[3]) < Z * math.sqrt(n * np.mean(np.sum(v**2, 1) ** 2) / 4 / 2)
+        # the temperature follows 1 / n: T(y) within the cells of a y-grid against T_0 / (1 - A cos k y)
+        k = 2 * math.pi * 2 / 5.0
+        rows = np.floor(r[:, 1] / 0.25).astype(int)
+        t_cell = np.array([np.mean(np.sum(v[rows == c] ** 2, 1)) / 2 for c in range(20)])
+        expect = np.array([np.mean(0.5 / (1 - amp * np.cos(k * r[rows == c, 1]))) for c in range(20)])
+        err = t_cell * np.sqrt(1 / np.bincount(rows, minlength=20))  # chi2-like: var(v^2) ~ mean^2 per dof
+        assert np.all(np.abs(t_cell - expect) < Z * err * 1.5)
+        assert np.corrcoef(t_cell, expect)[0, 1] > 0.9
+    else:
+        b = 1 if kind == "longitudinal" else 0
+        # u_b = A sqrt(T0) sin(k y): -Im A_b = A sqrt(T0) N / 2; density uniform
+        assert abs(-im[1 + b] - amp * math.sqrt(0.5) * n / 2) < Z * math.sqrt(0.5 * n / 2)
+        assert abs(-im[2 - b]) < Z * math.sqrt(0.5 * n / 2)
+        assert abs(re[0]) < Z * math.sqrt(n / 2)
+
+
+def test_transverse_wave_decays_at_the_chapman_enskog_viscosity():
+    wave = jd.Wave("transverse", 0.4)
+    run = jd.simulate(wave_scene(wave), jd.Params(alpha=1.0), time=16.0, seed=3, progress=False)
+    dec = waves.decay(run, wave, t_min=1.0)
+    eta, err = waves.elastic_coefficient(dec, 2)["eta_star"]
+    assert 0 < err < 0.05 * eta
+    # the default cells and steps: the error laws predict +1.4% (docs/box.md), within the errors here
+    assert abs(eta - ETA_CE) < Z * err
+    # the flow's energy is not heat: the thermal temperature starts at T0 (a mean over 16 walkers of 8000
+    # particles: the thermal noise of the flow's projection, some 5e-4, against the flow's A^2 T0 / (2 d) = 0.02)
+    assert abs(dec.temperatures[0] - 0.5) < 0.003
+    # the viscous heating raised T by at most A^2 T0 / (2 d): the rate is at the window's temperature
+    assert 0.5 < dec.temperature < 0.5 * (1 + 0.4**2 / 4)
+
+
+@pytest.mark.slow
+def test_sound_wave_speed():
+    """c_s = sqrt(gamma T), gamma = (d + 2) / d, at k lambda = 0.139 (at 0.278 the sound disperses: 2% slower,
+    docs/box.md "Imposed waves"), T the window's thermal temperature (the wave's energy dissipated into heat)."""
+    wave = jd.Wave("longitudinal", 0.4)
+    scene = wave_scene(wave, particles=8000, replicas=8, sides=(16.0, 1.0))
+    run = jd.simulate(scene, jd.Params(alpha=1.0), time=24.0, seed=5, progress=False)
+    dec = waves.decay(run, wave, t_min=0.5)
+    c, c_err = waves.elastic_coefficient(dec, 2)["sound_speed"]
+    assert 0 < c_err < 0.01
+    assert abs(c - math.sqrt(2 * dec.temperature)) < Z * c_err
+    # the heating: T rose from T0 towards T0 + A^2 T0 / (2 d) as the wave's energy was dissipated
+    assert 0.5 < dec.temperatures[0] + 0.003 and dec.temperatures[-1] < 0.5 * (1 + 0.4**2 / 4) + 0.003
+    assert dec.temperatures[-1] - dec.temperatures[0] > 0.5 * 0.4**2 / 4 / 2
+
+
+@pytest.mark.slow
+def test_heat_wave_decays_at_the_chapman_enskog_conductivity():
+    """At k lambda = 0.139 (a 16 x 1 slab); at 0.278 the heat mode is some 20% slower (docs/box.md)."""
+    wave = jd.Wave("heat", 0.3)
+    scene = wave_scene(wave, particles=16000, sides=(16.0, 1.0))
+    run = jd.simulate(scene, jd.Params(alpha=1.0), time=30.0, seed=3, progress=False)
+    dec = waves.decay(run, wave, t_min=1.0)
+    kappa, err = waves.elastic_coefficient(dec, 2)["kappa_star"]
+    assert 0 < err < 0.04 * kappa
+    assert abs(kappa - KAPPA_CE) < Z * err
+
+
+@pytest.mark.parametrize(
+    ("wave", "match"),
+    [
+        (jd.Wave("vortex"), "Wave.kind"),
+        (jd.Wave("transverse", 0.0), "Wave.amplitude"),
+        (jd.Wave("transverse", math.nan), "Wave.amplitude"),
+        (jd.Wave("heat", 0.6), "Wave.amplitude"),
+        (jd.Wave("transverse", axis=2), "Wave.axis"),
+        (jd.Wave("transverse", harmonic=0), "Wave.harmonic"),
+    ],
+)
+def test_bad_waves(wave, match):
+    with pytest.raises(BadInput, match=match):
+        jd.Scene(dim=2, particles=100, box=jd.Box(sides=(2.0, 2.0), waves=(wave,)))
+
+
+def test_bad_wave_combinations_and_traces():
+    with pytest.raises(BadInput, match="sum to amplitude"):
+        jd.Box(sides=(2.0, 2.0), waves=(jd.Wave("heat", 0.3), jd.Wave("heat", 0.3, harmonic=2))).resolve(2)
+    with pytest.raises(BadInput, match="tuple of jaxdsmc.Wave"):
+        jd.Box(sides=(2.0, 2.0), waves=jd.Wave()).resolve(2)
+    with pytest.raises(BadInput, match="ModeTrace.harmonics"):
+        jd.ModeTrace(harmonics=())
+    with pytest.raises(BadInput, match="box scene"):
+        jd.simulate(jd.Scene(dim=2, particles=10, observables=(jd.ModeTrace(),)), jd.Params(alpha=1.0), time=0.1)
+    wave = jd.Wave("transverse", 0.2, harmonic=2)
+    scene = jd.Scene(
+        dim=2,
+        particles=400,
+        replicas=2,
+        box=jd.Box(sides=(4.0, 1.0), waves=(wave,)),
+        observables=(jd.ModeTrace(samples=10),),
+    )
+    run = jd.simulate(scene, jd.Params(alpha=1.0), time=1.0, seed=1, progress=False)
+    with pytest.raises(BadInput, match="not traced"):
+        waves.decay(run, wave, t_min=0.0)
+    with pytest.raises(BadInput, match="one of the run's box waves"):
+        waves.decay(run, jd.Wave("heat", 0.2), t_min=0.0)
