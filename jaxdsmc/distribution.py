@@ -226,3 +226,23 @@ def tail_rate(theta) -> float:
     where s underflows to 0 (the fitted form then has no exponential tail)."""
     kappa, p, q, s = (float(x) for x in parameters(jnp.asarray(theta)))
     return p / s**0.75 if s > 0 else math.inf
+
+
+#: A fitted tail rate more than this many times the fitted slope -(ln chi)' at the fastest measured speed, or less
+#: than its this-many-th part, is an extrapolation the data do not support (the form's exponential regime lies far
+#: beyond them).
+TAIL_EXTRAPOLATION = 10.0
+
+
+def measured_tail_rate(theta, c_max: float) -> tuple[float | None, str | None]:
+    """``tail_rate`` where the data reach towards it, else (None, the reason): the rate is within a factor
+    ``TAIL_EXTRAPOLATION`` of -(ln chi)'(c_max) of the fit, c_max the fastest speed with a measured slope."""
+    rate = tail_rate(theta)
+    slope = -float(fitted_log_derivative(jnp.asarray(theta), jnp.asarray([c_max], F64))[0])
+    if math.isfinite(rate) and 0 < slope / TAIL_EXTRAPOLATION <= rate <= TAIL_EXTRAPOLATION * slope:
+        return rate, None
+    return None, (
+        f"tail_rate: the fitted exponential tail rate {rate:.3g} is not measured: not within a factor "
+        f"{TAIL_EXTRAPOLATION:g} of the fit's slope {slope:.3g} at the fastest measured speed c = {c_max:.3g} "
+        "(the form's tail lies beyond the data)"
+    )

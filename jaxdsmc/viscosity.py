@@ -310,12 +310,13 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> Prepared:
         n_self=min(n, obs.self_particles),
         fast_fraction=fast,
         warnings=warnings,
-        distribution=_distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian),
+        distribution=_distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian, warnings),
     )
 
 
-def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian) -> dict:
-    """The distribution in units of v0_st (Fig. 1): chi, the numerical derivative of ln chi, the fit."""
+def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian, warnings: list[str]) -> dict:
+    """The distribution in units of v0_st (Fig. 1): chi, the numerical derivative of ln chi, the fit (a tail rate
+    the data do not reach is null, its reason appended to ``warnings``)."""
     reps = dens_rep.shape[0]
     c_edges = edges_v[:-1] / v0[0]
     c = 0.5 * (c_edges[1:] + c_edges[:-1])
@@ -338,11 +339,16 @@ def _distribution(dens, dens_rep, edges_v, v0, dim, omega0, theta, maxwellian) -
     if theta is not None:
         fit = v0[0] * np.asarray(distribution.fitted_log_derivative(theta[0], c * v0[0]))
         kappa = float(distribution.parameters(theta[0])[0])
+        measured = np.flatnonzero(np.isfinite(dlog))
+        c_max = float(c_mid[measured[-1]]) * v0[0] if measured.size else 0.0
+        tail, reason = distribution.measured_tail_rate(theta[0], c_max)
+        if reason:
+            warnings.append(reason)
         out |= {
             "fit": fit.tolist(),
             "fit_params_velocity_units": [float(x) for x in distribution.parameters(theta[0])],
             "kappa": kappa * v0[0] ** 2,
-            "tail_rate": distribution.tail_rate(theta[0]) * v0[0],
+            "tail_rate": None if tail is None else tail * v0[0],
             "tail_rate_derived": 2 * (2.0 if dim == 2 else math.pi) / (2 * omega0 / v0[0]),
         }
     return out

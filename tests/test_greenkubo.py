@@ -195,3 +195,20 @@ def test_fit_reaches_the_least_squares_minimum_of_a_dsmc_distribution(curve):
     lowest = float(jnp.min(jax.jit(jax.vmap(search))(jnp.asarray(starts))))
     dof = int(ok.sum()) - distribution.N_PARAMS - 1
     assert float(reduced) * dof <= lowest * (1 + 1e-9), (float(reduced) * dof, lowest)
+
+
+def test_a_tail_rate_beyond_the_data_is_not_measured():
+    """The tail rate p / s^(3/4) is the fitted form's limit at large c; where s is tiny that limit lies far beyond
+    the measured speeds (a fit at alpha = 0.6, N = 200 gave 5e24) and is reported as not measured, with its
+    reason; a rate the data reach towards is kept."""
+    c = (np.arange(200) + 0.5) * 0.025
+    theta, _ = distribution.fit_log_chi(c, _synthetic("tail", c), 0.01 * _synthetic("tail", c))
+    rate, reason = distribution.measured_tail_rate(theta, float(c[-1]))
+    assert reason is None and rate == distribution.tail_rate(theta)
+    far = np.array([0.3, -1.0, 0.5, -40.0])  # s = e^-40: the exponential regime starts near c = e^10
+    rate, reason = distribution.measured_tail_rate(far, 4.0)
+    assert rate is None and "tail_rate" in reason and "beyond the data" in reason
+    assert distribution.tail_rate(far) > 1e12
+    flat = np.array([0.3, -40.0, 0.5, 1.0])  # p = e^-40: a tail rate of 4e-18 where the data fall steeply
+    rate, reason = distribution.measured_tail_rate(flat, 4.0)
+    assert rate is None and "not within a factor" in reason
