@@ -272,6 +272,16 @@ def test_reproduce_bad_input(capsys, tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.parametrize("command", [["reproduce", "--quick"], ["reproduce", "--routes", "--quick"]])
+def test_out_dash_is_no_folder(command, capsys, tmp_path, monkeypatch):
+    """'-' is standard output for a file; as reproduce's folder it was made as a folder named '-'."""
+    monkeypatch.chdir(tmp_path)
+    assert cli.main([*command, "--out", "-"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "out" in err and "folder" in err
+    assert not (tmp_path / "-").exists()
+
+
 def test_reproduce_heat_in_3d_with_chosen_alphas(tmp_path):
     out = tmp_path / "heat"
     proc = _run(

@@ -104,6 +104,8 @@ def report_to(*paths: str | None):
 
 
 def make_out(out: str) -> None:
+    if out == "-":
+        raise BadInput("out: '-' (standard output) is for a single file; --out is the folder of the tables and figures")
     if distributed.is_main():  # files are process 0's business; the others stop at their first collective
         if os.path.exists(out) and not os.path.isdir(out):
             raise BadInput(f"out: {out!r} exists and is not a folder")
