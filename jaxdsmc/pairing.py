@@ -16,10 +16,10 @@ collisions are a homogeneous majorant process, and this module samples it exactl
   drawn (a predictable majorant), so the process is exact, with any number of collisions of a particle in a
   step (no time counter's rounding, no limit on repeated collisions).
 
-A round costs O(min(cells, N / 2)) (the cells that hold a pair, compacted once per step when the cells outnumber
-N / 2); the step ends when the last cell's clock has passed the step (the rounds are about the largest candidate
-count of a cell). Cells are disjoint, so a round's pairs never share a particle. A cell's random numbers are
-drawn by its label, so they do not depend on the compaction.
+The rounds run over compacted arrays of the cells still active (``collide_cells``): a round costs O(active
+cells), not O(cells), and the step ends when the last cell's clock has passed the step (the rounds are about the
+largest candidate count of a cell). Cells are disjoint, so a round's pairs never share a particle. A cell's random
+numbers are drawn by its label and its round, so they do not depend on the compaction.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ import jax
 import jax.numpy as jnp
 from jax import lax
 
-from jaxdsmc import _pairs
 from jaxdsmc.cells import CellList
 from jaxdsmc.collision import impulse
 from jaxdsmc.dynamics import ordered_sum
@@ -56,10 +55,33 @@ def _offset(words: jax.Array, n: jax.Array) -> jax.Array:
     return ((words.astype(jnp.uint64) * n.astype(jnp.uint64)) >> jnp.uint64(32)).astype(jnp.int32)
 
 
+#: Each compaction keeps at most this fraction of the slots (the next level's static size), down to ``FLOOR``.
+SHRINK = 2
+#: The smallest compacted size: below it a compaction costs more than the rounds it saves.
+FLOOR = 64
+
+
+def levels(slots: int) -> list[int]:
+    """The static sizes of the compaction levels for ``slots`` cells: slots, slots / 2, ... down to ``FLOOR``."""
+    sizes = [slots]
+    while sizes[-1] // SHRINK >= FLOOR:
+        sizes.append(sizes[-1] // SHRINK)
+    return sizes
+
+
 def collide_cells(
     scene, u: jax.Array, cells: CellList, vmax2: jax.Array, dtau: jax.Array, key: tuple, alpha, g_c
 ) -> tuple[jax.Array, CellCollisions]:
     """Collide the particles ``u`` (N, d), sorted by cell, for the internal time ``dtau``.
+
+    The cells that hold a pair are gathered into slots (at most min(C, N / 2)); every round draws the next
+    candidate of every slot whose clock has not passed ``dtau``. The slots are compacted whenever the active
+    ones fit into half of them (static sizes ``levels``: one ``while_loop`` per level), so the rounds' work
+    follows the active cells (measured in benchmarks/box_levers.py, docs/performance.md "The box"). The six
+    random words of a slot's next round are drawn at the end of the round before and carried (a loop carry is
+    computed once; a value read by several fusions is recomputed by each of them on XLA:CPU), the velocities
+    are gathered and scattered per component (no concatenations), and the tallies are kept per slot and
+    summed when a slot leaves (no reduction per round).
 
     Parameters
     ----------
@@ -85,7 +107,7 @@ def collide_cells(
     count, start, cell_ids = cells.count, cells.start, jnp.arange(n_cells, dtype=jnp.uint32)
     slots = min(n_cells, n // 2)
     if slots < n_cells:
-        # at most N / 2 cells hold a pair: the rounds run over those (compacted once per step), not over all cells
+        # at most N / 2 cells hold a pair: the rounds run over those, not over all cells
         held = count >= 2
         slot = jnp.where(held, jnp.cumsum(held) - 1, slots)
         cell_ids = jnp.full((slots,), n_cells, jnp.uint32).at[slot].set(cell_ids, mode="drop")
@@ -94,56 +116,109 @@ def collide_cells(
         count, start = jnp.where(used, count[safe], 0), start[safe]
         vmax2 = jnp.where(used, vmax2[safe], 0)
     n_c = count.astype(F64)  # (an int32 n_c (n_c - 1) overflows from 46342 particles in a cell)
-    pair_rate = (scene.beta * n_cells / (n - 1)) * (n_c * (n_c - 1) / 2)
     k0, k1 = key
 
-    def rate(vmax2):
-        return pair_rate * 2 * jnp.sqrt(vmax2.astype(F64) * (1 + 16 * eps))
+    def draw(ids, r):
+        counters = ids[None, :] + jnp.uint32(n_cells) * jnp.arange(3, dtype=jnp.uint32)[:, None]
+        return threefry2x32(k0, k1, counters, r + 0 * counters)
+
+    zero = jnp.zeros(count.shape, jnp.int32)
+    w0, w1 = draw(cell_ids, jnp.uint32(0))
+    slot_state = {
+        "ids": cell_ids,
+        "count": count,
+        "start": start,
+        "pair_rate": (scene.beta * n_cells / (n - 1)) * (n_c * (n_c - 1) / 2),
+        "vmax2": vmax2,
+        "clock": jnp.where(count >= 2, 0.0, jnp.inf).astype(F64),
+        "w0": w0,
+        "w1": w1,
+        "candidates": zero,
+        "accepted": zero,
+        "violations": zero,
+        "energy_loss": jnp.zeros(count.shape, F64),
+    }
+    comps = tuple(u[:, a] for a in range(d))
 
     def body(carry):
-        u, vmax2, clock, r, tally = carry
-        # the six words of every cell in one Threefry call, kept behind a barrier: fused into their consumers,
-        # XLA:CPU would compute the cipher once per consumer (benchmarks/box_throughput.py: 4.3x the round time)
-        counters = cell_ids[None, :] + jnp.uint32(n_cells) * jnp.arange(3, dtype=jnp.uint32)[:, None]
-        w0, w1 = threefry2x32(k0, k1, counters, r + 0 * counters)
-        words = lax.optimization_barrier(jnp.stack([w0[0], w1[0], w0[1], w1[1], w0[2], w1[2]]))
-        wait = -jnp.log(uniform_open(words[0], F64))
-        r_c = rate(vmax2)
-        clock = clock + jnp.where(r_c > 0, wait / jnp.where(r_c > 0, r_c, 1.0), jnp.inf)
+        comps, sl, r = carry
+        w0, w1 = sl["w0"], sl["w1"]
+        count, vmax2 = sl["count"], sl["vmax2"]
+        wait = -jnp.log(uniform_open(w0[0], F64))
+        r_c = sl["pair_rate"] * 2 * jnp.sqrt(vmax2.astype(F64) * (1 + 16 * eps))
+        clock = sl["clock"] + jnp.where(r_c > 0, wait / jnp.where(r_c > 0, r_c, 1.0), jnp.inf)
         active = clock < dtau
-        first = _offset(words[1], count)
-        second = (first + 1 + _offset(words[2], jnp.maximum(count - 1, 1))) % jnp.maximum(count, 1)
-        index = (start + jnp.stack([first, second])).astype(jnp.uint32)
-        index = jnp.where(active, index, jnp.uint32(0))  # inactive cells read a valid row and write nothing
-        pair = _pairs.take(u, index)  # (2, C, d)
-        g = pair[0] - pair[1]
-        g2 = sum(g[:, a] * g[:, a] for a in range(d))
+        first = _offset(w1[0], count)
+        second = (first + 1 + _offset(w0[1], jnp.maximum(count - 1, 1))) % jnp.maximum(count, 1)
+        # inactive slots read a valid row and write nothing
+        i = jnp.where(active, (sl["start"] + first).astype(jnp.uint32), jnp.uint32(0))
+        j = jnp.where(active, (sl["start"] + second).astype(jnp.uint32), jnp.uint32(0))
+        pi = [c.at[i].get(mode="promise_in_bounds") for c in comps]
+        pj = [c.at[j].get(mode="promise_in_bounds") for c in comps]
+        g = [a - b for a, b in zip(pi, pj, strict=True)]
+        g2 = sum(x * x for x in g)
         gmax2 = 4 * vmax2 * (1 + 16 * eps)
-        accept_u = uniform_open(words[3], dtype)
+        accept_u = uniform_open(w1[1], dtype)
         accepted = active & (accept_u * accept_u * gmax2 < g2)
         violated = active & (g2 > gmax2)
-        delta, loss = impulse(
-            g, jnp.stack([uniform_open(w, dtype) for w in words[4 : 4 + d - 1]]), alpha, scene.restitution, g_c
+        directions = jnp.stack([uniform_open(w, dtype) for w in (w0[2], w1[2])[: d - 1]])
+        delta, loss = impulse(jnp.stack(g, axis=-1), directions, alpha, scene.restitution, g_c)
+        delta = [jnp.where(accepted, delta[:, a], 0) for a in range(d)]
+        new_i = [a - b for a, b in zip(pi, delta, strict=True)]
+        new_j = [a + b for a, b in zip(pj, delta, strict=True)]
+        drop_i, drop_j = jnp.where(accepted, i, jnp.uint32(n)), jnp.where(accepted, j, jnp.uint32(n))
+        comps = tuple(
+            c.at[drop_i].set(a, mode="drop", unique_indices=True).at[drop_j].set(b, mode="drop", unique_indices=True)
+            for c, a, b in zip(comps, new_i, new_j, strict=True)
         )
-        delta = jnp.where(accepted[:, None], delta, 0)
-        new = pair + jnp.asarray([-1, 1], dtype)[:, None, None] * delta
-        u = _pairs.put(u, jnp.where(accepted, index, jnp.uint32(n)), new, True)
-        new2 = jnp.maximum(sum(new[0][:, a] ** 2 for a in range(d)), sum(new[1][:, a] ** 2 for a in range(d)))
-        vmax2 = jnp.maximum(vmax2, jnp.where(accepted, new2, jnp.where(violated, g2 / 4, 0)))
-        tally = CellCollisions(
-            candidates=tally.candidates + jnp.sum(active, dtype=jnp.int64),
-            accepted=tally.accepted + jnp.sum(accepted, dtype=jnp.int64),
-            violations=tally.violations + jnp.sum(violated, dtype=jnp.int64),
-            energy_loss=tally.energy_loss + ordered_sum(jnp.where(accepted, loss, 0).astype(F64)),
-            rounds=tally.rounds + 1,
-        )
-        return u, vmax2, clock, r + jnp.uint32(1), tally
+        new2 = jnp.maximum(sum(x * x for x in new_i), sum(x * x for x in new_j))
+        r = r + jnp.uint32(1)
+        w0, w1 = draw(sl["ids"], r)
+        sl = sl | {
+            "vmax2": jnp.maximum(vmax2, jnp.where(accepted, new2, jnp.where(violated, g2 / 4, 0))),
+            "clock": clock,
+            "w0": w0,
+            "w1": w1,
+            "candidates": sl["candidates"] + active,
+            "accepted": sl["accepted"] + accepted,
+            "violations": sl["violations"] + violated,
+            "energy_loss": sl["energy_loss"] + jnp.where(accepted, loss, 0).astype(F64),
+        }
+        return comps, sl, r
 
-    def more(carry):
-        return jnp.any(carry[2] < dtau)
+    tallied = ("candidates", "accepted", "violations", "energy_loss")
+    totals = {k: jnp.zeros((), F64 if k == "energy_loss" else jnp.int64) for k in tallied}
 
-    zero = jnp.zeros((), jnp.int64)
-    tally = CellCollisions(candidates=zero, accepted=zero, violations=zero, energy_loss=jnp.zeros((), F64), rounds=zero)
-    clock = jnp.where(count >= 2, 0.0, jnp.inf).astype(F64)
-    u, _, _, _, tally = lax.while_loop(more, body, (u, vmax2, clock, jnp.uint32(0), tally))
-    return u, tally
+    def flush(totals, sl, leaving):
+        return {
+            k: totals[k]
+            + (
+                ordered_sum(jnp.where(leaving, sl[k], 0))
+                if k == "energy_loss"
+                else jnp.sum(jnp.where(leaving, sl[k], 0), dtype=jnp.int64)
+            )
+            for k in tallied
+        }
+
+    sizes = levels(slots)
+    r = jnp.uint32(0)
+    for level in range(len(sizes)):
+        below = sizes[level + 1] if level + 1 < len(sizes) else 0
+
+        def more(carry, below=below):
+            return jnp.sum(carry[1]["clock"] < dtau) > below
+
+        comps, slot_state, r = lax.while_loop(more, body, (comps, slot_state, r))
+        if below:
+            # the active slots (at most ``below``) to the front of arrays of size ``below``, in slot order
+            active = slot_state["clock"] < dtau
+            totals = flush(totals, slot_state, ~active)
+            slot = jnp.where(active, jnp.cumsum(active) - 1, below)
+            slot_state = {
+                k: jnp.zeros(v.shape[:-1] + (below,), v.dtype).at[..., slot].set(v, mode="drop")
+                for k, v in slot_state.items()
+            }
+            slot_state["clock"] = jnp.where(jnp.arange(below) < jnp.sum(active), slot_state["clock"], jnp.inf)
+    totals = flush(totals, slot_state, jnp.ones((sizes[-1],), bool))
+    tally = CellCollisions(**totals, rounds=r.astype(jnp.int64))
+    return jnp.stack(comps, axis=-1), tally
