@@ -21,6 +21,7 @@ nav:
   - Validation: validation.md
   - Velocity correlations against N: j2.md
   - Uniform shear flow: shear.md
+  - Heat flux by force response: heat_response.md
   - The gas in a box: box.md
   - Performance: performance.md
   - Reliability: reliability.md

@@ -17,7 +17,7 @@ import sys
 from jaxdsmc import _interrupt, _supervisor, defaults, geometry
 from jaxdsmc._exit import BAD_INPUT, EXIT_CODES, INTERNAL, INTERRUPTED, LOST  # noqa: F401 (re-exported)
 from jaxdsmc._validate import BadInput
-from jaxdsmc.defaults import BOX, DEFAULT, MAX_BATCHES, QUICK, SHEAR_RESPONSE, SHEAR_STEADY, VISCOSITY
+from jaxdsmc.defaults import BOX, DEFAULT, HEAT, MAX_BATCHES, QUICK, SHEAR_RESPONSE, SHEAR_STEADY, VISCOSITY
 
 #: --json: where the result goes, with the conventions of ``jaxdsmc._io.target``.
 JSON_HELP = (
@@ -259,6 +259,32 @@ def build_parser() -> argparse.ArgumentParser:
         "--target-error",
         default=None,
         help="add batches of --replicas replicas (each with its own seed) until the relative error of eta* is at "
+        f"most this, in (0, 1], or {MAX_BATCHES} batches have run (the JSON and the report then say it was not "
+        "reached)",
+    )
+    p = sub.add_parser("heat", help="kappa* - mu*/2 by the response to the heat-flux force (docs/heat_response.md)")
+    _common(
+        p,
+        time=None,
+        particles=None,
+        replicas=None,
+        own={
+            "particles": HEAT["particles"],
+            "replicas": f"{HEAT['replicas']} a batch",
+            "time": "none: heat sets its window",
+        },
+    )
+    p.add_argument("--omega0", default=None, help=OMEGA0_HELP)
+    p.add_argument(
+        "--amplitudes",
+        default=None,
+        help=f"comma-separated force amplitudes epsilon (units 1/l), each in (0, {defaults.MAX_HEAT_AMPLITUDE}]; "
+        "default " + ",".join(f"{a:g}" for a in defaults.HEAT_AMPLITUDES),
+    )
+    p.add_argument(
+        "--target-error",
+        default=None,
+        help="add batches of --replicas replicas (each with its own seed) until the relative error of kappa'* is at "
         f"most this, in (0, 1], or {MAX_BATCHES} batches have run (the JSON and the report then say it was not "
         "reached)",
     )

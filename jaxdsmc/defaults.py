@@ -23,6 +23,10 @@ VISCOSITY = {"time": "6000", "particles": "2000", "replicas": "16"}
 #: shear defaults: the steady flow (a 1% a* in about 20 s here, docs/shear.md) and the response route
 SHEAR_STEADY = {"time": "100", "particles": "1000", "replicas": "8"}
 SHEAR_RESPONSE = {"particles": "2000", "replicas": "16"}
+#: heat defaults (``jaxdsmc heat``): the force amplitudes epsilon (units 1/l), the largest allowed, and the sizes
+HEAT_AMPLITUDES = (0.04, 0.08, 0.12)
+MAX_HEAT_AMPLITUDE = 0.3
+HEAT = {"particles": "2000", "replicas": "8"}
 #: The most batches of replicas the response route adds for a target error (``jaxdsmc.response.navier_stokes``).
 MAX_BATCHES = 64
 #: The steady shear flow forgets its initial state within about 10-30 time units (docs/shear.md).

@@ -31,6 +31,11 @@ K candidates at a time without changing the sequence of collisions:
   an error of second order in the step's strain increment (measured: tests/test_shear.py, docs/shear.md).
   The majorant bounds every pair over the step: |(I - b E) g| <= ||I - b E|| |g| with the operator norm
   (B + sqrt(B^2 + 4)) / 2 at the largest strain B the step can reach.
+- The heat-flux force (``scene.heat_force``; docs/heat_response.md), dV/dt = (epsilon / 2) (<V V_x> - V_x V), is
+  applied at the folds as the impulse of the real time dt since the last one (``heat_kick``), after the
+  scale: the time average of the linear response to a periodic impulse is that to its mean, so the splitting
+  changes the flux only at order epsilon^3 dt (measured: docs/heat_response.md). The kick changes speeds at the
+  fold only, where the majorant is recomputed exactly after it: it bounds every pair.
 - A fold, every ``scene.steps_per_fold`` steps, applies s (and I - b E) to the stored velocities, removes the
   centre-of-mass velocity (collisions conserve momentum but the streaming amplifies its round-off as
   exp(omega0 t): docs/physics.md, "Steady representation") and recomputes the energy and the majorant exactly.
@@ -441,8 +446,20 @@ def relative_com_speed(com: jax.Array, energy: jax.Array, s: jax.Array, nd: int)
     return jnp.where(v0_2 > 0, s * jnp.sqrt(com2 / jnp.where(v0_2 > 0, v0_2, 1.0)), jnp.where(com2 > 0, jnp.inf, 0.0))
 
 
+def heat_kick(u: jax.Array, h: jax.Array) -> jax.Array:
+    """The impulse of the heat-flux force over a fold interval: u + (h / 2) (<u u_x> - u_x u), h = epsilon dt.
+
+    <u u_x> is the mean over the particles (float64), so the impulses sum to zero (momentum is kept) and, for
+    velocities of zero mean, the work is -h sum_i |u_i|^2 u_x,i / 2 + O(h^2): -epsilon dt times the heat flux
+    (docs/heat_response.md)."""
+    mean = particle_sum(u * u[:, :1]) / u.shape[0]
+    half = (h / 2).astype(u.dtype)
+    return u + half * (mean.astype(u.dtype) - u[:, :1] * u)
+
+
 def fold(scene: Scene, state: State, params: Params) -> State:
-    """Apply the streaming scale, remove the centre-of-mass velocity, recompute energy and majorant."""
+    """Apply the streaming scale, remove the centre-of-mass velocity, recompute energy and majorant (after the
+    heat-flux force's impulse, in a scene with ``heat_force``)."""
     u = state.velocities
     n, d = scene.particles, scene.dim
     com = particle_sum(u) / n
@@ -450,6 +467,8 @@ def fold(scene: Scene, state: State, params: Params) -> State:
     u = ((u - com.astype(u.dtype)) * s.astype(u.dtype)) if scene.streaming else u - com.astype(u.dtype)
     if scene.shear is not None:
         u = sheared(u, strain(scene, state, state.tau, params).astype(u.dtype))
+    if scene.heat_force:
+        u = heat_kick(u, jnp.asarray(params.heat, F64) * (state.time - state.fold_time))
     u2 = squared_norm(u)
     energy = particle_sum(u2)
     com_speed = relative_com_speed(com, energy, s, n * d)

@@ -184,6 +184,36 @@ def report_transport(r: dict) -> str:
     return "\n".join(lines)
 
 
+def report_heat(r: dict) -> str:
+    """The heat-flux force route's report (docs/heat_response.md)."""
+    w, f = r["window"], r["fit"]
+    lines = [
+        f"jaxdsmc heat: {_header(r)}  omega0={r['omega0']:.6g}",
+        "",
+        f"the force acts from t = 0; averages over {w['start']:.3g} <= t <= {w['end']:.3g}; {r['batches']} batch(es), "
+        f"{r['replicas_total']} replicas per amplitude",
+        "   epsilon   kappa'*(epsilon)        T        force power / (-epsilon <q_x>)",
+        *(
+            f"   {p['epsilon']:7.3f}   {fmt(p['kappa_prime_star'], p['kappa_prime_star_err'], 4)}   "
+            f"{fmt(p['temperature'], digits=4, with_err=False)}   "
+            f"{fmt(_ratio(p['force_power'], p['flux_power']), digits=3, with_err=False)}"
+            for p in r["points"]
+        ),
+        "kappa'* = kappa* - mu*/2 (epsilon -> 0, fit + c epsilon^2)  "
+        f"{fmt(r['kappa_prime_star'], r['kappa_prime_star_err'], 4)}"
+        f"   chi2 = {fmt(f['chi2'], digits=2, with_err=False)} for {f['dof']} dof",
+        f"first Sonine kappa* - mu*/2: standard {r['kappa_prime_star_sonine']:.4f}, modified "
+        f"{r['kappa_prime_star_modified_sonine']:.4f}",
+        *_target(r),
+        *_footer(r),
+    ]
+    return "\n".join(lines)
+
+
+def _ratio(a, b):
+    return None if a is None or not b else a / b
+
+
 def report_shear(r: dict) -> str:
     """The steady flow's report, or the response route's (``route``)."""
     if r.get("route") == "shear_response":

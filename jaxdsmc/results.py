@@ -425,6 +425,69 @@ class NavierStokesResult(EngineRun):
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class HeatPoint(Result):
+    """One amplitude of the heat-flux force route."""
+
+    epsilon: float = field("the force's amplitude epsilon (units 1/l; the grad ln T it mimics)")
+    kappa_prime_star: Number = field("kappa'*(epsilon) = -q_x / (epsilon T kappa0 / n) over the window")
+    kappa_prime_star_err: Number = field("its standard error")
+    temperature: Number = field("mean temperature over the window")
+    temperature_err: Number = field("its standard error")
+    force_power: Number = field("the force's work per particle and time over the window (booked at the folds)")
+    force_power_err: Number = field("its standard error")
+    flux_power: Number = field("-epsilon <q_x>: the force's power in continuous time (equal to force_power)")
+    flux_power_err: Number = field("its standard error")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class HeatFit(Result):
+    """The fit kappa'*(epsilon) = kappa'* + c epsilon^2 over the amplitudes (generalised least squares)."""
+
+    model: str = field("the fitted model")
+    c: Number = field("the curvature c")
+    c_err: Number = field("its standard error")
+    chi2: Number = field("chi2 of the fit")
+    dof: int = field("degrees of freedom")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class HeatWindow(Result):
+    """The averaging window of the heat-flux force route (the force acts from t = 0)."""
+
+    start: float = field("window start")
+    end: float = field("window end (the end of the run)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class HeatResult(EngineRun):
+    """``jaxdsmc heat``: the modified conductivity kappa'* = kappa* - mu*/2 by the heat-flux force's response
+    (docs/heat_response.md)."""
+
+    SCHEMA = "heat"
+    route: str = field('"force_response"')
+    law: str = field("restitution law")
+    omega0: float = field("streaming rate omega0 of the steady representation")
+    batches: int = field("batches of replicas run")
+    max_batches: int = field("the most batches the run could add (the cap of a target error)")
+    target_error: Number = field("batches were added until the relative error of kappa'* was at most this (null: none)")
+    target_reached: bool | None = field(_REACHED.format("cap of batches"))
+    error_reached: Number = field(_ERROR_REACHED)
+    replicas_total: int = field("replicas per amplitude over all batches")
+    seeds: list[int] = field("the seed of every batch (batch 0: the seed; batch k: rng.sub_seed(seed, k))")
+    collisions_total: float = field("collisions over all batches")
+    kappa_prime_star: Number = field("kappa'* = kappa* - mu*/2 in the epsilon -> 0 limit of the fit")
+    kappa_prime_star_err: Number = field("its standard error")
+    kappa_star: Number = field("kappa* (= kappa'* at alpha = 1, where mu* = 0; null at alpha < 1)")
+    kappa_star_err: Number = field("its standard error")
+    mu_star: Number = field("mu* (0 at alpha = 1; null at alpha < 1: the force gives kappa* - mu*/2 only)")
+    fit: HeatFit = field("the fit kappa'* + c epsilon^2")
+    points: list[HeatPoint] = field("the amplitudes")
+    window: HeatWindow = field("the averaging window")
+    kappa_prime_star_sonine: float = field("first Sonine kappa* - mu*/2 (standard)")
+    kappa_prime_star_modified_sonine: float = field("modified first Sonine kappa* - mu*/2")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
 class CalibrationSettings(Result):
     """The model's size and the descent's settings."""
 
@@ -642,6 +705,7 @@ SCHEMAS: dict[str, tuple[type[Result], bool]] = {
     "transport": (TransportResult, False),
     "shear": (ShearResult, False),
     "shear_navier_stokes": (NavierStokesResult, False),
+    "heat": (HeatResult, False),
     "calibrate": (CalibrateResult, False),
     "reproduce": (TransportResult, True),
     "routes": (RoutesRow, True),

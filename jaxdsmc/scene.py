@@ -76,6 +76,10 @@ class Scene:
         ``jaxdsmc.box``; docs/box.md). None (default): the homogeneous gas, one cell without positions.
         With a box, ``steps_per_fold`` is the box's ``sample_steps`` (the time steps of a sweep; the box folds
         after every step), ``pairs`` is unused, and shear and score are not available.
+    heat_force : bool
+        The heat-flux force of docs/heat_response.md: at every fold each particle gets the impulse
+        (epsilon dt / 2) (<V V_x> - V_x V), epsilon = ``Params.heat``, dt the real time since the last fold
+        (``jaxdsmc.dynamics.heat_kick``). False (default): nothing of it is computed. Not with shear or a box.
     """
 
     dim: int = 2
@@ -90,6 +94,7 @@ class Scene:
     shear: str | None = None
     restitution: object = Constant()
     box: Box | None = None
+    heat_force: bool = False
 
     def __post_init__(self):
         if not jax.config.jax_enable_x64:
@@ -115,6 +120,12 @@ class Scene:
         object.__setattr__(self, "observables", tuple(self.observables))
         object.__setattr__(self, "streaming", bool(self.streaming))
         object.__setattr__(self, "score", bool(self.score))
+        object.__setattr__(self, "heat_force", bool(self.heat_force))
+        if self.heat_force and (self.shear is not None or self.box is not None):
+            raise BadInput(
+                "heat_force: the heat-flux force acts on the homogeneous gas without shear (a heat flux by force "
+                "beside a shear or in a box is no response the force was derived for; docs/heat_response.md)"
+            )
         if self.shear is not None:
             _validate.choice("shear", self.shear, SHEAR_MODES)
         if self.restitution not in LAWS.values():
@@ -186,7 +197,8 @@ class Params:
     speed scale ``g_c`` > 0 of the exponential restitution law (``jaxdsmc.restitution``; alpha is then
     alpha_inf; unused by the constant law), and the shear rate ``shear`` >= 0 that a shearing scene
     (``Scene.shear``) switches on at the time ``shear_start`` >= 0 (the rate a_st(t_on) of the steady
-    representation; unused without shear).
+    representation; unused without shear), and the amplitude ``heat`` (epsilon, any real: its sign is the
+    force's direction, in units 1/l) of the heat-flux force of a scene with ``heat_force`` (unused without it).
 
     Each may be an array; walkers of one run may have different values (a sweep).
     """
@@ -196,6 +208,7 @@ class Params:
     g_c: jax.Array | float = 1.0
     shear: jax.Array | float = 0.0
     shear_start: jax.Array | float = 0.0
+    heat: jax.Array | float = 0.0
 
     def __post_init__(self):
         checks = (
@@ -204,7 +217,10 @@ class Params:
             ("shear", self.shear, 0.0, None, False),
             ("shear_start", self.shear_start, 0.0, None, False),
         )
-        for name, value, lo, hi, lo_open in checks + (("g_c", self.g_c, 0.0, None, True),):
+        for name, value, lo, hi, lo_open in checks + (
+            ("g_c", self.g_c, 0.0, None, True),
+            ("heat", self.heat, None, None, False),
+        ):
             if _checkable(value):
                 for v in np.ravel(np.asarray(value, dtype=object)):
                     _validate.real(name, v, lo, hi, lo_open=lo_open)

@@ -1,15 +1,17 @@
-"""The commands of one run and one result: ``cool``, ``steady``, ``viscosity``, ``transport`` and ``shear``
+"""The commands of one run and one result: ``cool``, ``steady``, ``viscosity``, ``transport``, ``shear`` and ``heat``
 (settings, the run, the JSON written, then the report printed)."""
 
 from __future__ import annotations
 
 from jaxdsmc import _io, distributed, experiments
 from jaxdsmc._exit import INTERRUPTED
+from jaxdsmc.commands import heat as heat_command
 from jaxdsmc.commands import sensitivity
 from jaxdsmc.commands import shear as shear_command
 from jaxdsmc.commands._common import check_out_file, join_run, report_to, scene_of, settings_of, strict, warn
 from jaxdsmc.reports import (
     report_cool,
+    report_heat,
     report_sensitivity,
     report_shear,
     report_steady,
@@ -39,6 +41,8 @@ def run(args) -> int:
     points, execute = 1, None
     if args.command == "shear":
         execute, points = shear_command.setup(args)
+    elif args.command == "heat":
+        execute, points = heat_command.setup(args)
     scene = scene_of(args)
     settings = settings_of(args)
     join_run(args, scene.replicas * points)
@@ -51,7 +55,7 @@ def run(args) -> int:
     if execute is None:
         execute, report = COMMANDS[args.command]
     else:
-        report = report_shear
+        report = report_heat if args.command == "heat" else report_shear
     result = execute(scene, progress=not args.quiet, **settings)
     if getattr(args, "sensitivity", False):
         result = result.replace(
