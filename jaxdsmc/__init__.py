@@ -22,6 +22,7 @@ _MODULES = (
     "dynamics",
     "experiments",
     "geometry",
+    "instability",
     "modes",
     "observables",
     "origins",

@@ -227,12 +227,14 @@ def _jackknife(fit, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return full, np.sqrt((w - 1) * np.mean((leave - leave.mean(axis=0)) ** 2, axis=0))
 
 
-def decay(run, wave: Wave, t_min: float, floor: float = 0.25) -> WaveDecay:
+def decay(run, wave: Wave, t_min: float, floor: float = 0.25, t_max: float | None = None) -> WaveDecay:
     """The ``WaveDecay`` of ``wave`` (one of the box's waves) in a run with ``ModeTrace`` (tracing the harmonics
     of all the box's waves).
 
     The fit runs from ``t_min`` (past the kinetic transient, a few mean free times) to the last sample where the
-    walkers' mean amplitude is at least ``floor`` of its start (a longitudinal wave: to the last sample). Without
+    walkers' mean amplitude is at least ``floor`` of its start (a longitudinal wave: to the last sample), and no
+    later than ``t_max`` if given (a growing wave, the unstable mode of the cooling gas, never falls below its
+    floor: ``t_max`` ends the fit before its nonlinear regime; the rate is then negative). Without
     the steady representation's streaming the rate is fitted against the time in units of the mean free time at
     the window's mean temperature T_w, theta = int sqrt(T(t) / T_w) dt (hard particles: nu, D_T and Gamma scale as
     sqrt(T), so a wave's viscous heating, and free cooling, drop out), T(t) the thermal temperature (each velocity
@@ -267,8 +269,12 @@ def decay(run, wave: Wave, t_min: float, floor: float = 0.25) -> WaveDecay:
     below = np.flatnonzero(np.abs(mean) < floor * abs(mean[0]))
     last = int(below[0]) - 1 if below.size and wave.kind != "longitudinal" else len(mean) - 1
     window = (times >= t_min) & (np.arange(len(times)) <= last)
+    if t_max is not None:
+        t_max = _validate.real("t_max", t_max, float(t_min), lo_open=True)
+        window &= times <= t_max
     if np.count_nonzero(window) < 3:
-        raise BadInput(f"t_min: fewer than 3 samples between t_min = {t_min:g} and the wave's decay to {floor:g}")
+        end = "" if t_max is None else f" (and t_max = {t_max:g})"
+        raise BadInput(f"t_min: fewer than 3 samples between t_min = {t_min:g}{end} and the wave's decay to {floor:g}")
     for _ in range(2 if any(w.kind == "longitudinal" for w in profiles) else 1):
         t_w = float(thermal[:, window].mean())
         clock = times

@@ -1,0 +1,173 @@
+"""The transverse mode of the homogeneous cooling state in the box (docs/box_cooling.md): an imposed transverse wave
+in the steady representation grows or decays at lambda_perp(k) = omega0 - nu_st k^2 (``jaxdsmc.instability``), and
+the critical size fitted from measured rates.
+
+Statistical checks are in standard errors (the jackknife over the walkers, or the stated errors of synthetic
+rates), fixed seeds. eta* is the shear response's (docs/shear.md, "Routes to eta*"), zeta0 the homogeneous
+engine's steady state (benchmarks/results/reproduce_results.csv); the box's discretisation adds about +1.2% to its
+viscosity at the default cells (docs/box.md, "Discretisation errors"), within the errors below.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import jaxdsmc as jd
+from jaxdsmc import instability, theory, waves
+from jaxdsmc._validate import BadInput
+
+Z = 3.0  # standard errors allowed
+ETA_CE = 1.021971  # disks, Chapman-Enskog (docs/box.md, "Modes")
+#: alpha = 0.8, d = 2: eta* by the shear response (docs/shear.md, routes table) and the homogeneous engine's
+#: zeta0 = 2 omega0 / v0_st (benchmarks/results/reproduce_results.csv)
+ETA_RESPONSE, ZETA0 = 1.061, 0.448905
+
+
+def hcs_run(length, alpha=0.8, time=6.0, density=1000.0, replicas=16, amplitude=0.3, seed=2):
+    """A slab length x 1 in the steady representation at alpha, from the Maxwellian at its T_st, with one transverse
+    wave u_y = A sqrt(T_st) sin(2 pi x / length)."""
+    omega0 = float(theory.zeta0(alpha, 2)) / 2
+    t_st = 2 * (omega0 / ZETA0) ** 2 if alpha == 0.8 else 0.5
+    wave = jd.Wave("transverse", amplitude)
+    scene = jd.Scene(
+        dim=2,
+        particles=round(density * length),
+        replicas=replicas,
+        streaming=True,
+        box=jd.Box(sides=(length, 1.0), temperature=t_st, waves=(wave,)),
+        observables=(jd.ModeTrace(samples=400),),
+    )
+    params = jd.Params(alpha=alpha, omega0=omega0)
+    run = jd.simulate(scene, params, time=time, seed=seed, temperature=t_st, progress=False)
+    return run, wave, omega0
+
+
+@pytest.fixture(scope="module")
+def stable_run():
+    """alpha = 0.8, L = 4.5 < L_perp = 6.1: k lambda = 0.49."""
+    return hcs_run(4.5, time=8.0)
+
+
+def test_stable_box_decays_at_minus_lambda_perp(stable_run):
+    """lambda_perp = omega0 - nu_st k^2 = -0.19 with the response eta* (the J' value, 1.077(12), predicts a 2%
+    faster decay: less than the error here)."""
+    run, wave, omega0 = stable_run
+    dec = waves.decay(run, wave, t_min=1.0)
+    rate, err = dec.rate
+    predicted = instability.transverse_rate(dec.k, omega0, ETA_RESPONSE, dec.temperature, 2)
+    assert predicted < -0.15 and 0 < err < 0.08 * abs(predicted)
+    assert abs(-rate - predicted) < Z * err
+    # the anti-drag is in the rate: without it (-nu k^2) the wave would decay faster by omega0 = 0.22, > 9 errors
+    assert abs(-rate - (predicted - omega0)) > 3 * Z * err
+
+
+@pytest.mark.slow
+def test_unstable_box_grows_at_lambda_perp():
+    """alpha = 0.8, L = 10.2 > L_perp: k = 0.6 k_perp, lambda_perp = +0.144, fitted until the wave has grown by
+    2.5 (``decay``'s t_max: a growing wave never falls to its floor)."""
+    run, wave, omega0 = hcs_run(10.2, time=8.0)
+    predicted = instability.transverse_rate(2 * math.pi / 10.2, omega0, ETA_RESPONSE, 0.5, 2)
+    t_max = 1.0 + math.log(2.5) / predicted
+    dec = waves.decay(run, wave, t_min=1.0, t_max=t_max)
+    assert dec.t_max <= t_max and dec.amplitude[-1] > 2.5  # it grew on past the fitted window
+    predicted = instability.transverse_rate(dec.k, omega0, ETA_RESPONSE, dec.temperature, 2)
+    rate, err = dec.rate
+    assert rate < 0 and 0 < err < 0.05 * predicted
+    assert abs(-rate - predicted) < Z * err
+
+
+def test_elastic_limit_of_the_steady_representation():
+    """alpha = 1 with omega0 = 0 in the steady representation's code path (streaming on) is the elastic gas: the
+    transverse wave decays at the Chapman-Enskog viscosity (tests/test_waves.py, without the streaming)."""
+    wave = jd.Wave("transverse", 0.4)
+    scene = jd.Scene(
+        dim=2,
+        particles=8000,
+        replicas=16,
+        streaming=True,
+        box=jd.Box(sides=(8.0, 1.0), waves=(wave,)),
+        observables=(jd.ModeTrace(samples=200),),
+    )
+    run = jd.simulate(scene, jd.Params(alpha=1.0, omega0=0.0), time=16.0, seed=3, progress=False)
+    dec = waves.decay(run, wave, t_min=1.0)
+    eta, err = waves.elastic_coefficient(dec, 2)["eta_star"]
+    assert 0 < err < 0.05 * eta
+    assert abs(eta - ETA_CE) < Z * err
+    # the same rate from the Navier-Stokes rate at omega0 = 0
+    assert abs(dec.rate[0] + instability.transverse_rate(dec.k, 0.0, eta, dec.temperature, 2)) < 1e-9
+
+
+def test_decay_stops_at_t_max(stable_run):
+    run, wave, _ = stable_run
+    whole = waves.decay(run, wave, t_min=0.5, floor=1e-9)
+    cut = waves.decay(run, wave, t_min=0.5, floor=1e-9, t_max=2.0)
+    assert whole.t_max > 7.5 and cut.t_max <= 2.0 < cut.t_max + 0.5
+    assert cut.rate != whole.rate
+    with pytest.raises(BadInput, match="t_max"):
+        waves.decay(run, wave, t_min=0.5, t_max=0.5)
+    with pytest.raises(BadInput, match="t_max"):
+        waves.decay(run, wave, t_min=0.5, t_max=math.nan)
+
+
+def test_predicted_critical_is_where_the_rate_vanishes():
+    omega0, t = 0.3, 0.7
+    zeta0 = 2 * omega0 / math.sqrt(2 * t)
+    for d in (2, 3):
+        k, err = instability.predicted_critical(zeta0, 1.1, d, zeta0_err=0.01 * zeta0, eta_err=0.0)
+        assert abs(instability.transverse_rate(k, omega0, 1.1, t, d)) < 1e-12
+        assert math.isclose(err, 0.005 * k)
+        # below k_perp the mode grows at up to omega0, above it decays
+        assert 0 < instability.transverse_rate(0.5 * k, omega0, 1.1, t, d) < omega0
+        assert instability.transverse_rate(1.5 * k, omega0, 1.1, t, d) < 0
+    # d = 2, physics: k_perp l = sqrt(2 pi zeta* / eta*), zeta* = zeta0 / sqrt(2 pi)
+    k, _ = instability.predicted_critical(0.45, 1.06, 2)
+    assert math.isclose(k, math.sqrt(2 * math.pi * (0.45 / math.sqrt(2 * math.pi)) / 1.06))
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_critical_size_errors_are_the_scatter_of_the_fit(order):
+    """Synthetic rates c0 + c1 k^2 (+ c2 k^4) with Gaussian errors: the fitted k_perp scatters over 400 draws by its
+    reported error (within 10%, the draws' own spread being about 3.5%) and centres on the truth."""
+    rng = np.random.default_rng(7)
+    coef = (0.2, -0.19, 0.02)[: order + 1]
+    k = np.linspace(0.3, 1.8, 9)
+    truth = np.polyval(coef[::-1], k * k)
+    err = 0.004 + 0.02 * np.abs(truth)
+    exact = instability.critical_size(k, truth, err, order=order)
+    x = np.roots(coef[::-1])
+    k_true = math.sqrt(min(r.real for r in x if r.real > 0 and abs(r.imag) < 1e-12))
+    assert math.isclose(exact.k_perp[0], k_true, rel_tol=1e-9) and exact.chi2 < 1e-12
+    assert math.isclose(exact.l_perp[0], 2 * math.pi / k_true, rel_tol=1e-9)
+    fits = np.array(
+        [instability.critical_size(k, truth + err * rng.normal(size=k.size), err, order).k_perp[0] for _ in range(400)]
+    )
+    assert abs(fits.std() / exact.k_perp[1] - 1) < 0.1
+    assert abs(fits.mean() - k_true) < Z * fits.std() / math.sqrt(fits.size) + 0.01 * exact.k_perp[1]
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (([1.0, 2.0], [0.1, -0.1], [0.01, 0.01]), "at least 3"),
+        (([1.0, 2.0, 3.0], [0.1, -0.1], [0.01, 0.01, 0.01]), "same length"),
+        (([1.0, 2.0, 3.0], [0.1, -0.1, -0.5], [0.01, 0.0, 0.01]), "rate_err"),
+        (([1.0, -2.0, 3.0], [0.1, -0.1, -0.5], [0.01, 0.01, 0.01]), "k must"),
+        (([1.0, 2.0, 3.0], [0.1, math.nan, -0.5], [0.01, 0.01, 0.01]), "rate must"),
+        (([1.0, 2.0, 3.0], [0.1, 0.2, 0.3], [0.01, 0.01, 0.01]), "does not cross zero"),
+    ],
+)
+def test_critical_size_bad_input(args, match):
+    with pytest.raises(BadInput, match=match):
+        instability.critical_size(*args)
+
+
+def test_rates_bad_input():
+    with pytest.raises(BadInput, match="eta_star"):
+        instability.transverse_rate(1.0, 0.2, 0.0, 0.5)
+    with pytest.raises(BadInput, match="temperature"):
+        instability.transverse_rate(1.0, 0.2, 1.0, -0.5)
+    with pytest.raises(BadInput, match="zeta0"):
+        instability.predicted_critical(math.nan, 1.0)
+    with pytest.raises(BadInput, match="order"):
+        instability.critical_size([1, 2, 3], [1, 0, -1], [1, 1, 1], order=3)
