@@ -19,9 +19,9 @@ implementations' repeats alternate, so that both see the same drift of the machi
 The breakdown times, on one replica at N = 10^5 (d = 2), each piece of ``box.step`` jitted alone (the pieces run
 in turns, ``--repeats`` times): streaming and wrap, the cell labels, ``cells.group`` (and within it the packed
 sort, and the counts and offsets), the reorder gathers, the per-cell max, ``pairing.collide_cells`` (its rounds
-and the cost per cell and round), the fold, and the whole step. Pieces timed alone need not add up to the step
-(XLA fuses the step as a whole). (Its random words were once drawn in three Threefry calls, which XLA:CPU
-recomputed inside every consumer; drawn in one call they were measured 4.3x faster, and ``pairing`` draws them so.)
+and its cost per candidate), the fold, and the whole step. Pieces timed alone need not add up to the step (XLA
+fuses the step as a whole). The levers of the collisions and of the grouping are measured one by one in
+``benchmarks/box_levers.py``.
 """
 
 from __future__ import annotations
@@ -362,9 +362,8 @@ def breakdown(dim: int, n: int, per_cell: float, repeats: int) -> tuple[list[Pie
         "rounds_per_step": rounds,
         "candidates_per_step": int(tally.candidates),
         "accepted_per_step": int(tally.accepted),
-        "cell_rounds_per_candidate": rounds * b.n_cells / max(int(tally.candidates), 1),
         "ms_per_round": ms / max(rounds, 1),
-        "ns_per_cell_round": 1e6 * ms / max(rounds * b.n_cells, 1),
+        "ns_per_candidate": 1e6 * ms / max(int(tally.candidates), 1),
     }
     return rows, info
 
@@ -451,8 +450,7 @@ def main(argv=None) -> int:
         print(f"  {x.name:36s} {x.ms.median:9.3f} ({x.ms.low:.3f}-{x.ms.high:.3f})  {100 * x.share_of_step:5.1f}%")
     print(
         f"  rounds/step {where['rounds_per_step']}, candidates/step {where['candidates_per_step']}, "
-        f"cell-rounds per candidate {where['cell_rounds_per_candidate']:.1f}, {where['ns_per_cell_round']:.0f} ns "
-        "per cell-round"
+        f"{where['ns_per_candidate']:.0f} ns of collide_cells per candidate"
     )
     return 0
 

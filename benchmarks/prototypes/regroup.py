@@ -3,9 +3,9 @@
 crossed in one step, from the cell order the previous step left, in O(N) (a scatter-add of the counts per new cell
 and displacement class, an exclusive prefix over them, a look-back over the particles of the same old cell, a
 sort of the few particles that moved farther), with the sort as its exact fallback. It gives the same cells,
-counts and offsets as ``group`` (the particles within a cell in another order). On the shared 2-core machine it
-was 1.7x faster than the sort at N = 10^5 (d = 2) at a load of 3-5, 1.2x at 10^6, slower in d = 3, and no faster
-in a whole step at a load of 10: its dozen passes over N suffer more from the other processes than the sort.
+counts and offsets as ``group`` (the particles within a cell in another order). On the shared 2-core machine
+(benchmarks/results/box_levers.json) it was faster than the sort only at N = 10^5 in d = 2 (9.1 against 12.4 ms
+at load 10-12), slower at 10^6 (184 against 142 ms) and in d = 3 (14.5 against 11.6 ms).
 """
 
 from __future__ import annotations
