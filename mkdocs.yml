@@ -23,6 +23,7 @@ nav:
   - Uniform shear flow: shear.md
   - Heat flux by force response: heat_response.md
   - The gas in a box: box.md
+  - The cooling gas in the box: box_cooling.md
   - Performance: performance.md
   - Reliability: reliability.md
   - Running on many processes: distributed.md
