@@ -63,10 +63,25 @@ class Coverage:
     error_over_scatter_err: float
 
 
-def run_once(command: str, args: argparse.Namespace, seed: int, factor: float = 1.0):
-    """One run of ``command`` at the flags' size, target error / ``factor`` and cap x ``factor``."""
+#: A relative error no run reaches: the response then runs its cap of batches (``--fixed``).
+UNREACHABLE = 1e-12
+
+#: What a run's length is counted in: the simulated time of the Green-Kubo runs, the batches of the response.
+LENGTH = {"viscosity": "time", "shear": "batches", "transport": "time"}
+
+
+def run_length(result) -> float:
+    """The length of a finished run (``LENGTH``): where its stopping rule stopped it."""
+    return float(result["batches"] if "batches" in result else result["time"])
+
+
+def run_once(command: str, args: argparse.Namespace, seed: int, factor: float = 1.0, fixed: bool = False):
+    """One run of ``command`` at the flags' size, target error / ``factor`` and cap x ``factor``; ``fixed``:
+    no stopping rule, the run goes to its cap (``--time``, or ``--max-batches`` batches)."""
     scene = Scene(dim=args.dim, particles=args.particles, replicas=args.replicas)
     target = args.target_error / factor
+    if fixed:  # the response adds batches only for a target: one that no run reaches makes it run them all
+        target = UNREACHABLE if command == "shear" else None
     if command == "shear":
         batches = int(math.ceil(args.max_batches * factor * factor))
         return response.navier_stokes(
@@ -120,27 +135,57 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--reference", action="append", default=[], metavar="NAME=VALUE[:ERR]")
     ap.add_argument("--reference-factor", type=float, default=4.0)
     ap.add_argument("--reference-seed", type=int, default=10**9)
+    ap.add_argument(
+        "--past",
+        type=float,
+        default=None,
+        help=f"the stopping rule's continuation past the first check within the target (experiments.STOP_PAST; "
+        f"default the code's, {experiments.STOP_PAST:g}; 0: stop at that check)",
+    )
+    ap.add_argument(
+        "--fixed", action="store_true", help="the control: the seeds' runs go to their cap without stopping rule"
+    )
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     if args.seeds < 2:
         ap.error("--seeds must be at least 2 (the scatter)")
+    if args.past is not None:
+        experiments.STOP_PAST = args.past
+    args.past = experiments.STOP_PAST
+    cpu = time.process_time()
     names = QUANTITIES[args.command]
     start = time.perf_counter()
     refs = _references(args.reference)
     reference_run = None
     if not all(n in refs for n in names):
         r = run_once(args.command, args, args.reference_seed, args.reference_factor)
-        reference_run = {"seed": args.reference_seed, "time": r["time"] if "time" in r else None}
+        reference_run = {"seed": args.reference_seed, "length": run_length(r)}
         for n in names:
             refs.setdefault(n, (r[n], r[f"{n}_err"]))
         print(f"reference ({time.perf_counter() - start:.0f} s): " + ", ".join(f"{n} {refs[n]}" for n in names))
     rows = []
     for k in range(args.seeds):
         seed = args.first_seed + k
-        r = run_once(args.command, args, seed)
-        rows.append({n: (r[n], r[f"{n}_err"]) for n in names} | {"seed": seed})
-        print(f"seed {seed}: " + ", ".join(f"{n} {r[n]:.4f}({r[f'{n}_err']:.4f})" for n in names), flush=True)
-    out = {"command": args.command, "settings": vars(args), "reference_run": reference_run, "quantities": {}}
+        r = run_once(args.command, args, seed, fixed=args.fixed)
+        rows.append({n: (r[n], r[f"{n}_err"]) for n in names} | {"seed": seed, "length": run_length(r)})
+        print(
+            f"seed {seed}: "
+            + ", ".join(f"{n} {r[n]:.4f}({r[f'{n}_err']:.4f})" for n in names)
+            + f", {LENGTH[args.command]} {run_length(r):g}",
+            flush=True,
+        )
+    lengths = [row["length"] for row in rows]
+    out = {
+        "command": args.command,
+        "settings": vars(args),
+        "reference_run": reference_run,
+        "length": LENGTH[args.command],
+        "lengths": lengths,
+        "mean_length": float(np.mean(lengths)),
+        "mean_length_err": float(np.std(lengths, ddof=1) / math.sqrt(len(lengths))),
+        "quantities": {},
+    }
+    print(f"mean {LENGTH[args.command]} {out['mean_length']:.4g}({out['mean_length_err']:.2g})")
     for n in names:
         ok = [row[n] for row in rows if None not in row[n] and row[n][1] > 0]
         values, errors = np.array([v for v, _ in ok], float), np.array([e for _, e in ok], float)
@@ -153,6 +198,7 @@ def main(argv: list[str] | None = None) -> dict:
             f"{(c.reference_err or 0.0) / float(np.mean(errors)):.2f}"
         )
     out["wall_time_s"] = time.perf_counter() - start
+    out["cpu_time_s"] = time.process_time() - cpu
     if args.json:
         _io.write_json(args.json, _io.to_strict(out))
     return out

@@ -30,6 +30,29 @@ TRANSIENT_COLLISIONS = 5.0
 #: of the time at which the last check's error, falling as 1 / t, would reach the target: the checks cost a
 #: distribution fit each (docs/performance.md, "Accuracy and what it costs").
 CHECK_MARGIN = 0.8
+#: With a target error, a run whose error check is first within the target goes on to (1 + STOP_PAST) times that
+#: check's length (time since the transient; batches of the response) and stops at the first check from there
+#: within the target too (``stops``; 0: at that first check). The error estimate at the first crossing is
+#: selected low (optional stopping): docs/reliability.md, "Runs that stop themselves", measures what it does.
+STOP_PAST = 0.0
+
+
+def stops(checks, target: float, past: float | None = None) -> bool:
+    """Whether a run with the relative target error ``target`` stops after its error checks ``checks``
+    ((length, largest relative error) each, in order; length the time since the transient or the batches run):
+    once a check is within the target, the run goes on to (1 + ``past``) times that check's length and stops at
+    the first check from there within the target too. ``past``: default STOP_PAST (0: at the first check within
+    the target)."""
+    return bool(checks) and checks[-1][1] <= target and checks[-1][0] >= continue_to(checks, target, past)
+
+
+def continue_to(checks, target: float, past: float | None = None) -> float:
+    """The length before which no error check can stop the run (``stops``): (1 + ``past``) times the length of
+    the first check within ``target`` (0 before there is one: a check within the target is then the first)."""
+    past = STOP_PAST if past is None else past
+    first = next((n for n, e in checks if e <= target), None)
+    # the relative 1e-9: a length on the grid of monitor times, computed in another order, is not just short
+    return 0.0 if first is None else (1 + past) * first * (1 - 1e-9)
 
 
 def check_due(t0: float, t1: float, e1: float, target: float, margin: float | None = None, power: float = 1.0):
@@ -460,7 +483,8 @@ class ErrorChecks:
     """The monitor of a Green-Kubo run with a target error (``simulate``'s ``monitor``): at a monitor time past
     two correlation windows after the transient ``start`` it measures the relative errors of the ``keys`` at
     every one of the ``points`` (``measure_fn``), unless the last check's error, falling as 1 / t, says that they
-    cannot be within ``target`` yet (``check_due``), and is True once they all are. Its history (time, wall time,
+    cannot be within ``target`` yet (``check_due``) or the run has not yet gone on past its first check within it
+    (``continue_to``), and is True once they all are and the run has (``stops``). Its history (time, wall time,
     largest relative error of each check) is kept in the run's checkpoint (``saved``, ``restore``), so that a
     resumed run checks and stops where the uninterrupted one does."""
 
@@ -471,10 +495,10 @@ class ErrorChecks:
 
     def __call__(self, partial: Run) -> bool:
         if self.history and partial.time == self.history[-1][0]:  # checked already: a finished run resumed
-            return self.history[-1][2] <= self.target
+            return stops(self.checks(), self.target)
         if partial.time <= self.first:
             return False
-        if self.history and partial.time < check_due(self.start, self.history[-1][0], self.history[-1][2], self.target):
+        if self.history and partial.time < self.due():
             return False
         try:
             ms = [self.measure_fn(partial, p) for p in range(self.points)]
@@ -485,7 +509,18 @@ class ErrorChecks:
             return False
         rel = [e for errors in per_point for e in errors.values()]
         self.history.append((partial.time, partial.wall_time, float(np.max(rel))))
-        return all(e <= self.target for e in rel)
+        return stops(self.checks(), self.target)
+
+    def checks(self) -> list[tuple[float, float]]:
+        """The checks so far as ``stops`` takes them: (time since the transient, largest relative error)."""
+        return [(t - self.start, e) for t, _, e in self.history]
+
+    def due(self) -> float:
+        """The time from which the next check runs: when the last check's error, falling as 1 / t, would reach
+        the target (``check_due``), and not before the run has gone on past its first check within it
+        (``continue_to``)."""
+        t1, _, e1 = self.history[-1]
+        return max(check_due(self.start, t1, e1, self.target), self.start + continue_to(self.checks(), self.target))
 
     def saved(self) -> list[list[float]]:
         """The history, JSON-ready: what the checkpoint keeps and the result's "convergence"."""

@@ -255,6 +255,7 @@ def navier_stokes(
     )
     slope_end = t_on + SLOPE_WINDOW / times.rate
     rows: list[ReplicaEstimates] = []
+    checks: list[tuple[int, float]] = []  # (batches, relative error of eta*) after each batch
     batches, wall, compile_time, collisions, candidates = 0, 0.0, 0.0, 0.0, 0.0
     checkpoint = run_options.pop("checkpoint", None)
     for batch in range(max_batches):
@@ -278,7 +279,8 @@ def navier_stokes(
         rows.append(_replica_estimates(run, a0, window, slope_end))
         data = jax.tree.map(lambda *batch: np.concatenate(batch), *rows)
         fit = _gls(data.a2.mean(0), getattr(data, estimator))
-        if run.interrupted or target_error is None or fit.eta_star_err <= target_error * abs(fit.eta_star):
+        checks.append((batches, fit.eta_star_err / abs(fit.eta_star) if fit.eta_star else math.inf))
+        if run.interrupted or target_error is None or experiments.stops(checks, target_error):
             break
     a2 = data.a2.mean(0)
     points = []
