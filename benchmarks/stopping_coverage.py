@@ -3,20 +3,30 @@ reduced size, each stopped by its own error check, against a reference value; pe
 runs within 1 and 2 reported errors of the reference (0.683 and 0.954 for honest Gaussian errors) and the
 ratio of the mean reported error to the scatter of the values (1 for honest errors; below 1: optimistic).
 
-    python benchmarks/stopping_coverage.py viscosity --seeds 30 --alpha 0.6 --target-error 0.01
-    python benchmarks/stopping_coverage.py shear --seeds 30 --alpha 0.6 --target-error 0.01
-    python benchmarks/stopping_coverage.py transport --seeds 30 --alpha 0.6 --target-error 0.03
-    python benchmarks/stopping_coverage.py viscosity --seeds 3 --particles 200 --replicas 4 --time 300 \\
+    python benchmarks/stopping_coverage.py viscosity --seeds 40 --particles 200 --target-error 0.02 \
+        --reference-factor 6 --json benchmarks/results/stopping_coverage_viscosity.json      # 6 min
+    python benchmarks/stopping_coverage.py viscosity --seeds 30 --first-seed 100 --particles 200 \
+        --target-error 0.01 --reference eta_star=1.1031388827935054:0.002651626030775194 \
+        --json benchmarks/results/stopping_coverage_viscosity_e0.01.json                     # 6 min of CPU
+    python benchmarks/stopping_coverage.py shear --seeds 40 --particles 500 --target-error 0.03 \
+        --json benchmarks/results/stopping_coverage_shear.json                               # 8 min
+    python benchmarks/stopping_coverage.py transport --seeds 30 --particles 200 --target-error 0.08 \
+        --json benchmarks/results/stopping_coverage_transport.json                           # 12 min of CPU
+    python benchmarks/stopping_coverage.py viscosity --seeds 3 --particles 200 --replicas 4 --time 300 \
         --target-error 0.2 --json /tmp/coverage.json     # a smoke run, about a minute
 
-``viscosity`` and ``transport`` are the Green-Kubo runs (``experiments.viscosity``, ``experiments.transport``;
-``--time`` is the cap), ``shear`` the Navier-Stokes response (``response.navier_stokes``; ``--max-batches`` its
-cap). The reference: ``--reference NAME=VALUE[:ERR]`` per quantity (e.g. a docs value), or else one run of
-the same command and size with ``--reference-factor`` (default 4) times smaller a target error and times
-longer a cap, seed ``--reference-seed`` (its error is reported beside the runs': it must be well below
-theirs for the fractions to mean what they say). The seeds are ``--first-seed`` + k: independent runs since
-every sub-run's seed derives from its run's (``jaxdsmc.rng.sub_seed``). Results: ``--json`` (strict JSON).
-Not yet run at the sizes of issue 36 (30 seeds of each command, hours on 2 cores); cited by no page yet.
+(alpha = 0.6 and 16 replicas by default; the times are a quiet 2-core machine's, or the CPU time where the machine
+was loaded.) ``viscosity`` and ``transport`` are the Green-Kubo runs (``experiments.viscosity``,
+``experiments.transport``; ``--time`` is the cap), ``shear`` the Navier-Stokes response
+(``response.navier_stokes``; ``--max-batches`` its cap). The reference: ``--reference NAME=VALUE[:ERR]`` per
+quantity (e.g. a docs value), or else one run of the same command and size with ``--reference-factor`` (default 4)
+times smaller a target error and times longer a cap, seed ``--reference-seed`` (its error is reported beside the
+runs': it must be well below theirs for the fractions to mean what they say). The seeds are ``--first-seed`` + k:
+independent runs since every sub-run's seed derives from its run's (``jaxdsmc.rng.sub_seed``). ``--past F``
+measures the rule with the continuation F past the first check within the target (``experiments.STOP_PAST``);
+``--fixed`` runs the seeds to their cap without a rule (the control). Results: ``--json`` (strict JSON), with each
+run's length (simulated time, or batches) and their mean: the rule's cost. Cited by docs/reliability.md ("Runs
+that stop themselves") and docs/performance.md ("Time to a 1% eta*").
 """
 
 from __future__ import annotations
