@@ -10,7 +10,7 @@ from jaxdsmc import _validate
 from jaxdsmc._validate import BadInput
 
 #: Default cell side and time step, in mean free paths lambda and mean free times tau_c of the Maxwellian at the
-#: reference temperature: the error laws (``error_law``) predict 0.9% (disks) and 0.7% (spheres) in eta there.
+#: reference temperature: the error laws (``error_law``) predict 0.71% (disks) and 0.50% (spheres) in eta there.
 DEFAULT_CELL = 0.2
 DEFAULT_STEP = 0.2
 #: The default cells hold at least this many particles on average: with fewer, the pairs that share a cell
@@ -25,14 +25,16 @@ DEFAULT_SAMPLE = 1.0
 @dataclass(frozen=True)
 class ErrorLaw:
     """Relative errors of the viscosity and the thermal conductivity that DSMC's cell size and time step
-    predict, eta(dx, dt) / eta - 1 = a_x (dx / lambda)^2 + a_t (dt / tau_c)^2 (likewise kappa), to leading order.
+    give, eta(dx, dt) / eta - 1 = a_x (dx / lambda)^2 + a_t (dt / tau_c)^2 (likewise kappa), to leading order,
+    dx the cell side along the gradient, eta the Chapman-Enskog value.
 
-    Spheres: the cell-size terms of F. J. Alexander, A. L. Garcia and B. J. Alder, Phys. Fluids 10, 1540 (1998),
-    16 / (45 pi) and 32 / (225 pi); the time-step terms of N. G. Hadjiconstantinou, Phys. Fluids 12, 2634 (2000)
-    (Eqs. 19, 20: 16 / (75 pi) and 64 / (675 pi) per (dt v_mp / lambda)^2, here per (dt / tau_c)^2, a factor pi / 4).
-    Disks: the same Green-Kubo argument for d = 2 (docs/box.md, "Discretisation errors"; derived for this project,
-    not published): pi / 24 and pi / 96 in the cell size, 1 / 12 and 1 / 48 in the time step. The measured errors
-    are on docs/box.md.
+    ``predicted_law``: spheres, the cell-size terms of F. J. Alexander, A. L. Garcia and B. J. Alder, Phys.
+    Fluids 10, 1540 (1998), 16 / (45 pi) and 32 / (225 pi); the time-step terms of N. G. Hadjiconstantinou, Phys.
+    Fluids 12, 2634 (2000) (Eqs. 19, 20: 16 / (75 pi) and 64 / (675 pi) per (dt v_mp / lambda)^2, here per
+    (dt / tau_c)^2, a factor pi / 4). Disks: the same two arguments for d = 2 (docs/box.md, "Discretisation
+    errors"; derived for this project, not published): pi / 24 and pi / 96 in the cell size, 1 / 12 and 1 / 48 in
+    the time step. ``error_law``, what the box reports: the measured coefficients where they differ from these
+    (docs/box.md, "Discretisation errors"; benchmarks/box_error_laws.py).
     """
 
     viscosity_cell: float
@@ -47,11 +49,23 @@ class ErrorLaw:
         return self.conductivity_cell * cell_over_lambda**2 + self.conductivity_step * dt_over_tau**2
 
 
-def error_law(dim: int) -> ErrorLaw:
-    """The discretisation error law of ``dim`` (see ``ErrorLaw``)."""
+def predicted_law(dim: int) -> ErrorLaw:
+    """The published (spheres) and derived (disks) error law of ``dim`` (see ``ErrorLaw``)."""
     if dim == 2:
         return ErrorLaw(math.pi / 24, 1 / 12, math.pi / 96, 1 / 48)
     return ErrorLaw(16 / (45 * math.pi), 4 / 75, 32 / (225 * math.pi), 16 / 675)
+
+
+#: The cell-size coefficients of eta measured over dx / lambda = 0.2 ... 2 (docs/box.md, "Discretisation errors":
+#: 0.0943 +- 0.0043 for disks, 0.0712 +- 0.0037 for spheres, some 0.7 of the predicted pi / 24 and 16 / (45 pi)).
+MEASURED_VISCOSITY_CELL = {2: 0.0943, 3: 0.0712}
+
+
+def error_law(dim: int) -> ErrorLaw:
+    """The discretisation error law the box reports (see ``ErrorLaw``): ``predicted_law`` with the measured
+    coefficients where they differ from it by more than their errors (``MEASURED_VISCOSITY_CELL``)."""
+    law = predicted_law(dim)
+    return ErrorLaw(MEASURED_VISCOSITY_CELL[dim], law.viscosity_step, law.conductivity_cell, law.conductivity_step)
 
 
 def mean_free_path(dim: int) -> float:

@@ -178,8 +178,10 @@ class WaveDecay:
     """The decay of an imposed wave over the walkers: ``rate`` gamma of its amplitude a(t) ~ exp(-gamma t) (for a
     "longitudinal" wave the damping of exp(-gamma t) cos(omega t), with ``omega``), jackknife errors over the
     walkers, the wave number ``k``, the fitted window [``t_min``, ``t_max``], the mean thermal temperature
-    ``temperature`` over it (the rate is at that temperature), and ``times``, ``amplitude`` (walkers' mean a(t) /
-    a(0)) and ``temperatures`` (walkers' mean thermal T(t)) for plotting."""
+    ``temperature`` over it (the rate is at that temperature), ``times``, ``amplitude`` (walkers' mean a(t) /
+    a(0)) and ``temperatures`` (walkers' mean thermal T(t)) for plotting, and ``leave`` (W,), the rate fitted with
+    each walker left out in turn (the jackknife's samples: fits across waves and runs whose walkers pair up,
+    ``fit_quadratic``)."""
 
     kind: str
     k: float
@@ -192,6 +194,7 @@ class WaveDecay:
     times: np.ndarray
     amplitude: np.ndarray
     temperatures: np.ndarray
+    leave: np.ndarray
 
 
 def _trace(run) -> tuple[ModeTrace, ModeTraceCarry]:
@@ -218,13 +221,19 @@ def _profile(scene, wave: Wave, obs: ModeTrace, carry, temperature: np.ndarray) 
     return -2 * im[..., 1 + b] / n  # A_b = sum u_b exp(-i k x): Im = -sum u_b sin(k x)
 
 
-def _jackknife(fit, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """fit(mean of rows) and its jackknife error over the rows."""
+def _jackknife(fit, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """fit(mean of rows), its jackknife error over the rows and the leave-one-out fits."""
     w = rows.shape[0]
     total = rows.sum(axis=0)
     full = np.asarray(fit(total / w), float)
     leave = np.array([fit((total - rows[i]) / (w - 1)) for i in range(w)], float)
-    return full, np.sqrt((w - 1) * np.mean((leave - leave.mean(axis=0)) ** 2, axis=0))
+    return full, jackknife_error(leave), leave
+
+
+def jackknife_error(leave: np.ndarray) -> np.ndarray:
+    """The jackknife standard error from leave-one-out estimates ``leave`` (W, ...): sqrt((W - 1) var)."""
+    w = leave.shape[0]
+    return np.sqrt((w - 1) * np.mean((leave - leave.mean(axis=0)) ** 2, axis=0))
 
 
 def decay(run, wave: Wave, t_min: float, floor: float = 0.25, t_max: float | None = None) -> WaveDecay:
@@ -281,26 +290,27 @@ def decay(run, wave: Wave, t_min: float, floor: float = 0.25, t_max: float | Non
         if not scene.streaming:
             step = np.sqrt(np.clip(thermal.mean(axis=0), 0, None) / t_w)
             clock = np.concatenate([[0.0], np.cumsum((step[1:] + step[:-1]) / 2 * np.diff(times))])
-        rate, omega = _fit(wave.kind, clock, window, a, k, t_w)
+        rate, omega, leave = _fit(wave.kind, clock, window, a, k, t_w)
         if wave.kind == "longitudinal":
             damping = {wave: profiles[wave][:, :1] ** 2 * np.exp(-2 * rate[0] * clock)}
             thermal = thermal_of(damping)
     t_end = float(times[window][-1])
     return WaveDecay(
-        wave.kind, k, rate, omega, float(t_min), t_end, t_w, walkers, times, mean / mean[0], thermal.mean(axis=0)
+        wave.kind, k, rate, omega, float(t_min), t_end, t_w, walkers, times, mean / mean[0], thermal.mean(axis=0), leave
     )
 
 
 def _fit(kind: str, clock: np.ndarray, window: np.ndarray, a: np.ndarray, k: float, t_w: float):
-    """(rate, omega) with jackknife errors of the walkers' a(t) (rows) over ``window`` against ``clock``."""
+    """(rate, omega) with jackknife errors of the walkers' a(t) (rows) over ``window`` against ``clock``, and the
+    leave-one-out rates."""
     x = clock[window]
     if kind == "longitudinal":
 
         def fit_osc(m):
             return modes._oscillation(x - x[0], m[window] / m[window][0], 3 * k * math.sqrt(2 * t_w), 2 * k)  # noqa: SLF001
 
-        full, err = _jackknife(fit_osc, a)
-        return (float(full[1]), float(err[1])), (float(full[0]), float(err[0]))
+        full, err, leave = _jackknife(fit_osc, a)
+        return (float(full[1]), float(err[1])), (float(full[0]), float(err[0])), leave[:, 1]
 
     def fit_line(m):
         y = m[window]
@@ -308,25 +318,114 @@ def _fit(kind: str, clock: np.ndarray, window: np.ndarray, a: np.ndarray, k: flo
             return math.nan
         return -float(np.polyfit(x, np.log(y), 1, w=y)[0])
 
-    full, err = _jackknife(fit_line, a)
-    return (float(full), float(err)), None
+    full, err, leave = _jackknife(fit_line, a)
+    return (float(full), float(err)), None, leave
+
+
+def _coefficient_scale(decay_: WaveDecay, dim: int) -> tuple[str, float]:
+    """The coefficient a transverse or heat wave's rate gives and the factor from the rate to it."""
+    from jaxdsmc import theory
+
+    unit = math.sqrt(2 * decay_.temperature) / (2 * theory.nu0(dim))
+    if decay_.kind == "transverse":
+        return "eta_star", 1 / (decay_.k**2 * unit)
+    if decay_.kind == "heat":
+        return "kappa_star", (dim - 1) / (dim * decay_.k**2 * unit)
+    raise BadInput(f"decay: a transverse or a heat wave gives eta* or kappa*, got a {decay_.kind!r} wave")
 
 
 def elastic_coefficient(decay_: WaveDecay, dim: int) -> dict[str, tuple]:
     """The elastic gas's coefficients from a decay (docs/box.md, "Modes"): eta* = nu / (l v0 / (2 nu0)) from a
     transverse wave, kappa* from a heat wave (D_T = kappa* (d / (d - 1)) l v0 / (2 nu0)), c_s = omega / k and
     Gamma = gamma / k^2 from a longitudinal one; v0 = sqrt(2 T) at the fit's temperature; (value, error) pairs."""
-    from jaxdsmc import theory
-
-    unit = math.sqrt(2 * decay_.temperature) / (2 * theory.nu0(dim))
     rate, err = decay_.rate
+    if decay_.kind != "longitudinal":
+        name, scale = _coefficient_scale(decay_, dim)
+        return {name: (rate * scale, err * scale)}
     k2 = decay_.k**2
-    if decay_.kind == "transverse":
-        return {"eta_star": (rate / k2 / unit, err / k2 / unit)}
-    if decay_.kind == "heat":
-        u = unit * dim / (dim - 1)
-        return {"kappa_star": (rate / k2 / u, err / k2 / u)}
     return {
         "sound_speed": (decay_.omega[0] / decay_.k, decay_.omega[1] / decay_.k),
         "sound_damping": (rate / k2, err / k2),
     }
+
+
+def coefficient_leave(decay_: WaveDecay, dim: int) -> np.ndarray:
+    """The leave-one-walker-out values (W,) of the eta* or kappa* of ``elastic_coefficient`` (a transverse or a
+    heat wave), for ``fit_quadratic``."""
+    return np.asarray(decay_.leave, float) * _coefficient_scale(decay_, dim)[1]
+
+
+@dataclass(frozen=True)
+class QuadraticFit:
+    """y(x) = ``value`` (1 + ``coefficient`` x^2) = ``value`` + ``slope`` x^2 fitted to points (x_j, y_j):
+    (estimate, standard error) pairs, the chi^2 of the points about the line with its degrees of freedom
+    (``dof``), ``errors``, the points' standard errors the fit weighted them by, and, for a fit of leave-one-out
+    values, ``leave`` (W, 3): c0, b and c1 fitted to each row (for a further fit of the fitted values)."""
+
+    value: tuple
+    coefficient: tuple
+    slope: tuple
+    chi2: float
+    dof: int
+    errors: tuple
+    leave: np.ndarray | None = None
+
+
+def fit_quadratic(x, values, errors=None, leave=None) -> QuadraticFit:
+    """A weighted least-squares fit of y = c0 (1 + b x^2) (the line c0 + c1 x^2, b = c1 / c0): the extrapolation
+    of a transport coefficient to k -> 0 (x = k lambda) or of its discretisation error (x = dx / lambda, dt /
+    tau_c; docs/box.md, "Discretisation errors").
+
+    Parameters
+    ----------
+    x, values : sequences of float
+        The points (at least 2 distinct x, 3 for a chi^2).
+    errors : sequence of float, optional
+        Independent standard errors of the values: c0 and b get the least-squares covariance's errors.
+    leave : array (W, points), optional
+        Instead, the values with each of W walkers left out in turn, the walkers paired across the points
+        (points of one run, or runs from one seed; runs of different seeds pair up as well): the fit is repeated
+        on every row and c0 and b get jackknife errors, which hold whatever the points' correlation. The
+        weights are then the points' jackknife errors.
+    """
+    x2 = np.asarray(x, float) ** 2
+    y = np.asarray(values, float)
+    if x2.ndim != 1 or y.shape != x2.shape or np.unique(x2).size < 2 or not np.all(np.isfinite(x2)):
+        raise BadInput(f"fit_quadratic: x and values must be finite points at 2 or more distinct x, got {x!r}")
+    if leave is not None:
+        leave = np.asarray(leave, float)
+        if leave.ndim != 2 or leave.shape[1] != y.size or leave.shape[0] < 2:
+            raise BadInput(f"fit_quadratic: leave must be (walkers >= 2, {y.size}), got shape {leave.shape}")
+        sigma = jackknife_error(leave)
+    elif errors is not None:
+        sigma = np.asarray(errors, float)
+    else:
+        raise BadInput("fit_quadratic: give the points' errors or their leave-one-out values")
+    if sigma.shape != y.shape or not np.all(np.isfinite(sigma) & (sigma > 0)):
+        raise BadInput(f"fit_quadratic: the points' errors must be finite and positive, got {sigma!r}")
+    design = np.stack([np.ones_like(x2), x2], axis=1) / sigma[:, None]
+    solve = np.linalg.pinv(design)  # (2, points): c = solve @ (y / sigma)
+
+    def line(ys):
+        return solve @ (ys / sigma)
+
+    c0, c1 = line(y)
+    chi2 = float(np.sum(((y - c0 - c1 * x2) / sigma) ** 2))
+    fits = None
+    if leave is not None:
+        rows = np.array([line(r) for r in leave])
+        fits = np.stack([rows[:, 0], rows[:, 1] / rows[:, 0], rows[:, 1]], axis=1)
+        c0_err, b_err, c1_err = jackknife_error(fits)
+    else:
+        cov = solve @ solve.T
+        grad = np.array([-c1 / c0**2, 1 / c0])  # of b = c1 / c0
+        c0_err, b_err, c1_err = math.sqrt(cov[0, 0]), math.sqrt(float(grad @ cov @ grad)), math.sqrt(cov[1, 1])
+    return QuadraticFit(
+        (float(c0), float(c0_err)),
+        (float(c1 / c0), float(b_err)),
+        (float(c1), float(c1_err)),
+        chi2,
+        y.size - 2,
+        tuple(float(s) for s in sigma),
+        fits,
+    )

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import jaxdsmc as jd
-from jaxdsmc import box, modes, waves
+from jaxdsmc import box, geometry, modes, waves
 from jaxdsmc._validate import BadInput
 
 Z = 3.0  # standard errors allowed
@@ -140,3 +140,73 @@ def test_bad_wave_combinations_and_traces():
         waves.decay(run, wave, t_min=0.0)
     with pytest.raises(BadInput, match="one of the run's box waves"):
         waves.decay(run, jd.Wave("heat", 0.2), t_min=0.0)
+
+
+def test_fit_quadratic_recovers_the_line_and_its_jackknife_error():
+    """y = c0 (1 + b x^2) through exact points; with W walkers' noise the jackknife errors of c0 and b cover the
+    truth as a standard error does (200 synthetic data sets, fixed seed: the fraction within 2 errors is 0.95
+    with a binomial standard error of 0.015)."""
+    x = np.array([0.14, 0.28, 0.42])
+    exact = waves.fit_quadratic(x, 1.02 * (1 - 0.7 * x**2), errors=[0.01, 0.02, 0.03])
+    assert exact.value[0] == pytest.approx(1.02) and exact.coefficient[0] == pytest.approx(-0.7)
+    assert exact.slope[0] == pytest.approx(-0.714) and exact.chi2 == pytest.approx(0, abs=1e-20)
+    rng = np.random.default_rng(7)
+    w, hits = 16, np.zeros(2)
+    for _ in range(200):
+        walkers = 1.02 * (1 - 0.7 * x**2) + rng.normal(0, 0.05, (w, 3)) * np.array([1, 1.5, 2])
+        total = walkers.sum(0)
+        fit = waves.fit_quadratic(x, total / w, leave=(total - walkers) / (w - 1))
+        hits += [abs(fit.value[0] - 1.02) < 2 * fit.value[1], abs(fit.coefficient[0] + 0.7) < 2 * fit.coefficient[1]]
+    assert np.all(np.abs(hits / 200 - 0.954) < Z * 0.015)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"x": [0.1, 0.1], "values": [1.0, 1.0], "errors": [0.1, 0.1]}, "distinct x"),
+        ({"x": [0.1, 0.2], "values": [1.0, 1.0]}, "errors or their leave"),
+        ({"x": [0.1, 0.2], "values": [1.0, 1.0], "errors": [0.1, 0.0]}, "finite and positive"),
+        ({"x": [0.1, 0.2], "values": [1.0, 1.0], "leave": np.ones((4, 3))}, "leave must be"),
+        ({"x": [0.1, math.nan], "values": [1.0, 1.0], "errors": [0.1, 0.1]}, "finite points"),
+    ],
+)
+def test_fit_quadratic_bad_input(kwargs, match):
+    with pytest.raises(BadInput, match=match):
+        waves.fit_quadratic(**kwargs)
+
+
+@pytest.mark.parametrize(("cells", "dt"), [((11, 7), None), ((80, 3), 1.5)])
+def test_coarse_cells_and_long_steps_raise_the_viscosity_by_the_error_law(cells, dt):
+    """Cells of 2 lambda along the wave vector (0.4 lambda across), or a time step of 1.5 tau_c, raise eta by the
+    laws of ``geometry.error_law`` (docs/box.md, "Discretisation errors"), +40% and +20% for disks against an
+    error of 3%: collision partners drawn from anywhere in the box, the predicted cell coefficient pi / 24 in
+    place of the measured one, or the step ignored in the collisions fail. The step's cells hold 33 particles
+    (with 10 the step's error is larger by some 0.3 / 10 (dt / tau_c)^2, docs/box.md)."""
+    wave = jd.Wave("transverse", 0.4)
+    d, lam = 2, geometry.mean_free_path(2)
+    tau0 = geometry.mean_free_time(d, 0.5)
+    scene = jd.Scene(
+        dim=d,
+        particles=8000,
+        replicas=16,
+        box=jd.Box(sides=(8.0, 1.0), cells=cells, dt=None if dt is None else dt * tau0, waves=(wave,)),
+        observables=(jd.ModeTrace(samples=200),),
+    )
+    run = jd.simulate(scene, jd.Params(alpha=1.0), time=12.0, seed=5, progress=False)
+    dec = waves.decay(run, wave, t_min=1.0)
+    eta, err = waves.elastic_coefficient(dec, d)["eta_star"]
+    dx = scene.box.cell_sides[0] / lam
+    step = scene.box.dt / geometry.mean_free_time(d, dec.temperature)
+    # the additive reading: eta(dx, dt) = eta + eta_CE law(dx, dt); the shear mode's dispersion at k lambda =
+    # 0.278 is within 1% (docs/box.md, "Elastic hydrodynamics")
+    expect = ETA_CE * (1 + geometry.error_law(d).viscosity(dx, step))
+    assert 0 < err < 0.04
+    assert abs(eta - expect) < Z * math.hypot(err, 0.01)
+    assert eta - ETA_CE > Z * err  # the rise is resolved
+
+
+def test_default_discretisation_is_predicted_below_one_per_cent():
+    for d in (2, 3):
+        law = geometry.error_law(d)
+        assert 0 < law.viscosity(geometry.DEFAULT_CELL, geometry.DEFAULT_STEP) < 0.01
+        assert 0 < law.conductivity(geometry.DEFAULT_CELL, geometry.DEFAULT_STEP) < 0.01
