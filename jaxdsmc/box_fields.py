@@ -38,6 +38,11 @@ CHAPMAN_ENSKOG = {2: (1.021971, 1.029724), 3: (1.016034, 1.025218)}
 FIT_START = 5.0
 #: The floor of the fits: the last lag used is the last one where the mean C(t) / C(0) is at least this.
 FIT_FLOOR = 0.3
+#: A mode whose C(k, 0) / N exceeds this many times an ideal gas's marks a gas that has left the homogeneous
+#: state (the vortices and clusters of the shearing instability, docs/box_cooling.md): a stable homogeneous
+#: cooling state enhances its transverse mode by a few times (3.9 in a box of 0.82 L_perp at alpha = 0.8, measured in
+#: tests/test_box_cooling.py).
+INHOMOGENEOUS = 10.0
 #: The fields of the modes' report, and the index (in ``ModeCorrelations.field``) of those with one.
 CURVES = ("transverse", "longitudinal", "density", "heat")
 #: Below this many particles per cell on average the collision partners are too few (a warning).
@@ -232,6 +237,15 @@ def axis_modes(
         # (the lag FIT_START tau_c itself included: the sample spacing is about one tau_c)
         transverse = _fit(curves["transverse"], corr.lag_times, t_min * (1 - 1e-9))
         heat = _fit(curves["heat"], corr.lag_times, t_min * (1 - 1e-9))
+        ideal = ideal_structure_factors(dim, temperature)
+        for name in ("transverse", "density"):
+            ratio = statics[name].value / ideal[name]
+            if ratio > INHOMOGENEOUS:
+                warnings.append(
+                    f"the gas left the homogeneous state: along axis {axis} the {name} mode's C(k, 0) / N is "
+                    f"{ratio:.3g} times an ideal gas's (at most {INHOMOGENEOUS:g} expected of a homogeneous gas): the "
+                    "averages (T, a2, zeta0) are of the inhomogeneous gas, not of the homogeneous cooling state"
+                )
         for name, fit in (("transverse", transverse), ("heat", heat)):
             if not math.isfinite(fit.rate):
                 warnings.append(_unfit(name, axis, curves[name], corr.lag_times, t_min, k * lam))
@@ -246,7 +260,7 @@ def axis_modes(
                 k=k,
                 k_lambda=k * lam,
                 structure_factors=statics,
-                structure_factors_ideal=ideal_structure_factors(dim, temperature),
+                structure_factors_ideal=ideal,
                 correlations=normed,
                 transverse_decay=transverse,
                 heat_decay=heat,

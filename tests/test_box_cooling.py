@@ -171,3 +171,21 @@ def test_rates_bad_input():
         instability.predicted_critical(math.nan, 1.0)
     with pytest.raises(BadInput, match="order"):
         instability.critical_size([1, 2, 3], [1, 0, -1], [1, 1, 1], order=3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("alpha", "size", "time", "left"), [(0.8, 5.0, 40.0, False), (0.6, 10.0, 30.0, True)])
+def test_a_gas_that_left_the_homogeneous_state_says_so(alpha, size, time, left):
+    """A box of 0.8 L_perp at alpha = 0.8 stays homogeneous (its transverse mode enhanced a few times, no warning);
+    one of 2.2 L_perp at alpha = 0.6 grows vortices and clusters (docs/box_cooling.md, "Vortices and clusters"),
+    and its result says so instead of reporting homogeneous averages as if it had not."""
+    from jaxdsmc import box_fields, experiments
+
+    scene = jd.Scene(dim=2, particles=4000, replicas=2, box=jd.Box(sides=(size, size), cells=(16, 16)))
+    result, _ = experiments.box_gas(scene, alpha, time=time, transient=time / 2, seed=1, progress=False)
+    said = [w for w in result.warnings if "left the homogeneous state" in w]
+    ratio = max(a.structure_factors["transverse"].value / a.structure_factors_ideal["transverse"] for a in result.modes)
+    assert bool(said) == left, (ratio, said)
+    assert (ratio > box_fields.INHOMOGENEOUS) == left
+    if not left:
+        assert 1.2 < ratio < 5  # enhanced by the approach to the instability, far below the threshold
