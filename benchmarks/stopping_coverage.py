@@ -8,6 +8,9 @@ ratio of the mean reported error to the scatter of the values (1 for honest erro
     python benchmarks/stopping_coverage.py viscosity --seeds 30 --first-seed 100 --particles 200 \
         --target-error 0.01 --reference eta_star=1.1031388827935054:0.002651626030775194 \
         --json benchmarks/results/stopping_coverage_viscosity_e0.01.json                     # 6 min of CPU
+    python benchmarks/stopping_coverage.py viscosity --seeds 2 --first-seed 1000000001 --particles 200 --fixed \
+        --time 20000 --target-error 0.01 --reference eta_star=1.1031388827935054:0.002651626030775194 \
+        --json benchmarks/results/stopping_coverage_viscosity_references.json  # two more references, 4 min of CPU
     python benchmarks/stopping_coverage.py shear --seeds 40 --particles 500 --target-error 0.03 \
         --json benchmarks/results/stopping_coverage_shear.json                               # 8 min
     python benchmarks/stopping_coverage.py transport --seeds 30 --particles 200 --target-error 0.08 \
