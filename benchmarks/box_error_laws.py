@@ -8,11 +8,14 @@ cell size and time step, and DSMC's discretisation error laws measured (``jaxdsm
 Series (``SERIES``): ``{eta,kappa}-{dx,dt}-{2,3}d``, the error laws: one wave of harmonic 1 (k lambda about
 0.28) at cell sides along the wave vector dx / lambda from 0.2 to 2 (at dt = 0.2 tau_c) or time steps dt / tau_c
 from 0.2 to 2 (at dx = 0.2 lambda), every point of a law from one seed, so that the walkers pair up across its
-points (the fit's jackknife); ``slab-{2,3}d``, one point of the eta law with one cell across the slab (does the
-cell side across the gradient matter?); ``{eta,kappa}-k-{2,3}d``, three waves of harmonics 1, 2, 3 in one slab
-for the extrapolation to k -> 0. Each series takes one to ten minutes on the 2 shared cores. The rows (each
-wave's coefficient, its error and its leave-one-walker-out values) go to ``--out`` (default
-benchmarks/results/box_error_laws.json, rewritten whole, strict JSON); ``--analyse`` adds the fits to it.
+points (the fit's jackknife); ``ppc-{2,3}d``, eta's law points with 4 times the particles per cell;
+``{eta,kappa}-dxk-{2,3}d``, the cell laws at k lambda = 0.139 (dx = 0.2 and 2 lambda); ``{eta,kappa}-k1-{2,3}d``,
+one wave per run at harmonics 1, 2, 3 of one slab, for the extrapolation to k -> 0; ``{eta,kappa}-k-{2,3}d``, the
+three harmonics superposed in one slab (a heat wave's do not superpose: measured), and ``eta-kdt-{2,3}d``, the
+eta k series at dt = tau_c. Each series takes one to five minutes on the 2 cores when they are quiet. The rows
+(each wave's coefficient, its error and its leave-one-walker-out values) go to ``--out`` (default
+benchmarks/results/box_error_laws.json, rewritten whole, strict JSON); ``--analyse`` adds the fits to it and
+draws the figure.
 """
 
 from __future__ import annotations
@@ -77,16 +80,21 @@ K_SERIES = {
     ("kappa", 2): Slab(2, 32.0, 1.0, 50000, 16, 92.0, 3, 0.16, (1, 2, 3)),
     ("kappa", 3): Slab(3, 15.3, 0.675, 50000, 16, 52.0, 3, 0.16, (1, 2, 3), t_min=0.5),
 }
-#: kappa at several k from one heat wave per run (harmonic h of the slab, run time time / h^2): superposed heat waves
+#: eta and kappa at several k from one wave per run (harmonic h of the slab, run time time / h^2): superposed heat waves
 #: interfere (the heat equation's coefficients depend on T at first order: measured, the kappa-k series)
 K1_SERIES = {
+    ("eta", 2): Slab(2, 16.0, 1.0, 25000, 16, 48.0, 10, 0.4, (1, 2, 3)),
+    ("eta", 3): Slab(3, 10.2, 0.675, 25000, 16, 32.0, 3, 0.4, (1, 2, 3), t_min=0.5),
     ("kappa", 2): Slab(2, 32.0, 1.0, 25000, 16, 92.0, 3, 0.3, (1, 2, 3)),
     ("kappa", 3): Slab(3, 15.3, 0.675, 25000, 16, 52.0, 2, 0.3, (1, 2, 3), t_min=0.5),
 }
-#: a second eta k series, k lambda = 0.139 h, h = 1, 2, 3 (k -> 0 from both; different seeds: independent walkers)
-K2_SERIES = {
-    ("eta", 2): Slab(2, 16.0, 1.0, 40000, 16, 48.0, 10, 0.3, (1, 2, 3)),
-    ("eta", 3): Slab(3, 10.2, 0.675, 40000, 16, 32.0, 4, 0.3, (1, 2, 3), t_min=0.5),
+#: the cell laws again at k lambda = 0.139, dx / lambda = 0.2 and 2 (at 0.28 the heat mode is 17-23% below
+#: D_T k^2, and its cell law is k-dependent: measured)
+DXK = {
+    ("kappa", 2): Slab(2, 16.0, 1.0, 25000, 16, 23.0, 3, 0.3),
+    ("kappa", 3): Slab(3, 10.2, 0.675, 25000, 16, 22.0, 2, 0.3, t_min=0.5),
+    ("eta", 2): Slab(2, 16.0, 1.0, 25000, 16, 36.0, 7, 0.4),
+    ("eta", 3): Slab(3, 10.2, 0.675, 25000, 16, 24.0, 3, 0.4, t_min=0.5),
 }
 DX = {2: (0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0), 3: (0.2, 0.5, 1.0, 1.5, 2.0)}
 DT = (0.5, 1.0, 1.5, 2.0)  # with the dx scan's (0.2, 0.2)
@@ -94,7 +102,7 @@ KAPPA_DX, KAPPA_DT = (0.2, 1.0, 2.0), (1.0, 2.0)
 #: the points of the eta laws repeated with 4 times the particles per cell (half the replicas)
 PPC = ((0.2, 0.2, None), (1.0, 0.2, None), (2.0, 0.2, None), (0.2, 1.0, None), (0.2, 2.0, None))
 #: the time steps of the eta k series repeated (does the time-step error depend on k?)
-KDT = (1.0, 2.0)
+KDT = (1.0,)  # (at 2 tau_c harmonic 3 has decayed before t_min)
 #: the k series' discretisation: dx / lambda, dt / tau_c (corrected by the measured laws)
 K_DISCRETISATION = {"eta": (0.2, 0.2), "kappa": (0.2, 0.4)}
 
@@ -104,18 +112,16 @@ def series_points(name: str) -> tuple[Slab, list[tuple]]:
     of the run]) of a series."""
     what, axis, dim = name.split("-") if name.startswith(("eta", "kappa")) else ("eta",) + tuple(name.split("-"))
     dim = int(dim[0])
-    if axis == "slab":
-        return LAW[("eta", dim)], [(1.0, 0.2, 1)]
     if axis == "ppc":
         law = LAW[("eta", dim)]
         return replace(law, particles=4 * law.particles, replicas=law.replicas // 2), list(PPC)
     if axis == "k":
         return K_SERIES[(what, dim)], [K_DISCRETISATION[what] + (None,)]
+    if axis == "dxk":
+        return DXK[(what, dim)], [(0.2, 0.2, None), (2.0, 0.2, None)]
     if axis == "k1":
         slab = K1_SERIES[(what, dim)]
         return slab, [K_DISCRETISATION[what] + (None, h) for h in slab.harmonics]
-    if axis == "k2":
-        return K2_SERIES[(what, dim)], [K_DISCRETISATION[what] + (None,)]
     if axis == "kdt":
         return K_SERIES[(what, dim)], [(K_DISCRETISATION[what][0], x, None) for x in KDT]
     scan = {("eta", "dx"): DX[dim], ("eta", "dt"): DT, ("kappa", "dx"): KAPPA_DX, ("kappa", "dt"): KAPPA_DT}
@@ -125,16 +131,18 @@ def series_points(name: str) -> tuple[Slab, list[tuple]]:
 
 
 SERIES = [f"{w}-{a}-{d}d" for w in ("eta", "kappa") for a in ("dx", "dt", "k") for d in (2, 3)] + [
-    "slab-2d",
-    "slab-3d",
     "eta-kdt-2d",
     "eta-kdt-3d",
     "ppc-2d",
     "ppc-3d",
     "kappa-k1-2d",
     "kappa-k1-3d",
-    "eta-k2-2d",
-    "eta-k2-3d",
+    "eta-k1-2d",
+    "eta-k1-3d",
+    "kappa-dxk-2d",
+    "kappa-dxk-3d",
+    "eta-dxk-2d",
+    "eta-dxk-3d",
 ]
 
 
@@ -276,14 +284,15 @@ def law_fit(rows: list, what: str, axis: str, dim: int, series: str | None = Non
     }
 
 
-def k_fit(rows: list, what: str, dim: int, laws: dict, series: tuple = ("k",)) -> dict | None:
-    """X(k -> 0) of the k series (the waves of the rows of ``{what}-{s}-{dim}d`` for s in ``series``, their
-    walkers paired by index), corrected by the measured laws to zero cell size and time step."""
+def k_fit(rows: list, what: str, dim: int, laws: dict, series: tuple = ("k",), k_max: float = 1.0) -> dict | None:
+    """X(k -> 0) of the k series (the waves at k lambda <= ``k_max`` of the rows of ``{what}-{s}-{dim}d`` for s
+    in ``series``, their walkers paired by index), corrected by the measured laws to zero cell size and time
+    step."""
     pts = [r for s in series for r in rows if r["series"] == f"{what}-{s}-{dim}d"]
-    if not pts:
+    waves_ = [w for q in pts for w in q["waves"] if w["k_lambda"] <= k_max]
+    if len({round(w["k_lambda"], 6) for w in waves_}) < 2:
         return None
     r = pts[0]
-    waves_ = [w for q in pts for w in q["waves"]]
     x = [w["k_lambda"] for w in waves_]
     y = [w["value"] for w in waves_]
     leave = np.array([w["leave"] for w in waves_]).T
@@ -291,7 +300,8 @@ def k_fit(rows: list, what: str, dim: int, laws: dict, series: tuple = ("k",)) -
     exact = r["exact"]
     correction, corr_err = 0.0, 0.0
     for axis, xv in (("dx", r["dx_over_lambda"]), ("dt", r["dt_over_tau"])):
-        law = laws.get(f"{what}-{axis}-{dim}d")
+        # the cell law at the smaller k where it is measured there (the heat mode's depends on k)
+        law = (laws.get(f"{what}-dx-{dim}d-k0.139") if axis == "dx" else None) or laws.get(f"{what}-{axis}-{dim}d")
         if law is None:  # not measured: the predicted law, its error taken as its size
             law_ = geometry.predicted_law(dim)
             a = {("eta", "dx"): law_.viscosity_cell, ("eta", "dt"): law_.viscosity_step}.get((what, axis))
@@ -303,6 +313,13 @@ def k_fit(rows: list, what: str, dim: int, laws: dict, series: tuple = ("k",)) -
         corr_err = math.hypot(corr_err, exact * a_err * xv**2)
     value = fit.value[0] - correction
     error = math.hypot(fit.value[1], corr_err)
+    quartic = None
+    if len(x) >= 3:  # y0 + c1 x^2 + c2 x^4, the dispersion's curvature: the same weights, jackknife over the rows
+        x2, sigma = np.asarray(x) ** 2, np.asarray(fit.errors)
+        solve = np.linalg.pinv(np.stack([np.ones_like(x2), x2, x2**2], axis=1) / sigma[:, None])
+        q0 = (solve @ (np.asarray(y) / sigma))[0]
+        q_leave = np.array([(solve @ (row / sigma))[0] for row in leave])
+        quartic = [float(q0 - correction), float(math.hypot(waves.jackknife_error(q_leave), corr_err))]
     return {
         "k_lambda": x,
         "values": y,
@@ -315,6 +332,7 @@ def k_fit(rows: list, what: str, dim: int, laws: dict, series: tuple = ("k",)) -
         "dt_over_tau": r["dt_over_tau"],
         "discretisation_correction": [-correction, corr_err],
         "value": [value, error],
+        "value_quartic": quartic,
         "exact": exact,
         "deviation_sigma": (value - exact) / error,
     }
@@ -416,26 +434,20 @@ def analyse(path: str, figure_path: str) -> dict:
             f = law_fit(rows, "eta", axis, dim, series=f"ppc-{dim}d")
             if f is not None:
                 laws[f"eta-{axis}-{dim}d-ppc"] = f
-    k = {}
-    for what, series in (("eta", ("k",)), ("eta", ("k", "k2")), ("kappa", ("k",)), ("kappa", ("k1",))):
+    for what in ("eta", "kappa"):
         for dim in (2, 3):
-            f = k_fit(rows, what, dim, laws, series)
+            f = law_fit(rows, what, "dx", dim, series=f"{what}-dxk-{dim}d")
             if f is not None:
-                k[f"{what}-{'+'.join(series)}-{dim}d"] = f
-    slab = {}
-    for dim in (2, 3):
-        one = [r for r in rows if r["series"] == f"slab-{dim}d"]
-        ref = [r for r in rows if r["series"] == f"eta-dx-{dim}d" and abs(r["dx_over_lambda"] - 1.0) < 0.05]
-        if one and ref:
-            a, b = one[0]["waves"][0], ref[0]["waves"][0]
-            diff = np.array(a["leave"]) - np.array(b["leave"])
-            slab[f"{dim}d"] = {
-                "across_over_lambda": [one[0]["across_over_lambda"], ref[0]["across_over_lambda"]],
-                "values": [a["value"], b["value"]],
-                "difference": [a["value"] - b["value"], float(waves.jackknife_error(diff))],
-            }
+                laws[f"{what}-dx-{dim}d-k0.139"] = f
+    k = {}
+    fits_k = (("eta", ("k",), 1.0), ("eta", ("k1",), 1.0), ("eta", ("k1",), 0.3), ("kappa", ("k",), 1.0))
+    for what, series, k_max in fits_k + (("kappa", ("k1",), 1.0), ("kappa", ("k1",), 0.2)):
+        for dim in (2, 3):
+            f = k_fit(rows, what, dim, laws, series, k_max)
+            if f is not None:
+                k[f"{what}-{'+'.join(series)}-{dim}d" + (f"-k{k_max:g}" if k_max < 1 else "")] = f
     kdt = {f"{d}d": f for d in (2, 3) if (f := kdt_fit(rows, d)) is not None}
-    data["fits"] = {"laws": laws, "k": k, "slab": slab, "time_step_at_k": kdt}
+    data["fits"] = {"laws": laws, "k": k, "time_step_at_k": kdt}
     save(path, data)
     if laws:
         figure(data["fits"], figure_path)
@@ -462,7 +474,13 @@ def main(argv=None) -> int:
             print(f"eta-dt-{name} at k -> 0: a = {f['a'][0]:.4f} +- {f['a'][1]:.4f} (at k: {f['a_at_k']})")
         for name, f in fits["k"].items():
             v, e = f["value"]
-            print(f"{name}: {v:.4f} +- {e:.4f} (CE {f['exact']}, {f['deviation_sigma']:+.1f} sigma)")
+            q = (
+                ""
+                if f["value_quartic"] is None
+                else f"; with x^4: {f['value_quartic'][0]:.4f} +- {f['value_quartic'][1]:.4f}"
+            )
+            chi2 = f"chi2 {f['chi2']:.1f}/{f['dof']}"
+            print(f"{name}: {v:.4f} +- {e:.4f} (CE {f['exact']}, {f['deviation_sigma']:+.1f} sigma, {chi2}){q}")
     return 0
 
 

@@ -4,13 +4,13 @@ and the mean free path and time that set their defaults (docs/box.md). The dynam
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from jaxdsmc import _validate
 from jaxdsmc._validate import BadInput
 
 #: Default cell side and time step, in mean free paths lambda and mean free times tau_c of the Maxwellian at the
-#: reference temperature: the error laws (``error_law``) predict 0.71% (disks) and 0.50% (spheres) in eta there.
+#: reference temperature: the error laws (``error_law``) predict 0.71% (disks) and 0.57% (spheres) in eta there.
 DEFAULT_CELL = 0.2
 DEFAULT_STEP = 0.2
 #: The default cells hold at least this many particles on average: with fewer, the pairs that share a cell
@@ -56,16 +56,19 @@ def predicted_law(dim: int) -> ErrorLaw:
     return ErrorLaw(16 / (45 * math.pi), 4 / 75, 32 / (225 * math.pi), 16 / 675)
 
 
-#: The cell-size coefficients of eta measured over dx / lambda = 0.2 ... 2 (docs/box.md, "Discretisation errors":
-#: 0.0943 +- 0.0043 for disks, 0.0712 +- 0.0037 for spheres, some 0.7 of the predicted pi / 24 and 16 / (45 pi)).
-MEASURED_VISCOSITY_CELL = {2: 0.0943, 3: 0.0712}
+#: The coefficients measured to differ from ``predicted_law`` by more than 3 standard errors (docs/box.md,
+#: "Discretisation errors"; benchmarks/box_error_laws.py), at the smallest wave number measured (k lambda = 0.139;
+#: the coefficients fall with k): eta's cell coefficient, 0.0939 +- 0.0035 for disks (three measurements at
+#: k lambda = 0.139 and 0.28 combined) and 0.0896 +- 0.0050 for spheres (against pi / 24 = 0.131 and
+#: 16 / (45 pi) = 0.113), and kappa's for spheres, 0.0319 +- 0.0043 (against 32 / (225 pi) = 0.0453; for disks
+#: 0.0259 +- 0.0042 against pi / 96 = 0.0327, 1.6 errors: kept).
+MEASURED = {2: {"viscosity_cell": 0.0939}, 3: {"viscosity_cell": 0.0896, "conductivity_cell": 0.0319}}
 
 
 def error_law(dim: int) -> ErrorLaw:
-    """The discretisation error law the box reports (see ``ErrorLaw``): ``predicted_law`` with the measured
-    coefficients where they differ from it by more than their errors (``MEASURED_VISCOSITY_CELL``)."""
-    law = predicted_law(dim)
-    return ErrorLaw(MEASURED_VISCOSITY_CELL[dim], law.viscosity_step, law.conductivity_cell, law.conductivity_step)
+    """The discretisation error law the box reports (see ``ErrorLaw``): ``predicted_law`` with the coefficients
+    of ``MEASURED`` in place of the predicted ones."""
+    return replace(predicted_law(dim), **MEASURED[dim])
 
 
 def mean_free_path(dim: int) -> float:
