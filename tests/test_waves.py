@@ -210,3 +210,34 @@ def test_default_discretisation_is_predicted_below_one_per_cent():
         law = geometry.error_law(d)
         assert 0 < law.viscosity(geometry.DEFAULT_CELL, geometry.DEFAULT_STEP) < 0.01
         assert 0 < law.conductivity(geometry.DEFAULT_CELL, geometry.DEFAULT_STEP) < 0.01
+
+
+@pytest.mark.slow
+def test_eta_star_extrapolated_to_k_zero_is_the_chapman_enskog_value():
+    """eta* of elastic disks from one transverse wave per run at k lambda = 0.139, 0.278, 0.417 (harmonics 1, 2,
+    3 of a 16 x 1 slab, one seed: the walkers pair up), extrapolated to k -> 0 (``waves.fit_quadratic``) and
+    corrected to zero cell size and time step by ``geometry.error_law`` (docs/box.md, "Elastic hydrodynamics"),
+    against the Chapman-Enskog 1.021971 within 3 errors of 1.7%; a collision rate 10% off fails."""
+    d, lam = 2, geometry.mean_free_path(2)
+    values, leave = [], []
+    for h in (1, 2, 3):
+        wave = jd.Wave("transverse", 0.4, harmonic=h)
+        scene = jd.Scene(
+            dim=d,
+            particles=25000,
+            replicas=16,
+            box=jd.Box(sides=(16.0, 1.0), cells=(226, 10), waves=(wave,)),
+            observables=(jd.ModeTrace(samples=1000, harmonics=(h,)),),
+        )
+        run = jd.simulate(scene, jd.Params(alpha=1.0), time=48.0 / h**2, seed=3, progress=False)
+        dec = waves.decay(run, wave, t_min=1.0)
+        values.append(waves.elastic_coefficient(dec, d)["eta_star"][0])
+        leave.append(waves.coefficient_leave(dec, d))
+    k_lambda = [2 * math.pi * h / 16.0 * lam for h in (1, 2, 3)]
+    fit = waves.fit_quadratic(k_lambda, values, leave=np.array(leave).T)
+    assert fit.chi2 < 9  # a quadratic dispersion (one degree of freedom)
+    dx = 16.0 / 226 / lam
+    step = scene.box.dt / geometry.mean_free_time(d, dec.temperature)
+    eta = fit.value[0] - ETA_CE * geometry.error_law(d).viscosity(dx, step)
+    assert 0 < fit.value[1] < 0.025
+    assert abs(eta - ETA_CE) < Z * fit.value[1]
