@@ -9,6 +9,11 @@ In the steady representation (dV/dt = omega0 V) a transverse velocity mode of wa
 (the anti-drag acts on the flow as on the thermal velocities; nu0-hat = ``theory.nu0``). With the steady state's
 2 omega0 = zeta0 v0_st / l the mode is unstable below (k_perp l)^2 = nu0-hat zeta0 / eta*, and a periodic box,
 whose smallest k is 2 pi / L, is unstable from L_perp = 2 pi / k_perp on.
+
+The longitudinal fields (density, longitudinal velocity, temperature) obey the 3 x 3 linearised system of
+``longitudinal_matrix``; ``longitudinal_modes`` gives its eigenvalues (the heat mode and the sound pair) and
+``longitudinal_signal`` the Navier-Stokes course of an imposed heat or longitudinal wave (docs/box_cooling.md,
+"Longitudinal modes").
 """
 
 from __future__ import annotations
@@ -115,3 +120,101 @@ def critical_size(k, rate, rate_err, order: int = 1) -> CriticalSize:
         order=order,
         k_range=(float(k.min()), float(k.max())),
     )
+
+
+# --- the longitudinal modes (docs/box_cooling.md, "Longitudinal modes") ---------------------------------------
+
+#: The longitudinal fields, in the order of ``longitudinal_matrix``: rho = dn / n, w = u_x / sqrt(T), theta = dT / T.
+LONGITUDINAL_FIELDS = ("rho", "w", "theta")
+
+
+def longitudinal_matrix(
+    k: float,
+    omega0: float,
+    temperature: float,
+    eta_star: float,
+    kappa_star: float,
+    mu_star: float,
+    dim: int = 2,
+) -> np.ndarray:
+    """The linearised Navier-Stokes equations of the HCS in the steady representation for the longitudinal fields
+    x = (rho, w, theta) = (dn / n, u_x / sqrt(T), dT / T) ~ exp(i k x): d x / dt = M x (docs/box_cooling.md,
+    "Longitudinal modes"), with c = sqrt(T), e = l v0 / (2 nu0-hat) (v0 = sqrt(2 T)), nu = eta* e,
+    D_kappa = kappa* (d + 2) / (d - 1) e, D_mu = mu* (d + 2) / (d - 1) e:
+
+        M = [[0,                   -i k c,                        0                  ],
+             [-i k c,              omega0 - 2 (d - 1) / d nu k^2, -i k c             ],
+             [-2 omega0 - D_mu k^2, -(2 / d) i k c,               -omega0 - D_kappa k^2]]
+
+    (the anti-drag +omega0 on the flow; the cooling rate zeta = 2 omega0 n sqrt(T / T_st) of the steady state
+    perturbed by the local density and temperature, -2 omega0 (rho + theta / 2); the heat flux
+    q = -kappa grad T - mu grad n). Units of 1 / (l / v0(T(0))), as ``transverse_rate``."""
+    k = _validate.real("k", k, 0.0)
+    omega0 = _validate.real("omega0", omega0, 0.0)
+    temperature = _validate.real("temperature", temperature, 0.0, lo_open=True)
+    eta_star = _validate.real("eta_star", eta_star, 0.0, lo_open=True)
+    kappa_star = _validate.real("kappa_star", kappa_star, 0.0, lo_open=True)
+    mu_star = _validate.real("mu_star", mu_star)
+    d = _validate.choice("dim", dim, (2, 3))
+    c = math.sqrt(temperature)
+    e = math.sqrt(2 * temperature) / (2 * theory.nu0(d))
+    nu, d_kappa, d_mu = eta_star * e, kappa_star * (d + 2) / (d - 1) * e, mu_star * (d + 2) / (d - 1) * e
+    ikc = 1j * k * c
+    return np.array(
+        [
+            [0.0, -ikc, 0.0],
+            [-ikc, omega0 - 2 * (d - 1) / d * nu * k * k, -ikc],
+            [-2 * omega0 - d_mu * k * k, -2 / d * ikc, -omega0 - d_kappa * k * k],
+        ],
+        complex,
+    )
+
+
+@dataclass(frozen=True)
+class LongitudinalModes:
+    """The eigenvalues of ``longitudinal_matrix`` (growth rates, complex): ``heat``, the real one (the pair
+    ``sound`` = (Re, |Im|) propagates) where the spectrum has one complex pair; where all three are real (k c of
+    order omega0 or less: no propagation) ``heat`` is None and ``real`` lists them, largest first."""
+
+    heat: float | None
+    sound: tuple | None
+    real: tuple
+    eigenvalues: tuple
+
+
+def longitudinal_modes(k: float, omega0: float, temperature: float, eta_star: float, kappa_star: float,
+                       mu_star: float, dim: int = 2) -> LongitudinalModes:  # fmt: skip
+    """The ``LongitudinalModes`` of the linearised Navier-Stokes equations at wave number ``k``."""
+    lam = np.linalg.eigvals(longitudinal_matrix(k, omega0, temperature, eta_star, kappa_star, mu_star, dim))
+    scale = max(1.0, float(np.abs(lam).max()))
+    complex_ = lam[np.abs(lam.imag) > 1e-9 * scale]
+    real = tuple(sorted((float(x.real) for x in lam[np.abs(lam.imag) <= 1e-9 * scale]), reverse=True))
+    if complex_.size == 2:
+        heat, sound = real[0], (float(complex_[0].real), float(abs(complex_[0].imag)))
+    else:
+        heat, sound = None, None
+    return LongitudinalModes(heat, sound, real, tuple(complex(x) for x in lam))
+
+
+def longitudinal_signal(times, kind: str, k: float, omega0: float, temperature: float, eta_star: float,
+                        kappa_star: float, mu_star: float, dim: int = 2) -> np.ndarray:  # fmt: skip
+    """a(t) / a(0) of an imposed wave (``jaxdsmc.waves``) under the linearised Navier-Stokes equations: "heat"
+    starts from rho = -A cos k x, theta = +A cos k x (uniform pressure, u = 0) and is read from the cosine part of
+    q / (n h) = (d / 2) theta - rho; "longitudinal" starts from w = A sin k x and is read from its sine part. Both
+    are sums over the three modes (the HCS couples them: a uniform-pressure start is not an eigenvector)."""
+    if kind not in ("heat", "longitudinal"):
+        raise BadInput(f"kind must be 'heat' or 'longitudinal', got {kind!r}")
+    m = longitudinal_matrix(k, omega0, temperature, eta_star, kappa_star, mu_star, dim)
+    lam, vec = np.linalg.eig(m)
+    d = _validate.choice("dim", dim, (2, 3))
+    # a field f(x) = Re[f_k exp(i k x)]: cos k x has f_k = 1, sin k x has f_k = -i
+    if kind == "heat":
+        start, read = np.array([-1.0, 0.0, 1.0], complex), np.array([-1.0, 0.0, d / 2], complex)
+    else:
+        start, read = np.array([0.0, -1j, 0.0]), np.array([0.0, 1.0, 0.0], complex)
+    coef = np.linalg.solve(vec, start)
+    t = np.asarray(times, float)
+    field = (vec * coef) @ np.exp(np.outer(lam, t))  # (3, times)
+    value = read @ field
+    out = value.real if kind == "heat" else -value.imag
+    return out / out[0]

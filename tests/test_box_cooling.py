@@ -189,3 +189,106 @@ def test_a_gas_that_left_the_homogeneous_state_says_so(alpha, size, time, left):
     assert (ratio > box_fields.INHOMOGENEOUS) == left
     if not left:
         assert 1.2 < ratio < 5  # enhanced by the approach to the instability, far below the threshold
+
+
+# --- the longitudinal modes (docs/box_cooling.md, "Longitudinal modes") ---------------------------------------
+
+#: alpha = 0.8, d = 2: kappa* and mu* by the N-particle Green-Kubo integrals (benchmarks/results/heat_2d.csv)
+KAPPA_GK, MU_GK = 1.105, 0.362
+
+
+def _coefficients(d=2, temperature=0.5):
+    """nu, D_kappa, D_mu of the module docstring of ``instability.longitudinal_matrix`` at the alpha = 0.8 values."""
+    e = math.sqrt(2 * temperature) / (2 * theory.nu0(d))
+    return ETA_RESPONSE * e, KAPPA_GK * (d + 2) / (d - 1) * e, MU_GK * (d + 2) / (d - 1) * e
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_longitudinal_modes_small_k(d):
+    """k -> 0 (k sqrt(T) << omega0): the velocity mode omega0 - (2 (d-1)/d nu + T / (d omega0)) k^2, the density
+    mode -T k^2 / omega0, the temperature mode -omega0 - (D_kappa - (d + 1) T / (d omega0)) k^2 (second-order
+    perturbation theory about the k = 0 eigenvalues omega0, 0, -omega0; docs/box_cooling.md)."""
+    t, omega0, k = 0.5, 0.22, 1e-3
+    nu, d_kappa, _ = _coefficients(d, t)
+    modes = instability.longitudinal_modes(k, omega0, t, ETA_RESPONSE, KAPPA_GK, MU_GK, d)
+    assert modes.heat is None and len(modes.real) == 3  # no propagation below k ~ omega0 / sqrt(T)
+    expected = (
+        omega0 - (2 * (d - 1) / d * nu + t / (d * omega0)) * k * k,
+        -t * k * k / omega0,
+        -omega0 - (d_kappa - (d + 1) * t / (d * omega0)) * k * k,
+    )
+    for got, want in zip(modes.real, expected, strict=True):
+        assert abs(got - want) < 1e-3 * k * k  # the k^4 terms
+
+
+def test_longitudinal_modes_elastic_limit():
+    """omega0 = 0, mu* = 0: the textbook heat mode -D_T k^2 (D_T = kappa* d / (d - 1) e) and sound
+    -Gamma k^2 +- i c_s k, c_s = sqrt((d + 2) T / d), Gamma = [2 (d-1)/d nu + (gamma - 1) D_T] / 2."""
+    t, k, d = 0.5, 1e-2, 2
+    nu, d_kappa, _ = _coefficients(d, t)
+    d_t = d_kappa * d / (d + 2)
+    gamma = (d + 2) / d
+    modes = instability.longitudinal_modes(k, 0.0, t, ETA_RESPONSE, KAPPA_GK, 0.0, d)
+    assert math.isclose(modes.heat, -d_t * k * k, rel_tol=1e-3)
+    assert math.isclose(modes.sound[0], -(2 * (d - 1) / d * nu + (gamma - 1) * d_t) / 2 * k * k, rel_tol=1e-3)
+    assert math.isclose(modes.sound[1], math.sqrt(gamma * t) * k, rel_tol=1e-3)
+
+
+def test_heat_mode_at_uniform_pressure():
+    """omega0 << k sqrt(T) and D k << sqrt(T): the heat mode is the uniform-pressure one, growing at
+    d omega0 / (d + 2) (at fixed pressure a cold region cools faster) less (kappa* - mu*) d / (d - 1) e k^2."""
+    t, omega0, d, small = 0.5, 1e-3, 2, 1e-3
+    e = math.sqrt(2 * t) / (2 * theory.nu0(d))
+    for k in (0.1, 0.3):
+        heat = instability.longitudinal_modes(k, omega0, t, small, small, 0.3 * small, d).heat
+        want = d * omega0 / (d + 2) - 0.7 * small * d / (d - 1) * e * k * k
+        assert abs(heat - want) < 1e-3 * abs(want)
+
+
+def test_longitudinal_signal_starts_at_one_and_follows_the_modes():
+    """a(0) = 1; at large t the heat wave follows the heat eigenvalue (the sound it excites has decayed)."""
+    k, omega0 = 2 * math.pi / 16, 0.2247
+    times = np.linspace(0, 40, 401)
+    heat = instability.longitudinal_signal(times, "heat", k, omega0, 0.5, ETA_RESPONSE, KAPPA_GK, MU_GK)
+    sound = instability.longitudinal_signal(times, "longitudinal", k, omega0, 0.5, ETA_RESPONSE, KAPPA_GK, MU_GK)
+    assert heat[0] == 1 and sound[0] == 1
+    lam = instability.longitudinal_modes(k, omega0, 0.5, ETA_RESPONSE, KAPPA_GK, MU_GK).heat
+    late = np.polyfit(times[300:], np.log(heat[300:]), 1)[0]
+    assert abs(late - lam) < 1e-3 * abs(lam)
+    with pytest.raises(BadInput, match="kind"):
+        instability.longitudinal_signal(times, "transverse", k, omega0, 0.5, 1.0, 1.0, 0.0)
+    with pytest.raises(BadInput, match="kappa_star"):
+        instability.longitudinal_matrix(k, omega0, 0.5, 1.0, -1.0, 0.0)
+    with pytest.raises(BadInput, match="k"):
+        instability.longitudinal_matrix(math.nan, omega0, 0.5, 1.0, 1.0, 0.0)
+
+
+@pytest.mark.slow
+def test_heat_wave_grows_at_the_navier_stokes_rate():
+    """alpha = 0.8, L = 16 (k lambda = 0.139, past the clustering threshold L of about 10): a uniform-pressure wave
+    grows at the rate the linearised Navier-Stokes equations give to the same start over the same window (the
+    Green-Kubo kappa*, mu*), within 3 errors; without the cooling rate's dependence on the local density and
+    temperature (the coupling that makes it grow) it would decay."""
+    length, omega0 = 16.0, float(theory.zeta0(0.8, 2)) / 2
+    t_st = 2 * (omega0 / ZETA0) ** 2
+    wave = jd.Wave("heat", 0.1)
+    scene = jd.Scene(
+        dim=2,
+        particles=round(1300 * length),
+        replicas=16,
+        streaming=True,
+        box=jd.Box(sides=(length, 1.0), temperature=t_st, waves=(wave,)),
+        observables=(jd.ModeTrace(samples=400),),
+    )
+    run = jd.simulate(scene, jd.Params(alpha=0.8, omega0=omega0), time=8.0, seed=2, temperature=t_st, progress=False)
+    dec = waves.decay(run, wave, t_min=1.0, t_max=8.0)
+    window = (dec.times >= dec.t_min) & (dec.times <= dec.t_max)
+    x = dec.times[window]
+    ns = instability.longitudinal_signal(x, "heat", dec.k, omega0, dec.temperature, ETA_RESPONSE, KAPPA_GK, MU_GK)
+    predicted = -np.polyfit(x, np.log(ns), 1, w=ns)[0]
+    rate, err = dec.rate
+    assert predicted < -0.04 and 0 < err < 0.25 * abs(predicted)
+    assert abs(rate - predicted) < Z * err
+    # the elastic-like decay at -D k^2 (the diffusive part alone) is far off
+    _, d_kappa, d_mu = _coefficients(2, dec.temperature)
+    assert abs(rate - (d_kappa - d_mu) * dec.k**2 / 2) > 3 * Z * err
