@@ -57,8 +57,7 @@ def _old_pairing(base: str):
         ["git", "-C", ROOT, "show", f"{base}:jaxdsmc/pairing.py"], check=True, capture_output=True, text=True
     ).stdout
     path = os.path.join(tempfile.mkdtemp(), "pairing_base.py")
-    with open(path, "w") as fh:
-        fh.write(source)
+    _io.write_atomic(path, source)
     spec = importlib.util.spec_from_file_location("pairing_base", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

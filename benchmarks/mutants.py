@@ -112,10 +112,11 @@ ESTIMATORS = (
     ),
     Mutant(
         "response-stop-rule",
-        "the shear response stopped once its relative error is within twice the target",
-        "jaxdsmc/response.py",
-        "fit.eta_star_err <= target_error * abs(fit.eta_star)",
-        "fit.eta_star_err <= 2 * target_error * abs(fit.eta_star)",
+        "the target-error rule (the shear response's, the Green-Kubo checks') stopped once the relative error is "
+        "within twice the target",
+        "jaxdsmc/experiments.py",
+        "checks[-1][1] <= target and",
+        "checks[-1][1] <= 2 * target and",
         ("tests/test_response.py::test_target_error_stops_at_the_first_batch_within_it",),
     ),
     Mutant(

@@ -142,8 +142,8 @@ def test_version_and_help(capsys):
 def test_argparse_errors_are_one_line_too():
     proc = _run("cool")  # --alpha missing
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "alpha" in proc.stderr
-    proc = _run("heat", "--alpha", "0.5")
-    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    proc = _run("boil", "--alpha", "0.5")  # no such command
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "boil" in proc.stderr
 
 
 @pytest.mark.parametrize(
