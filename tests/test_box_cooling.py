@@ -77,6 +77,7 @@ def test_unstable_box_grows_at_lambda_perp():
     assert abs(-rate - predicted) < Z * err
 
 
+@pytest.mark.slow
 def test_elastic_limit_of_the_steady_representation():
     """alpha = 1 with omega0 = 0 in the steady representation's code path (streaming on) is the elastic gas: the
     transverse wave decays at the Chapman-Enskog viscosity (tests/test_waves.py, without the streaming)."""
