@@ -45,9 +45,7 @@ class ModesCarry:
     pairs: jax.Array
 
 
-def amplitudes(
-    scene, positions: jax.Array, velocities: jax.Array, harmonic: int = 1
-) -> tuple[jax.Array, jax.Array]:
+def amplitudes(scene, positions: jax.Array, velocities: jax.Array, harmonic: int = 1) -> tuple[jax.Array, jax.Array]:
     """Re and Im of A_m(k_a) = sum_i f_m(i) exp(-i k_a r_ia), (d, d + 2) float64, for the fields
     f = (1, v_1 .. v_d, |v|^2 / 2) and the wave vector k_a = 2 pi ``harmonic`` / L_a along each axis a (the
     smallest by default)."""
