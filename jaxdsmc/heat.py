@@ -24,13 +24,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxdsmc import _validate, dynamics, experiments, theory
-from jaxdsmc.analysis import mean_sem, observable
+from jaxdsmc.analysis import mean_sem, number, observable
 from jaxdsmc.defaults import HEAT_AMPLITUDES, MAX_BATCHES, MAX_HEAT_AMPLITUDE
 from jaxdsmc.observables import add_in_block, window_block
-from jaxdsmc.response import _gls
+from jaxdsmc.response import _gls, run_batches
 from jaxdsmc.results import HeatResult
 from jaxdsmc.rng import sub_seed
-from jaxdsmc.runner import simulate
 from jaxdsmc.scene import Params, Scene
 from jaxdsmc.state import pytree
 
@@ -262,49 +261,25 @@ def heat_response(
     blocks = max(int(round(BLOCKS_PER_TIME * (times.end - times.start))), 10)
     forced = scene.replace(streaming=w > 0, heat_force=True, observables=(HeatFluxAverages(blocks),))
     rows: list[dict] = []
-    checks: list[tuple[int, float]] = []
-    batches, wall, compile_time, collisions, candidates = 0, 0.0, 0.0, 0.0, 0.0
-    checkpoint = run_options.pop("checkpoint", None)
-    for batch in range(max_batches):
-        here = {} if checkpoint is None else {"checkpoint": f"{checkpoint}.{batch}"}
-        run = simulate(
-            forced,
-            params,
-            time=times.end,
-            seed=sub_seed(seed, batch),
-            window=(times.start, times.end),
-            progress=progress,
-            **run_options,
-            **here,
-        )
-        batches += 1
-        wall, compile_time = wall + run.wall_time, compile_time + run.compile_time
-        collisions += float(np.sum(run.states.collisions))
-        candidates += float(np.sum(run.states.candidates))
+
+    def estimate(run):
         rows.append(replica_estimates(observable(run, HeatFluxAverages).blocks, amps, scene.dim))
-        data = {k: np.concatenate([r[k] for r in rows], axis=1) for k in rows[0]}
-        fit = _fit(amps, data["kappa"])
-        checks.append((batches, fit.eta_star_err / abs(fit.eta_star) if fit.eta_star else math.inf))
-        if run.interrupted or target_error is None or experiments.stops(checks, target_error):
-            break
-    return _result(
-        run,
-        scene,
-        alpha,
-        amps,
-        times,
-        data,
-        fit,
-        checks,
-        target_error,
-        max_batches,
-        seed,
-        batches,
-        wall,
-        compile_time,
-        collisions,
-        candidates,
+        return _fit(amps, np.concatenate([r["kappa"] for r in rows], axis=1))
+
+    done = run_batches(
+        forced,
+        params,
+        time=times.end,
+        seed=seed,
+        window=(times.start, times.end),
+        progress=progress,
+        max_batches=max_batches,
+        target_error=target_error,
+        estimate=estimate,
+        run_options=run_options,
     )
+    data = {k: np.concatenate([r[k] for r in rows], axis=1) for k in rows[0]}
+    return _result(scene, alpha, amps, times, data, done, target_error, max_batches, seed)
 
 
 def _fit(amps, kappa: np.ndarray):
@@ -324,29 +299,8 @@ def _nan_fit():
     return Fit(eta_star=nan, eta_star_err=nan, c=nan, c_err=nan, chi2=nan, dof=0)
 
 
-def _finite(x) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _result(
-    run,
-    scene,
-    alpha,
-    amps,
-    times,
-    data,
-    fit,
-    checks,
-    target_error,
-    max_batches,
-    seed,
-    batches,
-    wall,
-    compile_time,
-    collisions,
-    candidates,
-) -> HeatResult:
+def _result(scene, alpha, amps, times, data, done, target_error, max_batches, seed) -> HeatResult:
+    run, fit, batches = done.last, done.fit, done.count
     out = experiments._common(run)
     points = []
     with np.errstate(invalid="ignore"):
@@ -358,17 +312,17 @@ def _result(
             points.append(
                 {
                     "epsilon": a,
-                    "kappa_prime_star": _finite(m),
-                    "kappa_prime_star_err": _finite(e),
-                    "temperature": _finite(t),
-                    "temperature_err": _finite(te),
-                    "force_power": _finite(p),
-                    "force_power_err": _finite(pe),
-                    "flux_power": _finite(fp),
-                    "flux_power_err": _finite(fpe),
+                    "kappa_prime_star": number(m),
+                    "kappa_prime_star_err": number(e),
+                    "temperature": number(t),
+                    "temperature_err": number(te),
+                    "force_power": number(p),
+                    "force_power_err": number(pe),
+                    "flux_power": number(fp),
+                    "flux_power_err": number(fpe),
                 }
             )
-    kp, kpe = _finite(fit.eta_star), _finite(fit.eta_star_err)
+    kp, kpe = number(fit.eta_star), number(fit.eta_star_err)
     warnings = experiments._run_warnings(run)
     if kp is None:
         warnings.append(
@@ -394,10 +348,10 @@ def _result(
             "replicas_total": int(data["kappa"].shape[1]),
             "seed": seed,
             "seeds": [sub_seed(seed, b) for b in range(batches)],
-            "wall_time_s": wall,
-            "compile_time_s": compile_time,
-            "collisions_total": collisions,
-            "acceptance": collisions / max(candidates, 1.0),
+            "wall_time_s": done.wall,
+            "compile_time_s": done.compile_time,
+            "collisions_total": done.collisions,
+            "acceptance": done.collisions / max(done.candidates, 1.0),
             "kappa_prime_star": kp,
             "kappa_prime_star_err": kpe,
             "kappa_star": kp if alpha == 1.0 else None,
@@ -405,9 +359,9 @@ def _result(
             "mu_star": 0.0 if alpha == 1.0 else None,
             "fit": {
                 "model": "kappa'*(epsilon) = kappa_prime_star + c epsilon^2",
-                "c": _finite(fit.c),
-                "c_err": _finite(fit.c_err),
-                "chi2": _finite(fit.chi2),
+                "c": number(fit.c),
+                "c_err": number(fit.c_err),
+                "chi2": number(fit.chi2),
                 "dof": fit.dof,
             },
             "points": points,
@@ -416,7 +370,7 @@ def _result(
             "kappa_prime_star_modified_sonine": son["modified"],
         }
     )
-    error = _finite(fit.eta_star_err / abs(fit.eta_star)) if fit.eta_star else None
+    error = number(fit.eta_star_err / abs(fit.eta_star)) if fit.eta_star else None
     where = f"after {batches} batch(es) (interrupted)" if run.interrupted else f"after the cap of {batches} batch(es)"
     outcome, missed = experiments.target_outcome(target_error, None if error is None else {"kappa'*": error}, where)
     out |= outcome

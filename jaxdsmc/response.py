@@ -202,6 +202,54 @@ def _running(series: np.ndarray, length: float) -> dict:
     return {"t": t.tolist(), "eta_star": m.tolist(), "eta_star_err": e.tolist()}
 
 
+@dataclass(frozen=True)
+class Batches:
+    """What ``run_batches`` ran: the last run, the fit of all batches, the batches run, and over all of them
+    the wall and compile times and the collisions and candidates."""
+
+    last: object
+    fit: Fit
+    count: int
+    wall: float
+    compile_time: float
+    collisions: float
+    candidates: float
+
+
+def run_batches(
+    scene, params, *, time, seed, window, progress, max_batches, target_error, estimate, run_options, **simulate_options
+) -> Batches:
+    """Batches of ``scene.replicas`` replicas with the seeds ``sub_seed(seed, k)``, each fitted with all before it
+    by ``estimate(run) -> Fit``, until the fit's relative error is within ``target_error`` (``experiments.stops``),
+    a run is interrupted or ``max_batches`` have run. A ``checkpoint`` in ``run_options`` is one file per batch,
+    PATH.k: a resumed command replays the finished batches from theirs. The response routes' loop (shear,
+    ``jaxdsmc.heat``)."""
+    checks: list[tuple[int, float]] = []  # (batches, relative error) after each batch
+    wall = compile_time = collisions = candidates = 0.0
+    checkpoint = run_options.pop("checkpoint", None)
+    for batch in range(max_batches):
+        here = {} if checkpoint is None else {"checkpoint": f"{checkpoint}.{batch}"}
+        run = simulate(
+            scene,
+            params,
+            time=time,
+            seed=sub_seed(seed, batch),
+            window=window,
+            progress=progress,
+            **simulate_options,
+            **run_options,
+            **here,
+        )
+        wall, compile_time = wall + run.wall_time, compile_time + run.compile_time
+        collisions += float(np.sum(run.states.collisions))
+        candidates += float(np.sum(run.states.candidates))
+        fit = estimate(run)
+        checks.append((batch + 1, fit.eta_star_err / abs(fit.eta_star) if fit.eta_star else math.inf))
+        if run.interrupted or target_error is None or experiments.stops(checks, target_error):
+            break
+    return Batches(run, fit, batch + 1, wall, compile_time, collisions, candidates)
+
+
 def navier_stokes(
     scene: Scene,
     alpha: float,
@@ -255,33 +303,27 @@ def navier_stokes(
     )
     slope_end = t_on + SLOPE_WINDOW / times.rate
     rows: list[ReplicaEstimates] = []
-    checks: list[tuple[int, float]] = []  # (batches, relative error of eta*) after each batch
-    batches, wall, compile_time, collisions, candidates = 0, 0.0, 0.0, 0.0, 0.0
-    checkpoint = run_options.pop("checkpoint", None)
-    for batch in range(max_batches):
-        # one checkpoint per batch: a resumed command replays the finished batches from theirs
-        here = {} if checkpoint is None else {"checkpoint": f"{checkpoint}.{batch}"}
-        run = simulate(
-            sheared,
-            params,
-            time=end,
-            seed=sub_seed(seed, batch),
-            window=(t_on, end),
-            progress=progress,
-            common_random_numbers=True,
-            **run_options,
-            **here,
-        )
-        batches += 1
-        wall, compile_time = wall + run.wall_time, compile_time + run.compile_time
-        collisions += float(np.sum(run.states.collisions))
-        candidates += float(np.sum(run.states.candidates))
+
+    def estimate(run):
         rows.append(_replica_estimates(run, a0, window, slope_end))
         data = jax.tree.map(lambda *batch: np.concatenate(batch), *rows)
-        fit = _gls(data.a2.mean(0), getattr(data, estimator))
-        checks.append((batches, fit.eta_star_err / abs(fit.eta_star) if fit.eta_star else math.inf))
-        if run.interrupted or target_error is None or experiments.stops(checks, target_error):
-            break
+        return _gls(data.a2.mean(0), getattr(data, estimator))
+
+    done = run_batches(
+        sheared,
+        params,
+        time=end,
+        seed=seed,
+        window=(t_on, end),
+        progress=progress,
+        max_batches=max_batches,
+        target_error=target_error,
+        estimate=estimate,
+        run_options=run_options,
+        common_random_numbers=True,
+    )
+    data = jax.tree.map(lambda *batch: np.concatenate(batch), *rows)
+    fit, batches, last = done.fit, done.count, done.last
     a2 = data.a2.mean(0)
     points = []
     for j, a in enumerate(amps):
@@ -290,7 +332,6 @@ def navier_stokes(
     other = "plain" if estimator == "subtraction" else "subtraction"
     other_fit = _gls(a2, getattr(data, other))
     slope, slope_err = mean_sem(data.slope.mean(1))
-    last = run
     out = experiments._common(last)
     out.update(
         {
@@ -304,10 +345,10 @@ def navier_stokes(
             "replicas_total": int(getattr(data, estimator).shape[0]),
             "seed": seed,
             "seeds": [sub_seed(seed, b) for b in range(batches)],
-            "wall_time_s": wall,
-            "compile_time_s": compile_time,
-            "collisions_total": collisions,
-            "acceptance": collisions / max(candidates, 1.0),  # over all batches
+            "wall_time_s": done.wall,
+            "compile_time_s": done.compile_time,
+            "collisions_total": done.collisions,
+            "acceptance": done.collisions / max(done.candidates, 1.0),  # over all batches
             "eta_star": _finite(fit.eta_star),
             "eta_star_err": _finite(fit.eta_star_err),
             "fit": {
