@@ -249,7 +249,8 @@ def decay(run, wave: Wave, t_min: float, floor: float = 0.25, t_max: float | Non
     sqrt(T), so a wave's viscous heating, and free cooling, drop out), T(t) the thermal temperature (each velocity
     wave's flow energy a^2 / 2 per particle removed); with the streaming (T steady) against t. A weighted
     least-squares line of ln a (weights a^2: the noise of a is additive), or a damped cosine for a longitudinal
-    wave."""
+    wave. The rate is NaN (not measured) where the walkers' mean amplitude, or a jackknife sample's, is not positive
+    in the window (the noise swamps the wave: too few particles or too small an amplitude)."""
     scene = run.scene
     if scene.box is None or wave not in scene.box.waves:
         raise BadInput(f"wave must be one of the run's box waves, got {wave!r}")
