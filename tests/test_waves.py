@@ -48,9 +48,11 @@ def test_initial_profiles(kind):
         rows = np.floor(r[:, 1] / 0.25).astype(int)
         t_cell = np.array([np.mean(np.sum(v[rows == c] ** 2, 1)) / 2 for c in range(20)])
         expect = np.array([np.mean(0.5 / (1 - amp * np.cos(k * r[rows == c, 1]))) for c in range(20)])
-        err = t_cell * np.sqrt(1 / np.bincount(rows, minlength=20))  # chi2-like: var(v^2) ~ mean^2 per dof
-        assert np.all(np.abs(t_cell - expect) < Z * err * 1.5)
-        assert np.corrcoef(t_cell, expect)[0, 1] > 0.9
+        # d = 2: |v|^2 / 2 of a Maxwellian at T is exponential with mean T, so a cell's mean has the error T / sqrt(n)
+        err = t_cell / np.sqrt(np.bincount(rows, minlength=20))
+        assert np.all(np.abs(t_cell - expect) < Z * err)
+        # and the profile is resolved: the cells' T spans the wave's +-A far beyond their errors
+        assert np.ptp(t_cell) > 0.5 * 2 * amp * 0.5 and np.ptp(t_cell) > 10 * err.max()
     else:
         b = 1 if kind == "longitudinal" else 0
         # u_b = A sqrt(T0) sin(k y): -Im A_b = A sqrt(T0) N / 2; density uniform
