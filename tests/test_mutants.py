@@ -1,4 +1,4 @@
-"""The curated mutants of benchmarks/mutants.py still apply: each one's text occurs once in its file and the
+"""The curated mutants of tests/mutants.py still apply: each one's text occurs once in its file and the
 tests it names exist (a refactoring that moved the code would otherwise leave the mutation test checking
 nothing). Running them is the script's job (docs/testing.md, "Mutation testing")."""
 
@@ -9,7 +9,7 @@ import sys
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-_spec = importlib.util.spec_from_file_location("mutants", os.path.join(ROOT, "benchmarks", "mutants.py"))
+_spec = importlib.util.spec_from_file_location("mutants", os.path.join(ROOT, "tests", "mutants.py"))
 mutants = importlib.util.module_from_spec(_spec)
 sys.modules["mutants"] = mutants  # (its dataclasses look their module up there)
 _spec.loader.exec_module(mutants)

@@ -2,9 +2,11 @@
 (a weight in a Green-Kubo integral, a constant of the collision rule, the acceptance rule, ...), applied to a
 copy of the source tree, and the default-suite tests that guard it run against that copy. A mutant is
 killed when they fail. The list is curated: a general mutation tool (cosmic-ray) needs about 11 s per mutant
-on the smallest module and hours on the engine (docs/testing.md, "Mutation testing").
+on the smallest module and hours on the engine (docs/testing.md, "Mutation testing"). It lives with the tests
+but is not collected by pytest (its name does not start with ``test_``); tests/test_mutants.py checks that
+every mutant still applies.
 
-    python benchmarks/mutants.py [--only NAME,...] [--out benchmarks/results/mutants.json]
+    python tests/mutants.py [--only NAME,...] [--out benchmarks/results/mutants.json]
 
 Every mutant's text must occur exactly once in its file (checked). The unmutated copy must pass the same
 tests first (``--baseline``), else a "kill" would mean nothing.
