@@ -23,6 +23,7 @@ import jaxdsmc as jd
 
 jd.configure()  # first, before JAX starts: one XLA device per core, float64
 from jaxdsmc import _io, experiments, response, routes  # noqa: E402
+from jaxdsmc.results import NavierStokesResult, ViscosityResult  # noqa: E402
 from jaxdsmc.scene import Scene  # noqa: E402
 
 # isort: on
@@ -42,19 +43,17 @@ def main() -> list[dict]:
             OUT,
             f"gk-{tag}",
             common | {"target_error": target, "time": routes.GREEN_KUBO_TIME},
-            lambda a=alpha, s=seed: _io.to_strict(
-                experiments.viscosity(
-                    scene, a, time=routes.GREEN_KUBO_TIME, target_error=target, seed=s, progress=False
-                )[0]
-            ),
+            ViscosityResult,
+            lambda a=alpha, s=seed: experiments.viscosity(
+                scene, a, time=routes.GREEN_KUBO_TIME, target_error=target, seed=s, progress=False
+            )[0],
         )
         ns = routes._cached(
             OUT,
             f"response-{tag}",
             common | {"target_error": target, "batch_seeds": "rng.sub_seed"},  # not the seeds seed + k of before
-            lambda a=alpha, s=seed: _io.to_strict(
-                response.navier_stokes(scene, a, target_error=target, seed=s, progress=False)
-            ),
+            NavierStokesResult,
+            lambda a=alpha, s=seed: response.navier_stokes(scene, a, target_error=target, seed=s, progress=False),
         )
         diff = ns["eta_star"] - gk["eta_star"]
         err = math.hypot(ns["eta_star_err"], gk["eta_star_err"])
