@@ -1,5 +1,6 @@
-"""The time to a 1% eta*: `jaxdsmc viscosity --alpha 0.6 --target-error 0.01` at its defaults, over seeds, then
-the serial Numba loop's rate for the machine's pace.
+"""The time to a 1% eta*: `jaxdsmc viscosity --alpha 0.6 --target-error 0.01` (or, with ``--command shear``,
+`jaxdsmc shear --alpha 0.6 --navier-stokes --target-error 0.01`) at its defaults, over seeds, then the serial Numba
+loop's rate for the machine's pace.
 
 Right before and right after every command the serial Numba loop of the simple scheme (``throughput.py``'s
 baseline, d = 2, N = 10^4, alpha = 0.6, 2 s) gives the machine's pace, and each command's time is also given scaled
@@ -15,6 +16,7 @@ Where a run stops scatters with its error estimate's own noise (16 replicas), so
 this reports each seed's stop, eta* and wall time and the medians (docs/performance.md, "Time to a 1% eta*").
 
     python benchmarks/time_to_target.py [--seeds 5] [--json benchmarks/results/time_to_target_cache.json]  # ~9 min
+    python benchmarks/time_to_target.py --command shear --json benchmarks/results/time_to_target_shear.json
 """
 
 from __future__ import annotations
@@ -48,9 +50,15 @@ def _numba_rate() -> float:
     return float(out.split()[-1])
 
 
-def _command(seed: int, folds: int, path: str, cache: str, mode: str) -> dict:
-    args = ["viscosity", "--alpha", "0.6", "--target-error", "0.01", "--seed", str(seed)]
-    args += ["--steps-per-fold", str(folds), "--quiet", "--json", path]
+#: The commands timed: their arguments before the seed's.
+COMMANDS = {
+    "viscosity": ["viscosity", "--alpha", "0.6", "--target-error", "0.01"],
+    "shear": ["shear", "--alpha", "0.6", "--navier-stokes", "--target-error", "0.01"],
+}
+
+
+def _command(command: str, seed: int, folds: int, path: str, cache: str, mode: str) -> dict:
+    args = [*COMMANDS[command], "--seed", str(seed), "--steps-per-fold", str(folds), "--quiet", "--json", path]
     env = {**os.environ, "JAXDSMC_CACHE": cache}
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "jaxdsmc.cli", *args], check=True, capture_output=True, env=env)
@@ -58,14 +66,16 @@ def _command(seed: int, folds: int, path: str, cache: str, mode: str) -> dict:
     with open(path) as f:
         r = json.load(f)
     return {
+        "command": command,
         "seed": seed,
         "steps_per_fold": folds,
         "cache": mode,
         "command_s": total,
         "wall_time_s": r["wall_time_s"],
         "compile_time_s": r["compile_time_s"],
-        "stop_time": r["time"],
-        "checks": len(r["convergence"]),
+        "stop_time": r["time"],  # of the response: per batch (its stop is the batches)
+        "batches": r.get("batches"),
+        "checks": len(r["convergence"]) if "convergence" in r else r.get("batches"),
         "eta_star": r["eta_star"],
         "eta_star_err": r["eta_star_err"],
         "acceptance": r["acceptance"],
@@ -74,6 +84,7 @@ def _command(seed: int, folds: int, path: str, cache: str, mode: str) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--command", choices=sorted(COMMANDS), default="viscosity")
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--folds", type=int, nargs="+", default=[20])
     ap.add_argument("--json", default=os.path.join(HERE, "results", "time_to_target_cache.json"))
@@ -85,7 +96,7 @@ def main() -> int:
                 cache = os.path.join(tmp, f"cache-{seed}-{folds}")  # empty: the first run fills it
                 for mode in CACHES:
                     before = _numba_rate()
-                    row = _command(seed, folds, os.path.join(tmp, "out.json"), cache, mode)
+                    row = _command(args.command, seed, folds, os.path.join(tmp, "out.json"), cache, mode)
                     after = _numba_rate()
                     rate = (before + after) / 2
                     row |= {"numba_before": before, "numba_after": after}
@@ -93,15 +104,24 @@ def main() -> int:
                     rows.append(row)
                     print(rows[-1], flush=True)
     summary = {}
+    stop = "stop_time" if args.command == "viscosity" else "batches"
     for folds in args.folds:
         for mode in CACHES:
             sel = [r for r in rows if r["steps_per_fold"] == folds and r["cache"] == mode]
             summary[f"{folds} {mode}"] = {
                 k: float(np.median([r[k] for r in sel]))
-                for k in ("command_s", "scaled_s", "wall_time_s", "compile_time_s", "stop_time", "eta_star")
+                for k in ("command_s", "scaled_s", "wall_time_s", "compile_time_s", stop, "eta_star")
             }
     print(summary, flush=True)
-    _io.write_json(args.json, {"rows": rows, "medians": summary, "yardstick_numba_collisions_per_s": YARDSTICK})
+    _io.write_json(
+        args.json,
+        {
+            "command": COMMANDS[args.command],
+            "rows": rows,
+            "medians": summary,
+            "yardstick_numba_collisions_per_s": YARDSTICK,
+        },
+    )
     return 0
 
 
