@@ -141,10 +141,18 @@ class CorrelationCarry:
     blocks: EqualTimeBlocks | None
 
 
+def _steps_between_folds(scene) -> int:
+    """The steps of a sweep between two folds, whose records a fold reads: a box folds after every step."""
+    return scene.steps_per_fold if scene.box is None else 1
+
+
 def _holding_time(scene, state, omega0):
     """The weight of a time origin at a fold: the holding time of the folded state, proportional to the step's
     d tau (with the processed candidates at the run's average), so that origins weigh states by the time they
-    last, not by the steps they last (a step of a fast state is short)."""
+    last, not by the steps they last (a step of a fast state is short). A box folds after every time step, whose
+    real duration is the box's dt, fixed (``jaxdsmc.box``)."""
+    if scene.box is not None:
+        return jnp.asarray(scene.box.dt, F64)
     k_eff = state.candidates.astype(F64) / jnp.maximum(state.steps, 1)
     dtau = 2 * k_eff / (scene.particles * scene.beta * 2 * jnp.sqrt(state.vmax2.astype(F64)))
     return dynamics.elapsed(scene, dtau / 2, omega0)
@@ -169,6 +177,13 @@ class FluxCorrelation:
     renewed : time origins only at the renewals of the run (``renew``), not at every fold: the decorrelated
         origins of ``jaxdsmc.origins``, one per walker per renewal, each closed at the next; their equal-time
         sums are also kept per time block (``EqualTimeBlocks``, ``blocks`` of them) for the error bars.
+
+    In a box scene (``Scene(box=...)``) the box folds after every time step, so every step is a time origin,
+    weighted by the step's duration dt; the velocities are those the box stores, relative to the box's
+    centre-of-mass velocity (zero), so local flows are part of them, as in Eq. 26 of the seed paper. The box
+    keeps its particles in the order of their cells, not their labels, so only the equal-time self part can
+    be measured there (``self_every=0``), and the decorrelated origins (``renewed``) are not available
+    (``check_box``; docs/j2.md, "In the box: local collisions").
     """
 
     fluxes: tuple = (SHEAR,)
@@ -199,6 +214,17 @@ class FluxCorrelation:
     def window(self) -> float:
         return self.lags * self.lag_time
 
+    def check_box(self) -> None:
+        """Refuse what a box scene cannot give (see the class docstring): a self part followed in time, which
+        needs particle labels the box does not keep, and the decorrelated origins."""
+        if self.renewed:
+            raise BadInput("FluxCorrelation.renewed: a box scene takes its time origins at every step (renewed=False)")
+        if self.self_every:
+            raise BadInput(
+                f"FluxCorrelation.self_every: a box scene keeps its particles in cell order, not by label, so only "
+                f"the equal-time self part J1(0) is measured there: use self_every=0, got {self.self_every}"
+            )
+
     @property
     def self_part(self) -> SelfCorrelation:
         return SelfCorrelation(
@@ -210,7 +236,7 @@ class FluxCorrelation:
         return self.fluxes.index(flux)
 
     def _collective_init(self, scene, state, flux) -> Collective:
-        d, f, L = scene.dim, scene.steps_per_fold, self.origins
+        d, f, L = scene.dim, _steps_between_folds(scene), self.origins
         c, nf, nh = flux.components(d), flux.origin_features(d), flux.own_features(d)
         a = dynamics.particle_sum(flux.flux(state.velocities))
         zeros = lambda *shape: jnp.zeros(shape, F64)  # noqa: E731
@@ -227,7 +253,7 @@ class FluxCorrelation:
         )
 
     def init(self, scene, state, settings) -> CorrelationCarry:
-        L, f = self.origins, scene.steps_per_fold
+        L, f = self.origins, _steps_between_folds(scene)
         own, own_fluxes = self.self_part.init(scene, self.fluxes) if self.self_every else (None, ())
         i32 = jnp.zeros((), jnp.int32)
         zero = jnp.zeros((), F64)

@@ -350,19 +350,31 @@ def viscosity_scene(scene: Scene, correlation: FluxCorrelation | None = None) ->
 
     The default ring of time origins is sized to cover the correlation window at the scene's fold
     interval, estimated with a generous majorant (g_max = 8 v0) and the share of candidates that conflicts
-    leave for the next step (about 2K/N).
+    leave for the next step (about 2K/N); in a box, at its time step (``sized_correlation``), and without the self
+    part in time, which a box cannot follow (``FluxCorrelation.check_box``): J'(t), J1(0) and J2(0) only.
     """
-    return _correlation_scene(scene, correlation or sized_correlation(scene, FluxCorrelation()))
+    return _correlation_scene(scene, correlation or sized_correlation(scene, _correlation(scene)))
 
 
 def transport_scene(scene: Scene, correlation: FluxCorrelation | None = None) -> Scene:
     """The scene of ``transport``: as ``viscosity_scene`` with the shear and the heat flux (``TRANSPORT``)."""
-    corr = FluxCorrelation(fluxes=(SHEAR, HEAT), **TRANSPORT)
+    corr = _correlation(scene, fluxes=(SHEAR, HEAT), **TRANSPORT)
     return _correlation_scene(scene, correlation or sized_correlation(scene, corr))
 
 
+def _correlation(scene: Scene, **settings) -> FluxCorrelation:
+    """The default ``FluxCorrelation`` of ``scene`` with ``settings``: in a box without the self part in time."""
+    return FluxCorrelation(**settings) if scene.box is None else FluxCorrelation(self_every=0, **settings)
+
+
 def sized_correlation(scene: Scene, corr: FluxCorrelation) -> FluxCorrelation:
-    """``corr`` with its ring of time origins sized to cover its window (see ``viscosity_scene``)."""
+    """``corr`` with its ring of time origins sized to cover its window (see ``viscosity_scene``). A box folds
+    after every step of its dt, exactly: the ring holds the window's steps and one more, and a step's lag points."""
+    if scene.box is not None:
+        dt = scene.box.dt
+        origins = max(corr.origins, math.ceil(corr.window / dt) + 2)
+        per_fold = max(corr.per_fold, math.ceil(dt / corr.lag_time) + 2)
+        return dataclasses.replace(corr, origins=origins, per_fold=per_fold)
     n, k = scene.particles, scene.pairs
     processed = k * max(1 - 2 * k / n, 0.1)
     fold_interval = scene.steps_per_fold * 2 * processed / (n * scene.beta * 8.0)

@@ -149,6 +149,8 @@ class Scene:
             if not isinstance(obs, allowed):
                 names = ", ".join(t.__name__ for t in allowed)
                 raise BadInput(f"observables: a box scene computes {names}, got {type(obs).__name__}")
+            if hasattr(obs, "check_box"):
+                obs.check_box()
         object.__setattr__(self, "box", box)
         object.__setattr__(self, "steps_per_fold", box.sample_steps)
 
@@ -173,13 +175,15 @@ class Scene:
 
 
 def box_observables() -> tuple:
-    """The observable types a box scene computes: the averages and the trace (which read only the state's
-    energy, time and velocities) and the box's own (``jaxdsmc.modes``, ``jaxdsmc.waves``)."""
+    """The observable types a box scene computes: the averages, the trace and the flux correlations (which read
+    only the state's energy, time and velocities; ``FluxCorrelation.check_box`` says which of its settings) and
+    the box's own (``jaxdsmc.modes``, ``jaxdsmc.waves``)."""
+    from jaxdsmc.correlations import FluxCorrelation
     from jaxdsmc.modes import Modes
     from jaxdsmc.observables import StationaryAverages, TemperatureTrace
     from jaxdsmc.waves import ModeTrace
 
-    return (StationaryAverages, TemperatureTrace, Modes, ModeTrace)
+    return (StationaryAverages, TemperatureTrace, FluxCorrelation, Modes, ModeTrace)
 
 
 def _checkable(x) -> bool:

@@ -209,10 +209,10 @@ def test_bad_box_input(box_args, match):
 def test_box_refuses_what_it_does_not_compute():
     with pytest.raises(BadInput, match="no shear"):
         jd.Scene(dim=2, particles=10, shear="constant", box=jd.Box(sides=(1.0, 1.0)))
-    from jaxdsmc.correlations import FluxCorrelation
+    from jaxdsmc.shear import StressAverages
 
     with pytest.raises(BadInput, match="a box scene computes"):
-        jd.Scene(dim=2, particles=10, box=jd.Box(sides=(1.0, 1.0)), observables=(FluxCorrelation(),))
+        jd.Scene(dim=2, particles=10, box=jd.Box(sides=(1.0, 1.0)), observables=(StressAverages(),))
     with pytest.raises(BadInput, match="box scene"):
         jd.simulate(jd.Scene(dim=2, particles=10, observables=(jd.Modes(),)), jd.Params(alpha=1.0), time=0.1)
 
