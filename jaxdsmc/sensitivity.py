@@ -380,7 +380,7 @@ def simulate(
     ``runner.simulate`` (a checkpoint holds the tangents too, and a resumed run ends bitwise as the
     uninterrupted one); fewer chunks by default than there, as in the loop this replaced: a chunk also lasts
     at most about 2 s of wall time, and each costs a host round trip (100 chunks made a 5-s run 10% slower
-    than 10, benchmarks/gradient_cost.py's steady scene at N = 100).
+    than 10, benchmarks/performance/gradient_cost.py's steady scene at N = 100).
     """
     names = [f.name for f in dataclasses.fields(Params)]
     wrt = (wrt,) if isinstance(wrt, str) else tuple(wrt)  # wrt="alpha" is one name, not five letters
@@ -479,13 +479,25 @@ def window_terms(srun: SensitivityRun, point: int = 0) -> tuple[np.ndarray, np.n
     if np.any(count < 1):
         raise BadInput("a replica completed no window: run longer than the transient plus one window")
     value, tangent = srun.records.values[point], srun.tangents.values[point]  # (R, 2, W), (R, P, 2, W)
-    score = srun.tangents.window_log_prob[point]  # (R, P, W)
+    means, terms = window_score_terms(value, tangent, srun.tangents.window_log_prob[point], count)
+    return means, terms, count
+
+
+def window_score_terms(
+    value: np.ndarray, tangent: np.ndarray, score: np.ndarray, count: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (1) over windows: per replica, the mean over its first ``count`` windows of the values (R, Q) and of
+    the terms ``tangent + (value - b) * score`` (R, P, Q), b the mean value of the other replicas' windows.
+
+    ``value``: (R, Q, W), Q observables in W windows; ``tangent``: (R, P, Q, W), P parameters; ``score``: (R, P,
+    W), the log-probability of the decisions of each window; ``count``: (R,), each at least 1 (the windows
+    beyond it are ignored)."""
     valid = np.arange(value.shape[-1])[None, :] < count[:, None]  # (R, W)
     sums = np.sum(np.where(valid[:, None], value, 0.0), axis=-1)  # (R, 2)
     others = (sums.sum(axis=0) - sums) / (count.sum() - count)[:, None]  # leave-one-replica-out baseline
     terms = tangent + (value - others[..., None])[:, None] * score[:, :, None, :]
     terms = np.where(valid[:, None, None], terms, 0.0).sum(axis=-1) / count[:, None, None]
-    return sums / count[:, None], terms, count
+    return sums / count[:, None], terms
 
 
 def stationary_derivatives(srun: SensitivityRun, point: int = 0) -> dict:

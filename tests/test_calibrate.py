@@ -108,34 +108,53 @@ def test_neighbouring_seeds_share_no_error_run(monkeypatch):
     assert len(set(seeds[1:])) == 6, seeds
 
 
-def test_error_bars_cover_on_a_gaussian_model(monkeypatch):
-    """The errors' propagation on a model whose truth is known exactly: the simulated curve replaced by
-    T(t) = 0.5 / (1 + (1 - alpha^2) t)^2 plus Gaussian replica noise correlated across times as a finite system's
-    (AR(1), 0.9 between neighbours; common to every theta of one seed, as the common random numbers are), data
-    with the same correlation and a quarter of one replica's variance, so that the data's and the fitted
-    model run's noise weigh alike. Over 200 data sets the scatter of the fitted alpha over the mean reported
-    error is 1 within 3 of its standard errors (0.05), the fraction within one error 0.683 within 3 binomial
-    standard errors, the bias within 4 of its errors: the sandwich needs Sigma_data and Sigma_sim and the
-    data's correlation (each dropped fails this: expected 1.41 and 1.31; Sigma_sim halved, 1.15, passes; the
-    DSMC coverage studies are in the slow suite)."""
-    t = np.linspace(0, 4, 9)
-    n, replicas, sd_data, sd_model = t.size - 1, 4, 0.002, 0.004
-    root = np.linalg.cholesky(0.9 ** np.abs(np.subtract.outer(np.arange(n), np.arange(n))))
-    curve = lambda a, t: 0.5 / (1 + (1 - a * a) * t) ** 2  # noqa: E731
-    slope = lambda a, t: 2 * a * t / (1 + (1 - a * a) * t) ** 3  # noqa: E731
+#: The Gaussian model of the two tests below: 8 times, replica noise and data noise correlated across the times as a
+#: finite system's (AR(1), 0.9 between neighbours).
+GAUSSIAN_TIMES = np.linspace(0, 4, 9)
+_ROOT = np.linalg.cholesky(0.9 ** np.abs(np.subtract.outer(np.arange(8), np.arange(8))))
+
+
+def _curve(a, t):
+    return 0.5 / (1 + (1 - a * a) * t) ** 2
+
+
+def _slope(a, t):
+    return 2 * a * t / (1 + (1 - a * a) * t) ** 3
+
+
+def _gaussian_model(monkeypatch, replicas, sd_model):
+    """The simulated curve replaced by T(t) = 0.5 / (1 + (1 - alpha^2) t)^2 plus Gaussian replica noise of sd
+    ``sd_model`` per time, correlated as ``_ROOT`` says and common to every theta of one seed (as the common random
+    numbers are), with its exact Jacobian."""
 
     def model(self, theta, seed):
         a, times = theta["alpha"], self.data.t[1:]
-        noise = np.random.default_rng(seed).standard_normal((replicas, n)) @ root.T * sd_model
-        per = curve(a, times) + noise
-        return calibrate._Curve(per.mean(0), per, slope(a, times)[:, None])
+        noise = np.random.default_rng(seed).standard_normal((replicas, times.size)) @ _ROOT.T * sd_model
+        per = _curve(a, times) + noise
+        return calibrate._Curve(per.mean(0), per, _slope(a, times)[:, None])
 
     monkeypatch.setattr(calibrate._Model, "__call__", model)
+
+
+def _gaussian_data(k, sd_data):
+    noise = np.random.default_rng(10_000 + k).standard_normal(GAUSSIAN_TIMES.size - 1) @ _ROOT.T * sd_data
+    t = GAUSSIAN_TIMES
+    return calibrate.CoolingData(t, _curve(0.7, t) + np.concatenate([[0.0], noise]), np.full(t.size, sd_data))
+
+
+def test_error_bars_cover_on_a_gaussian_model(monkeypatch):
+    """The errors' propagation on a model whose truth is known exactly (``_gaussian_model``, 4 replicas), data with
+    the same correlation and a quarter of one replica's variance, so that the data's and the fitted model run's
+    noise weigh alike. Over 200 data sets the scatter of the fitted alpha over the mean reported error is 1 within
+    3 of its standard errors (0.05), the fraction within one error 0.683 within 3 binomial standard errors, the
+    bias within 4 of its errors: the sandwich needs Sigma_data and Sigma_sim and the data's correlation (each
+    dropped fails this: expected 1.41 and 1.31; Sigma_sim halved, 1.15, passes: the next test resolves it; the
+    DSMC coverage studies are in the slow suite)."""
+    replicas, sd_data = 4, 0.002
+    _gaussian_model(monkeypatch, replicas, 2 * sd_data)
     values, errors = [], []
     for k in range(200):
-        noise = np.random.default_rng(10_000 + k).standard_normal(n) @ root.T * sd_data
-        data = calibrate.CoolingData(t, curve(0.7, t) + np.concatenate([[0.0], noise]), np.full(t.size, sd_data))
-        p = calibrate.calibrate(data, seed=k, replicas=replicas).parameters["alpha"]
+        p = calibrate.calibrate(_gaussian_data(k, sd_data), seed=k, replicas=replicas).parameters["alpha"]
         values.append(p.value)
         errors.append(p.err)
     values, errors = np.array(values), np.array(errors)
@@ -145,6 +164,32 @@ def test_error_bars_cover_on_a_gaussian_model(monkeypatch):
     assert abs(ratio - 1) < 3 / np.sqrt(2 * 199), ratio
     assert abs(within - 0.683) < 3 * np.sqrt(0.683 * 0.317 / 200), within
     assert abs(np.mean(values) - 0.7) < 4 * np.std(values, ddof=1) / np.sqrt(200)
+
+
+def test_error_bar_is_the_sandwich_of_the_true_covariances(monkeypatch):
+    """The reported error of alpha against its definition with known inputs: on the Gaussian model with 400
+    replicas per run (so that the pooled Sigma_sim of the 5 runs is estimated to about 3%) and data as noisy as
+    one run's mean (Sigma_data = Sigma_sim, both 0.002^2 times the AR(1) correlation), the fitted alpha moves with
+    the data's noise less the descent run's (common random numbers: one noise for every theta), so its exact
+    variance is the sandwich A^-1 J^T W (Sigma_data + Sigma_sim) W J A^-1, A = J^T W J, with the exact J and
+    W = 1 / (var_data + var_sim). The reported error over it, over 10 data sets: 1 within 4 of its standard errors,
+    which are below 0.5%: Sigma_sim halved (0.87), Sigma_sim dropped (0.71) or the data's correlation dropped (0.77)
+    fails it."""
+    replicas, sd_data = 400, 0.002
+    _gaussian_model(monkeypatch, replicas, sd_data * np.sqrt(replicas))
+    times = GAUSSIAN_TIMES[1:]
+    cov = sd_data**2 * _ROOT @ _ROOT.T  # Sigma_data, and Sigma_sim of one run's mean
+    w = 1 / (2 * np.diag(cov))
+    ratios = []
+    for k in range(10):
+        p = calibrate.calibrate(_gaussian_data(k, sd_data), seed=k, replicas=replicas).parameters["alpha"]
+        jac = _slope(p.value, times)
+        a_inv = 1 / np.sum(w * jac * jac)
+        exact = np.sqrt(a_inv * ((w * jac) @ (2 * cov) @ (w * jac)) * a_inv)
+        ratios.append(p.err / exact)
+    mean, err = np.mean(ratios), np.std(ratios, ddof=1) / np.sqrt(len(ratios))
+    print(f"reported / exact error {mean:.4f} +- {err:.4f}")
+    assert abs(mean - 1) < 4 * err and err < 0.02 / 4, (mean, err)
 
 
 def _small_exponential_data():

@@ -152,6 +152,71 @@ def test_the_score_has_mean_zero():
     assert np.all(np.abs(m) < 4 * e), (m, e)
 
 
+#: The exactly solvable model of the two score tests below: decisions accepted with p(theta) = theta^2 at theta = 0.5,
+#: and a continuous part x ~ N(1, 0.1^2) that does not depend on theta.
+THETA = 0.5
+
+
+def _decisions(rng, shape, k):
+    """Accepted decisions out of ``k`` with p = theta^2 (shape ``shape``), and their score d log P / d theta."""
+    p, dp = THETA**2, 2 * THETA
+    m = rng.binomial(k, p, size=shape).astype(float)
+    return m, m * dp / p - (k - m) * dp / (1 - p)
+
+
+def test_window_score_terms_give_the_exact_derivative_of_a_solvable_model():
+    """Eq. (1) over windows (``window_score_terms``, what ``steady --sensitivity-method score`` averages) on a model
+    whose derivatives are exact: per window, m of 20 decisions accepted with p = theta^2, and the observables
+    A1 = theta x + m / 20 and A2 = theta^2 x - (m / 20)^2 with their pathwise tangents x and 2 theta x (decisions
+    frozen). dE[A1]/dtheta = 1 + 2 theta = 2 and dE[A2]/dtheta = 2 theta - 2 p p' - (1 - 2 p) p' / 20 = 0.475
+    (p' = 2 theta): the mean over 256 replicas within 4 standard errors of each, with the replicas' windows beyond
+    their count (1 to 20) filled with garbage. The score parts (1 and -0.525) are above 10 standard errors, so the
+    score part dropped or weighted 2x fails (the DSMC check against differences, slow, resolves a dropped score at
+    N = 16 but not one weighted 2x: there the score part is about -0.25(9) of dT_st/dalpha = 1.64 with 25,600
+    windows, measured)."""
+    rng = np.random.default_rng(5)
+    r, w, k = 256, 20, 20
+    count = 20 - np.arange(r) % 20
+    m, score = _decisions(rng, (r, w), k)
+    x = 1 + 0.1 * rng.standard_normal((r, w))
+    value = np.stack([THETA * x + m / k, THETA**2 * x - (m / k) ** 2], axis=1)  # (R, 2, W)
+    tangent = np.stack([x, 2 * THETA * x], axis=1)[:, None]  # (R, 1, 2, W)
+    beyond = np.arange(w)[None, :] >= count[:, None]
+    value, tangent = np.where(beyond[:, None], 1e6, value), np.where(beyond[:, None, None], -1e6, tangent)
+    score = np.where(beyond, 1e6, score)[:, None]  # (R, 1, W)
+    means, terms = sensitivity.window_score_terms(value, tangent, score, count)
+    p, dp = THETA**2, 2 * THETA
+    exact = [1 + dp, 2 * THETA - 2 * p * dp - (1 - 2 * p) * dp / k]
+    score_part = [dp, -2 * p * dp - (1 - 2 * p) * dp / k]
+    for q in range(2):
+        mean, err = jd.analysis.mean_sem(terms[:, 0, q])
+        print(f"A{q + 1}: {mean:.4f} +- {err:.4f}, exact {exact[q]:.4f} (score part {score_part[q]:.4f})")
+        assert abs(mean - exact[q]) < 4 * err and err < abs(score_part[q]) / 10, (q, mean, err)
+    np.testing.assert_allclose(means[:, 0], [value[i, 0, : count[i]].mean() for i in range(r)])
+
+
+def test_trace_score_terms_give_the_exact_derivative_of_a_solvable_model():
+    """Eq. (1) on a trace (``score_terms``, what ``cool --sensitivity`` averages) on a model whose derivatives are
+    exact: by grid point g, m_g decisions of 10 g accepted with p = theta^2 and A_g = theta x + m_g / 10 with its
+    pathwise tangent x (decisions frozen), so dE[A_g]/dtheta = 1 + 2 theta g: the mean over 256 replicas within 4
+    standard errors at each g, with the score part (2 theta g) above 10 standard errors: a dropped or a mis-weighted
+    score fails (in DSMC free cooling the score part is 10-30% of dT(t)/dalpha at N = 200, about 3 standard errors of
+    a 256-replica run: only the slow differences' tests see it)."""
+    rng = np.random.default_rng(6)
+    r, g, k = 256, 5, 10
+    steps, scores = _decisions(rng, (r, g - 1), k)
+    m = np.concatenate([np.zeros((r, 1)), np.cumsum(steps, axis=1)], axis=1)  # (R, G)
+    score = np.concatenate([np.zeros((r, 1)), np.cumsum(scores, axis=1)], axis=1)
+    x = (1 + 0.1 * rng.standard_normal(r))[:, None]
+    value = THETA * x + m / k
+    terms = sensitivity.score_terms(value, np.broadcast_to(x, (r, g))[:, None], score[:, None])[:, 0]
+    mean, err = jd.analysis.mean_sem(terms)
+    exact = 1 + 2 * THETA * np.arange(g)
+    print("trace:", mean.round(3), err.round(3), exact)
+    assert np.all(np.abs(mean - exact) < 4 * err), (mean, err, exact)
+    assert np.all(err[1:] < 2 * THETA * np.arange(1, g) / 10), err
+
+
 def _fd_steady(n, replicas, time, h, seed, start):
     """Central differences of T_st, zeta0 = 2 omega0 / sqrt(2 T_st) (Eq. 10) and a2 of plain runs at
     alpha = 0.6 +- h (same seed); per replica, for the jackknife."""
