@@ -17,7 +17,7 @@ ESTIMATOR = "plain"
 ORIGINS = ("natural", "decorrelated")
 
 #: The command line's run sizes (``jaxdsmc.cli`` names them in its help, ``jaxdsmc.commands`` fills them in).
-#: viscosity defaults: N = 2000 resolves no finite-N change of eta* at 1% (benchmarks/accuracy_cost.py); the
+#: viscosity defaults: N = 2000 resolves no finite-N change of eta* at 1% (benchmarks/performance/accuracy_cost.py); the
 #: time (the cap of --target-error) gives the direct integral, the headline, about 0.8% at alpha = 0.6
 VISCOSITY = {"time": "6000", "particles": "2000", "replicas": "16"}
 #: shear defaults: the steady flow (a 1% a* in about 20 s here, docs/shear.md) and the response route

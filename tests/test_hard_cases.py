@@ -143,11 +143,11 @@ def test_viscosity_in_three_dimensions_float64():
 
 @pytest.mark.slow
 def test_peak_memory_does_not_grow_with_the_run_length():
-    """Peak RSS of a viscosity run (a fresh process, measured as in benchmarks/memory.py) at 10x the run
+    """Peak RSS of a viscosity run (a fresh process, measured as in benchmarks/performance/memory.py) at 10x the run
     length stays within 10% (the correlations live in fixed ring buffers)."""
     import sys
 
-    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "benchmarks"))
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "benchmarks" / "performance"))
     from memory import peak_rss_mib
 
     short, _ = peak_rss_mib("viscosity", 2000, 4, "40")

@@ -4,7 +4,11 @@ Each point runs in a fresh process (``python -m jaxdsmc.cli ...``) started by a 
 reads the peak RSS of its only child with ``resource.getrusage(RUSAGE_CHILDREN)``. Beside it: the size of
 the velocities (N d float32) and the first-occurrence table (N int32) of all replicas.
 
-    python benchmarks/memory.py --json benchmarks/results/memory.json
+    python benchmarks/performance/memory.py --json benchmarks/results/memory.json
+
+Cited by: docs/reliability.md, "Peak memory".
+Stored results: benchmarks/results/memory.json.
+Run time: not measured.
 """
 
 from __future__ import annotations

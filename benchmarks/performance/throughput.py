@@ -6,51 +6,38 @@ side by side in one run, after compilation.
 The scene is the steady state of the HCS (accelerating streaming) at alpha = 0.6 from a Maxwellian at
 T = 1/2. Proposals are the candidate pairs processed (tested for acceptance), collisions the accepted ones.
 
-    python benchmarks/throughput.py --quick              # N = 10^4, R = 16, float32: under a minute
-    python benchmarks/throughput.py --json out.json      # the full grid
+    python benchmarks/performance/throughput.py --quick              # N = 10^4, R = 16, float32: under a minute
+    python benchmarks/performance/throughput.py --json out.json      # the full grid
 
 The baselines are serial: they run one replica; their rates do not depend on the number of replicas.
+
+Cited by: docs/performance.md, "Collision throughput".
+Stored results: benchmarks/results/throughput.json, benchmarks/results/throughput_classes/.
+Run time: under a minute with --quick; the full grid not measured.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import platform
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # benchmarks/: _timing, baselines
 
 # isort: off
 import jaxdsmc as jd
 
 jd.configure()  # first, before JAX starts: one XLA device per core, float64
 import baselines  # noqa: E402
-import jax  # noqa: E402
 import numpy as np  # noqa: E402
+from _timing import machine  # noqa: E402
 
 from jaxdsmc import _io  # noqa: E402
 
 # isort: on
 
 ALPHA = 0.6
-
-
-def machine() -> dict:
-    cpu = platform.processor()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(line.split(":", 1)[1].strip() for line in fh if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return {
-        "cpu": cpu,
-        "cores": len(os.sched_getaffinity(0)),
-        "jax": jax.__version__,
-        "devices": len(jax.devices()),
-        "python": platform.python_version(),
-    }
 
 
 def jaxdsmc_row(

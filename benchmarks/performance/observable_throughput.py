@@ -3,10 +3,15 @@ plain steady representation (no observable), the same with the stationary averag
 correlations alone, the viscosity scene (both) and the transport scene (shear and heat fluxes). The scenes
 run in turn, ``--repeats`` times; the ratios of the medians to "plain" are what the observables cost.
 
-    python benchmarks/observable_throughput.py [--steps-per-fold 20] > out.json   # about 3 minutes
+    python benchmarks/performance/observable_throughput.py [--steps-per-fold 20] > out.json   # about 3 minutes
 
 Before/after comparisons of two trees: run it on each alternately (``PYTHONPATH=<tree>``, ``--label``); the
 rates of repeated runs vary by about 15% on a shared machine.
+
+Cited by: docs/performance.md, "What the Green-Kubo bookkeeping costs", and docs/performance.md, "Heat-flux
+correlations".
+Stored results: benchmarks/results/observable_throughput/.
+Run time: about 3 min.
 """
 
 from __future__ import annotations

@@ -10,7 +10,11 @@ times, the layouts interleaved.
 The rate is collisions per second of simulation (after compilation) of the whole run, from process 0's
 JSON; the compilation time is reported apart.
 
-    python benchmarks/scaling.py --json benchmarks/results/scaling.json
+    python benchmarks/performance/scaling.py --json benchmarks/results/scaling.json
+
+Cited by: docs/distributed.md, "Scaling measured here".
+Stored results: benchmarks/results/scaling.json.
+Run time: about 8 min (the stored run's ten runs: 477 s of wall time).
 """
 
 from __future__ import annotations
@@ -23,8 +27,8 @@ import subprocess
 import sys
 import tempfile
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # benchmarks/: _timing, baselines
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 # isort: off
 from throughput import machine  # (imports and configures jaxdsmc first: one XLA device per core)

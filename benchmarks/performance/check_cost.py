@@ -2,12 +2,17 @@
 viscosity scene (alpha = 0.6, d = 2, N = 2000, 16 replicas, t = 1500, seed 0), timed on five calls after the
 run's own (docs/performance.md, "Time to a 1% eta*"). To compare two versions, run it on each tree in turn:
 
-    python benchmarks/check_cost.py                     # this tree
-    PYTHONPATH=<other tree> python benchmarks/check_cost.py
+    python benchmarks/performance/check_cost.py                     # this tree
+    PYTHONPATH=<other tree> python benchmarks/performance/check_cost.py
+
+Cited by: docs/performance.md, "Time to a 1% eta*".
+Stored results: none (it prints its figures).
+Run time: not measured (one viscosity run of t = 1500 at N = 2000, then five analyses).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import time
 
@@ -20,7 +25,8 @@ from jaxdsmc import experiments, viscosity  # noqa: E402
 # isort: on
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args(argv)  # no options: --help only
     scene = jd.Scene(dim=2, particles=2000, replicas=16, dtype="float32")
     runs = []
     measure = viscosity.measure

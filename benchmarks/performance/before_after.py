@@ -1,11 +1,16 @@
-"""The homogeneous throughput benchmark (``benchmarks/throughput.py --quick``) of two source trees side by side in
-one run, their runs interleaved (before, after, before, after, ...) so that both see the same drift of the shared
-machine's load; also whether a homogeneous run gives the same bits in both trees (a hash of its final states).
+"""The homogeneous throughput benchmark (``benchmarks/performance/throughput.py --quick``) of two source trees side
+by side in one run, their runs interleaved (before, after, before, after, ...) so that both see the same drift of the
+shared machine's load; also whether a homogeneous run gives the same bits in both trees (a hash of its final states).
 
     git worktree add /tmp/before COMMIT_BEFORE; git worktree add /tmp/after COMMIT_AFTER
-    python benchmarks/before_after.py --before /tmp/before --after /tmp/after --repeats 3   # ~4 min
+    python benchmarks/performance/before_after.py --before /tmp/before --after /tmp/after --repeats 3   # ~4 min
 
-Each tree runs its own ``jaxdsmc`` (PYTHONPATH set to the tree) and its own ``benchmarks/throughput.py``.
+Each tree runs its own ``jaxdsmc`` (PYTHONPATH set to the tree) and its own ``benchmarks/performance/throughput.py``
+(its ``throughput.py`` directly in benchmarks/ in a tree from before the benchmarks' folders).
+
+Cited by: docs/performance.md, "The box".
+Stored results: benchmarks/results/throughput_before_after.json.
+Run time: about 4 min at --repeats 3.
 """
 
 from __future__ import annotations
@@ -18,11 +23,13 @@ import subprocess
 import sys
 import tempfile
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # benchmarks/: _timing, baselines
 
 from jaxdsmc import _io  # noqa: E402
 
-DEFAULT_JSON = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "throughput_before_after.json")
+DEFAULT_JSON = os.path.join(
+    os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "throughput_before_after.json"
+)
 
 #: A homogeneous steady run whose final states are hashed (the same bits in both trees or not).
 HASH_RUN = """
@@ -41,13 +48,22 @@ def _env(tree: str) -> dict:
     return os.environ | {"PYTHONPATH": tree}
 
 
+#: where a tree keeps the throughput benchmark: since the benchmarks' folders (2026-12-25), and before
+SCRIPTS = (os.path.join("benchmarks", "performance", "throughput.py"), os.path.join("benchmarks", "throughput.py"))
+
+
+def script(tree: str) -> str | None:
+    """The throughput benchmark of ``tree`` (relative to it), or None if it has none."""
+    return next((s for s in SCRIPTS if os.path.isfile(os.path.join(tree, s))), None)
+
+
 def throughput(tree: str) -> dict:
     """One ``throughput.py --quick`` of ``tree``: its JSON, with the load average before and after."""
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "t.json")
         load = list(os.getloadavg())
         subprocess.run(
-            [sys.executable, "benchmarks/throughput.py", "--quick", "--json", out],
+            [sys.executable, script(tree), "--quick", "--json", out],
             cwd=tree,
             env=_env(tree),
             check=True,
@@ -76,8 +92,8 @@ def main(argv=None) -> int:
         p.error(f"--repeats must be in [1, 20], got {args.repeats}")
     trees = {"before": os.path.abspath(args.before), "after": os.path.abspath(args.after)}
     for name, tree in trees.items():
-        if not os.path.isfile(os.path.join(tree, "benchmarks", "throughput.py")):
-            p.error(f"--{name} must be a jaxdsmc source tree (no benchmarks/throughput.py in {tree})")
+        if script(tree) is None:
+            p.error(f"--{name} must be a jaxdsmc source tree (no {' or '.join(SCRIPTS)} in {tree})")
     commits = {
         k: subprocess.run(["git", "-C", t, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
         for k, t in trees.items()

@@ -9,7 +9,11 @@ so single timings vary by up to 2x). Also the
 relative error of dT_st/dalpha per wall-second, err/value * sqrt(wall), against that of central finite
 differences (two plain runs, h = 0.03).
 
-    python benchmarks/gradient_cost.py --json benchmarks/results/gradient_cost.json   # a few minutes
+    python benchmarks/performance/gradient_cost.py --json benchmarks/results/gradient_cost.json   # a few minutes
+
+Cited by: docs/differentiability.md, "What it costs".
+Stored results: benchmarks/results/gradient_cost.json.
+Run time: a few minutes.
 """
 
 from __future__ import annotations

@@ -8,8 +8,12 @@ which moves out with N (the largest of N Maxwellian speeds grows as sqrt(ln N)) 
 tails of strong dissipation; an exact per-pair bound |v_i| + |v_j| would accept <|g|> / <|v_i| + |v_j|> =
 1/sqrt(2) of a Maxwellian's candidates (the dashed line).
 
-    python benchmarks/acceptance_scan.py [--rounds 3] [--json benchmarks/results/acceptance_scan.json] \
+    python benchmarks/performance/acceptance_scan.py [--rounds 3] [--json benchmarks/results/acceptance_scan.json] \
         [--png docs/acceptance.png]
+
+Cited by: docs/performance.md, "Acceptance against alpha and N".
+Stored results: benchmarks/results/acceptance_scan.json, docs/acceptance.png.
+Run time: not measured (about 3 s measured per point and round, 9 points x 3 rounds, plus each point's compilation).
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import argparse
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # benchmarks/: _timing, baselines
 
 import numpy as np  # noqa: E402
 import throughput  # noqa: E402  (configures JAX first)

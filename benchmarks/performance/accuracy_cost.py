@@ -13,16 +13,23 @@ Three measurements, all written to --out (PNG plots, results.json, and CSV table
    exponential fit and by the direct integral, jaxdsmc.transport), the wall and CPU time at which each first
    reaches 3%, and the bias of the fit against the direct integral on the same data (kappa_star_fit_minus_direct).
 
-    python benchmarks/accuracy_cost.py --out accuracy           # about 20 minutes on 2 cores
-    python benchmarks/accuracy_cost.py --out accuracy --quick   # a few minutes
-    python benchmarks/accuracy_cost.py --out accuracy --sections heat   # kappa* only, about 10 minutes
-    python benchmarks/accuracy_cost.py --out benchmarks/results/route_cost --sections routes   # about 15 minutes
+    python benchmarks/performance/accuracy_cost.py --out accuracy           # about 20 minutes on 2 cores
+    python benchmarks/performance/accuracy_cost.py --out accuracy --quick   # a few minutes
+    python benchmarks/performance/accuracy_cost.py --out accuracy --sections heat   # kappa* only, about 10 minutes
+    python benchmarks/performance/accuracy_cost.py --out benchmarks/results/route_cost --sections routes   # ~15 min
 
 5. Routes (section "routes", not in the default set): the wall time to a 1% eta* at alpha = 0.6 and 0.2
    (d = 2, N = 2000, 16 replicas per batch) by the shear response (jaxdsmc.response, its default estimator),
    by Green-Kubo with J' (jaxdsmc viscosity --target-error 0.01) and by Green-Kubo with the one-particle J
    (--origins decorrelated --target-error 0.01 --time 20000), one after the other on the same machine
    (jaxdsmc.routes.point); docs/route_cost.png.
+
+Cited by: docs/performance.md, "Accuracy and what it costs", and docs/performance.md, "What a 3% kappa* costs", and
+docs/shear.md, "Cost of a 1% eta*".
+Stored results: benchmarks/results/accuracy_cost.json, benchmarks/results/error_vs_time.csv,
+benchmarks/results/time_step.csv, benchmarks/results/finite_n.csv, benchmarks/results/route_cost/,
+benchmarks/results/route_cost_j/.
+Run time: about 20 min (--quick: a few minutes; --sections heat about 10 min; --sections routes about 15 min).
 """
 
 from __future__ import annotations
@@ -379,7 +386,9 @@ def main(argv=None) -> int:
         results["routes"] = rows
         save()
     if "routes" in results:
-        plot_route_cost(results["routes"], os.path.join(os.path.dirname(__file__), "..", "docs", "route_cost.png"))
+        plot_route_cost(
+            results["routes"], os.path.join(os.path.dirname(os.path.dirname(__file__)), "..", "docs", "route_cost.png")
+        )
     if "heat" in sections:
         cap = 40.0 if quick else 240.0
         curves = [
