@@ -47,7 +47,7 @@ from jax import lax  # noqa: E402
 
 from box_throughput import TEMPERATURE, Spread, _call_ms, box_of, resolved_box  # noqa: E402
 from jaxdsmc import _io, _pairs, cells  # noqa: E402
-from throughput import machine  # noqa: E402
+from _timing import machine  # noqa: E402
 
 # isort: on
 

@@ -43,7 +43,7 @@ import jax.numpy as jnp  # noqa: E402
 from jaxdsmc import _io, box, cells, dynamics, pairing  # noqa: E402
 import regroup  # noqa: E402
 from box_throughput import box_of  # noqa: E402
-from throughput import machine  # noqa: E402
+from _timing import machine  # noqa: E402
 
 # isort: on
 

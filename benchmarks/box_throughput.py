@@ -50,7 +50,7 @@ import numpy as np  # noqa: E402
 from jax import lax  # noqa: E402
 
 from jaxdsmc import _io, _pairs, box, cells, dynamics, geometry, pairing  # noqa: E402
-from throughput import machine  # noqa: E402
+from _timing import machine  # noqa: E402
 
 # isort: on
 

@@ -45,7 +45,7 @@ _NUMBA = (
 
 def _numba_rate() -> float:
     """The serial Numba loop's collisions/s now (a process of its own: this one never starts JAX)."""
-    code = _NUMBA.format(here=HERE)
+    code = _NUMBA.format(here=os.path.join(HERE, "performance"))  # benchmarks/performance/throughput.py
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout
     return float(out.split()[-1])
 
