@@ -41,8 +41,9 @@ class Mutant:
     marks: str = "not slow"
 
 
-#: The README's estimators (sensitivities, calibration errors, the transport routes in d = 2 and 3, the
-#: self-stopping rules) and the seeds of a run made of runs, each with a test that CI runs.
+#: The README's estimators (sensitivities, calibration errors, the transport routes in d = 2 and 3: Green-Kubo eta*,
+#: kappa* and mu*, the shear response, the heat-flux force; the self-stopping rules) and the seeds of a run made of
+#: runs, each with a test that CI runs (the default suite or "slow and ci").
 ESTIMATORS = (
     Mutant(
         "score-dropped-windows",
@@ -50,8 +51,11 @@ ESTIMATORS = (
         "jaxdsmc/sensitivity.py",
         "terms = tangent + (value - others[..., None])[:, None] * score[:, :, None, :]",
         "terms = tangent + 0.0 * (value - others[..., None])[:, None] * score[:, :, None, :]",
-        ("tests/test_sensitivity.py::test_score_estimator_of_the_alpha_derivative_against_differences",),
-        "slow and ci",
+        (
+            "tests/test_sensitivity.py::test_window_score_terms_give_the_exact_derivative_of_a_solvable_model",
+            "tests/test_sensitivity.py::test_score_estimator_of_the_alpha_derivative_against_differences",
+        ),
+        "not slow or (slow and ci)",
     ),
     Mutant(
         "score-doubled-windows",
@@ -59,8 +63,7 @@ ESTIMATORS = (
         "jaxdsmc/sensitivity.py",
         "terms = tangent + (value - others[..., None])[:, None] * score[:, :, None, :]",
         "terms = tangent + 2.0 * (value - others[..., None])[:, None] * score[:, :, None, :]",
-        ("tests/test_sensitivity.py::test_score_estimator_of_the_alpha_derivative_against_differences",),
-        "slow and ci",
+        ("tests/test_sensitivity.py::test_window_score_terms_give_the_exact_derivative_of_a_solvable_model",),
     ),
     Mutant(
         "score-dropped-trace",
@@ -68,7 +71,7 @@ ESTIMATORS = (
         "jaxdsmc/sensitivity.py",
         "return tangent + (value - _leave_one_out(value))[:, None] * score",
         "return tangent + 0.0 * (value - _leave_one_out(value))[:, None] * score",
-        ("tests/test_sensitivity.py",),
+        ("tests/test_sensitivity.py::test_trace_score_terms_give_the_exact_derivative_of_a_solvable_model",),
     ),
     Mutant(
         "calibration-sim-noise-dropped",
@@ -76,7 +79,10 @@ ESTIMATORS = (
         "jaxdsmc/calibrate.py",
         "cov = a_inv @ (wj.T @ (cov_data + cov_sim) @ wj) @ a_inv",
         "cov = a_inv @ (wj.T @ cov_data @ wj) @ a_inv",
-        ("tests/test_calibrate.py::test_error_bars_cover_on_a_gaussian_model",),
+        (
+            "tests/test_calibrate.py::test_error_bar_is_the_sandwich_of_the_true_covariances",
+            "tests/test_calibrate.py::test_error_bars_cover_on_a_gaussian_model",
+        ),
     ),
     Mutant(
         "calibration-data-correlation-dropped",
@@ -84,7 +90,10 @@ ESTIMATORS = (
         "jaxdsmc/calibrate.py",
         "cov_data = corr * np.sqrt(np.outer(var_d, var_d))",
         "cov_data = np.diag(var_d) + 0 * corr",
-        ("tests/test_calibrate.py::test_error_bars_cover_on_a_gaussian_model",),
+        (
+            "tests/test_calibrate.py::test_error_bar_is_the_sandwich_of_the_true_covariances",
+            "tests/test_calibrate.py::test_error_bars_cover_on_a_gaussian_model",
+        ),
     ),
     Mutant(
         "calibration-sim-noise-halved",
@@ -92,7 +101,10 @@ ESTIMATORS = (
         "jaxdsmc/calibrate.py",
         "cov_sim = cov_replica / r_count",
         "cov_sim = cov_replica / (2 * r_count)",
-        ("tests/test_calibrate.py::test_error_bars_cover_on_a_gaussian_model",),
+        (
+            "tests/test_calibrate.py::test_error_bar_is_the_sandwich_of_the_true_covariances",
+            "tests/test_calibrate.py::test_error_bars_cover_on_a_gaussian_model",
+        ),
     ),
     Mutant(
         "shells-of-disks-in-3d",
@@ -111,6 +123,118 @@ ESTIMATORS = (
         "w = np.stack([(psi_b - 2) / (2 * v0), -psi_b / (2 * v0**3)], axis=-1)",
         ("tests/test_transport.py::test_equal_time_identities_in_3d",),
         "slow and ci",
+    ),
+    Mutant(
+        "viscosity-shear-component-2d",
+        "the disks' second traceless shear component (v_x^2 - v_y^2) / 2 normalised by 1.9 (J1(0) 5% high)",
+        "jaxdsmc/fluxes.py",
+        "return [x * y, (x * x - y * y) / 2]",
+        "return [x * y, (x * x - y * y) / 1.9]",
+        ("tests/test_viscosity.py::test_self_part_identity",),
+    ),
+    Mutant(
+        "viscosity-shear-component-3d",
+        "the spheres' fifth traceless shear component normalised by 2 sqrt(2) instead of 2 sqrt(3)",
+        "jaxdsmc/fluxes.py",
+        "(x * x + y * y - 2 * z * z) / (2 * math.sqrt(3))",
+        "(x * x + y * y - 2 * z * z) / (2 * math.sqrt(2))",
+        ("tests/test_transport.py::test_equal_time_identities_in_3d",),
+        "slow and ci",
+    ),
+    Mutant(
+        "response-nu0-scale",
+        "the shear response's eta* = R nu0(T) / T with nu0(T) proportional to sqrt(T) instead of sqrt(2 T)",
+        "jaxdsmc/response.py",
+        "nu = theory.nu0(run.scene.dim) * np.sqrt(2 * np.where(full, temp, 1.0))",
+        "nu = theory.nu0(run.scene.dim) * np.sqrt(np.where(full, temp, 1.0))",
+        ("tests/test_response.py::test_elastic_response_is_chapman_enskog",),
+        "slow and ci",
+    ),
+    Mutant(
+        "response-nu0-of-disks",
+        "the shear response reduced with the disks' collision frequency nu0 in every dimension",
+        "jaxdsmc/response.py",
+        "nu = theory.nu0(run.scene.dim) * np.sqrt(2 * np.where(full, temp, 1.0))",
+        "nu = theory.nu0(2) * np.sqrt(2 * np.where(full, temp, 1.0))",
+        ("tests/test_response.py::test_elastic_response_is_chapman_enskog",),
+        "slow and ci",
+    ),
+    Mutant(
+        "heat-kappa-sign",
+        "the heat route's kappa'* = -q_x / (epsilon T kappa0 / n) without its minus sign",
+        "jaxdsmc/heat.py",
+        "block_kappa = np.where(full, -flux / (eps * temp * kappa0_per_particle(temp, dim)), 0.0)",
+        "block_kappa = np.where(full, flux / (eps * temp * kappa0_per_particle(temp, dim)), 0.0)",
+        ("tests/test_heat.py::test_elastic_kappa_in_standard_errors",),
+    ),
+    Mutant(
+        "heat-flux-half-dropped",
+        "the heat route's flux |u|^2 u_x / 2 without its 1/2 (kappa'* doubled)",
+        "jaxdsmc/heat.py",
+        "return dynamics.squared_norm(u) * u[..., 0] / 2",
+        "return dynamics.squared_norm(u) * u[..., 0]",
+        ("tests/test_heat.py::test_elastic_kappa_in_standard_errors",),
+    ),
+    Mutant(
+        "heat-kappa0-of-disks",
+        "the heat route's kappa0 = d (d + 2) eta0 / (2 (d - 1)) with the disks' d = 2 in the first factor "
+        "(spheres' kappa'* 1.5x)",
+        "jaxdsmc/heat.py",
+        "return dim * (dim + 2) / (2 * (dim - 1)) * t / (theory.nu0(dim) * np.sqrt(2 * t))",
+        "return 2 * (dim + 2) / (2 * (dim - 1)) * t / (theory.nu0(dim) * np.sqrt(2 * t))",
+        ("tests/test_heat.py::test_elastic_kappa_in_standard_errors",),
+        "slow and ci",
+    ),
+    Mutant(
+        "heat-force-impulse",
+        "the heat-flux force's impulse (h / 2) (<u u_x> - u_x u) made h (<u u_x> - u_x u)",
+        "jaxdsmc/dynamics.py",
+        "half = (h / 2).astype(u.dtype)",
+        "half = h.astype(u.dtype)",
+        ("tests/test_heat.py::test_elastic_kappa_in_standard_errors",),
+    ),
+    Mutant(
+        "gk-stop-smallest-error",
+        "a Green-Kubo error check judged by the smallest relative error of its quantities, not the largest",
+        "jaxdsmc/experiments.py",
+        "self.history.append((partial.time, partial.wall_time, float(np.max(rel))))",
+        "self.history.append((partial.time, partial.wall_time, float(np.min(rel))))",
+        ("tests/test_transport.py::test_the_elastic_gas_stops_at_its_target_error",),
+    ),
+    Mutant(
+        "gk-stop-absolute-error",
+        "a Green-Kubo error check on the absolute errors instead of the relative ones",
+        "jaxdsmc/experiments.py",
+        "out[k] = err / abs(value) if value else math.inf",
+        "out[k] = err if value else math.inf",
+        (
+            "tests/test_transport.py::test_the_elastic_gas_stops_at_its_target_error",
+            "tests/test_viscosity.py::test_target_error_stops_early",
+        ),
+    ),
+    Mutant(
+        "gk-check-due-late",
+        "the next Green-Kubo error check waits for an error falling as t^(-1/2) instead of 1 / t",
+        "jaxdsmc/experiments.py",
+        "return t0 + margin * (t1 - t0) * (e1 / target) ** (1 / power)",
+        "return t0 + margin * (t1 - t0) * (e1 / target) ** (2 / power)",
+        ("tests/test_viscosity.py::test_error_checks_wait_for_the_predicted_time",),
+    ),
+    Mutant(
+        "stop-past-ignored",
+        "the rule's continuation past the first check within the target (1 + past) ignored",
+        "jaxdsmc/experiments.py",
+        "return 0.0 if first is None else (1 + past) * first * (1 - 1e-9)",
+        "return 0.0 if first is None else first * (1 - 1e-9)",
+        ("tests/test_stopping.py::test_a_run_goes_on_past_its_first_check_within_the_target",),
+    ),
+    Mutant(
+        "gk-checks-not-resumed",
+        "a resumed Green-Kubo run forgets its error checks (the history not restored from the checkpoint)",
+        "jaxdsmc/experiments.py",
+        "self.history = [(float(t), float(w), float(e)) for t, w, e in saved or []]",
+        "self.history = []",
+        ("tests/test_viscosity.py::test_a_resumed_run_checks_and_stops_where_the_uninterrupted_one_does",),
     ),
     Mutant(
         "response-stop-rule",

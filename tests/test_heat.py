@@ -15,17 +15,19 @@ from jaxdsmc.analysis import observable
 from jaxdsmc.runner import simulate
 
 CE_DISKS = 1.029724
+#: kappa* of elastic hard spheres, Chapman-Enskog (docs/heat_response.md)
+CE_SPHERES = 1.025218
 
 
-def _flux_run(n, replicas, amplitudes, alpha=1.0, time=30.0, start=10.0, seed=0, heat_force=True):
+def _flux_run(n, replicas, amplitudes, alpha=1.0, time=30.0, start=10.0, seed=0, heat_force=True, dim=2):
     scene = jd.Scene(
-        dim=2, particles=n, replicas=replicas, heat_force=heat_force, observables=(heat.HeatFluxAverages(40),)
+        dim=dim, particles=n, replicas=replicas, heat_force=heat_force, observables=(heat.HeatFluxAverages(40),)
     )
-    omega0 = 0.0 if alpha == 1.0 else jd.experiments.default_omega0(alpha, 2)
+    omega0 = 0.0 if alpha == 1.0 else jd.experiments.default_omega0(alpha, dim)
     scene = scene.replace(streaming=omega0 > 0)
     params = jd.Params(alpha=alpha, omega0=omega0, heat=np.asarray(amplitudes, float))
     run = simulate(scene, params, time=time, seed=seed, window=(start, time), progress=False)
-    return run, heat.replica_estimates(observable(run, heat.HeatFluxAverages).blocks, amplitudes, 2)
+    return run, heat.replica_estimates(observable(run, heat.HeatFluxAverages).blocks, amplitudes, dim)
 
 
 def test_zero_amplitude_is_the_engine_bit_for_bit():
@@ -61,12 +63,20 @@ def test_flux_is_odd_in_the_amplitude():
     assert kappa.mean() > 0.5  # a flux opposite to epsilon, of the size of kappa0
 
 
-def test_elastic_kappa_in_standard_errors():
-    run, est = _flux_run(400, 8, [0.1], time=30.0, seed=2)
+@pytest.mark.parametrize(
+    "dim,exact,replicas", [(2, CE_DISKS, 8), pytest.param(3, CE_SPHERES, 32, marks=[pytest.mark.slow, pytest.mark.ci])]
+)
+def test_elastic_kappa_in_standard_errors(dim, exact, replicas):
+    """kappa'* = kappa* of the elastic gas (alpha = 1, epsilon = 0.1, N = 400, t = 30) within 3 standard errors of
+    the Chapman-Enskog value of disks (8 replicas) and, slow and in CI (its compilation takes some 20 s on the
+    loaded machine), of spheres (32 replicas: 8 gave an error above 0.1): d enters the flux's reduction by
+    kappa0 = d (d + 2) eta0 / (2 (d - 1)) and the force's impulse."""
+    run, est = _flux_run(400, replicas, [0.1], time=30.0, seed=2, dim=dim)
     k = est["kappa"][0]
     m, se = k.mean(), k.std(ddof=1) / math.sqrt(k.size)
+    print(f"d = {dim}: kappa'* = {m:.4f} +- {se:.4f}, Chapman-Enskog {exact}")
     assert int(np.sum(run.states.violations)) == 0
-    assert abs(m - CE_DISKS) < 3 * se, (m, se)
+    assert abs(m - exact) < 3 * se, (m, se)
     assert se < 0.1  # 3 standard errors: a 25% error of the force or the reduction fails
 
 
