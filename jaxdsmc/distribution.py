@@ -159,7 +159,7 @@ def _iterate(theta, rows, log_chi, weight, fine, hi, w, steps):
 #: local minima: on a viscosity run at d = 3, alpha = 0.6, iterated from the full sample's optimum alone one of 16
 #: stopped 2.5% above its own minimum however long, and five of a transport run at d = 2, alpha = 0.8 by up to 0.4%;
 #: from the end points 5 iterations (then 40 from the best) already reached every subset's minimum to 3e-14 there.
-#: Over the runs of ``benchmarks/distribution_fit.py``: docs/validation.md, "The distribution fit".
+#: Over the runs of ``benchmarks/validation/distribution_fit.py``: docs/validation.md, "The distribution fit".
 SUBSET_SEARCH_STEPS = 10
 
 

@@ -218,7 +218,7 @@ class Windows(_Interpolated):
     slice > 0, window >= slice, capacity >= 1.
 
     1/omega0 is the relaxation time of T in the steady representation (docs/physics.md, "Steady representation"),
-    which sets the truncation bias of a window: see ``benchmarks/sensitivity_window.py`` for the measurement
+    which sets the truncation bias of a window: see ``benchmarks/validation/sensitivity_window.py`` for the measurement
     behind the defaults.
     """
 

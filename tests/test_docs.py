@@ -141,7 +141,7 @@ def test_cited_paths_and_sections_exist(source):
 
 
 def test_the_citation_check_fails_on_a_broken_citation():
-    good = 'see docs/physics.md, "Collisions", docs/physics.md#statistics and `benchmarks/j2_vs_n.py`'
+    good = 'see docs/physics.md, "Collisions", docs/physics.md#statistics and `benchmarks/validation/j2_vs_n.py`'
     assert broken_citations(good) == []
     bad = 'docs/physics.md, "No such\n    section", docs/physics.md#nowhere, docs/nothing.png, tests/test_none.py'
     assert broken_citations(bad) == [

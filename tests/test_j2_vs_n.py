@@ -1,4 +1,4 @@
-"""The a + b/N fit of benchmarks/j2_vs_n.py: it recovers known a and b, and its errors and chi2 are honest."""
+"""The a + b/N fit of benchmarks/validation/j2_vs_n.py: it recovers known a and b; its errors and chi2 are honest."""
 
 import sys
 from pathlib import Path
@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks" / "validation"))
 import j2_vs_n  # noqa: E402
 
 SIZES = np.array([100, 300, 1000, 3000, 10_000, 30_000, 100_000])

@@ -5,8 +5,12 @@ Each point is one run at the ``jaxdsmc shear`` defaults (N = 1000, 8 replicas, t
 saved after each point (benchmarks/results/usf_rheology.json), so an interrupted sweep keeps what it did;
 the figure is docs/usf_rheology.png.
 
-    python benchmarks/usf_rheology.py               # 2 x 5 points, about 4 minutes on the 2-core machine
-    python benchmarks/usf_rheology.py --plot-only   # the figure again from the saved JSON
+    python benchmarks/validation/usf_rheology.py               # 2 x 5 points, about 4 minutes on the 2-core machine
+    python benchmarks/validation/usf_rheology.py --plot-only   # the figure again from the saved JSON
+
+Cited by: docs/shear.md, "The steady uniform shear flow".
+Stored results: benchmarks/results/usf_rheology.json, docs/usf_rheology.png.
+Run time: about 4 min.
 """
 
 from __future__ import annotations
@@ -15,7 +19,9 @@ import argparse
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd
@@ -33,9 +39,9 @@ from jaxdsmc import _io, shear, theory  # noqa: E402
 
 # isort: on
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-OUT = os.path.join(HERE, "results", "usf_rheology.json")
-FIGURE = os.path.join(os.path.dirname(HERE), "docs", "usf_rheology.png")
+BENCHMARKS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OUT = os.path.join(BENCHMARKS, "results", "usf_rheology.json")
+FIGURE = os.path.join(os.path.dirname(BENCHMARKS), "docs", "usf_rheology.png")
 ALPHAS = (0.9, 0.8, 0.7, 0.6, 0.5)
 KEYS = ("a_star", "eta_star", "Pxx_star", "Pyy_star", "zeta_star", "temperature", "transient")
 

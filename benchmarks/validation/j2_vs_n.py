@@ -15,10 +15,14 @@ Equal statistical effort: the same replica-time R (t - t_transient) at every N. 
 (docs/physics.md, "Statistics"): equal replica-time gives comparable error bars at every N, and the cost grows like N.
 The sizes run smallest first and the results are saved after each, so an interrupted sweep keeps what it did.
 
-    python benchmarks/j2_vs_n.py                  # the committed result: 39 min on the shared 2-core machine
-    python benchmarks/j2_vs_n.py --quick          # N = 100, 300, 1000, short runs: 67-91 s measured (files in .)
-    python benchmarks/j2_vs_n.py --plot-only      # the fits and the figure again from the saved JSON
-    python benchmarks/j2_vs_n.py --append --sizes 100000 --largest-time 210   # one more size into the saved JSON
+    python benchmarks/validation/j2_vs_n.py              # the committed result: 39 min on the shared 2-core machine
+    python benchmarks/validation/j2_vs_n.py --quick      # N = 100, 300, 1000, short runs: 67-91 s measured (files in .)
+    python benchmarks/validation/j2_vs_n.py --plot-only  # the fits and the figure again from the saved JSON
+    python benchmarks/validation/j2_vs_n.py --append --sizes 100000 --largest-time 210  # one more size into the JSON
+
+Cited by: docs/j2.md, "Velocity correlations against N: does J2(0) survive N -> infinity?".
+Stored results: benchmarks/results/j2_vs_n.json.
+Run time: 39 min (--quick: 67-91 s).
 """
 
 from __future__ import annotations
@@ -29,7 +33,9 @@ import os
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd

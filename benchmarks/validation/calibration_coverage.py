@@ -7,14 +7,20 @@ error bars are right), rms z, the fractions within 1, 2 and 3 error bars, the bi
 chi2 p-values below 0.05 (0.05 if chi2's distribution is right). ``--plot`` draws the |z| distributions of
 all the JSON files given to ``--figure-from``.
 
-    python benchmarks/calibration_coverage.py --sets 32 --json benchmarks/results/calibration_coverage.json
-    python benchmarks/calibration_coverage.py --law exponential --sets 24 \
+    python benchmarks/validation/calibration_coverage.py --sets 32 --json benchmarks/results/calibration_coverage.json
+    python benchmarks/validation/calibration_coverage.py --law exponential --sets 24 \
         --json benchmarks/results/calibration_coverage_exponential.json   # alpha_inf = 0.6, g_c = 0.8
-    python benchmarks/calibration_coverage.py --law exponential --sets 24 --alpha 0.55 --g-c 0.8 \
+    python benchmarks/validation/calibration_coverage.py --law exponential --sets 24 --alpha 0.55 --g-c 0.8 \
         --data-particles 2000 --data-replicas 32 --time 20 --points 61 \
         --json benchmarks/results/calibration_coverage_precise.json
-    python benchmarks/calibration_coverage.py --plot docs/calibration_coverage.png --figure-from \
+    python benchmarks/validation/calibration_coverage.py --plot docs/calibration_coverage.png --figure-from \
         benchmarks/results/calibration_coverage_exponential.json benchmarks/results/calibration_coverage_precise.json
+
+Cited by: docs/differentiability.md, "Coverage".
+Stored results: benchmarks/results/calibration_coverage.json,
+benchmarks/results/calibration_coverage_exponential.json, benchmarks/results/calibration_coverage_precise.json,
+docs/calibration_coverage.png.
+Run time: 323 s for 32 sets; 177 s and 279 s for the two exponential sets.
 """
 
 from __future__ import annotations

@@ -8,11 +8,15 @@ independent seeds and compares, per quantity, the standard deviation of the valu
 reported error: their ratio is 1 for honest error bars (with a standard error of about 1 / sqrt(2 (S - 1)) for S
 seeds), and chi2 = sum (x - mean)^2 / err^2 has S - 1 degrees of freedom.
 
-    python benchmarks/decorrelated_errors.py            # d = 3, alpha = 0.5, N = 500, 16 replicas, t = 2000, 7 seeds
-    python benchmarks/decorrelated_errors.py --quick    # 3 seeds of N = 200, t = 400 (a smoke run, a minute or two)
+    python benchmarks/validation/decorrelated_errors.py          # d = 3, alpha 0.5, N = 500, R = 16, t = 2000, 7 seeds
+    python benchmarks/validation/decorrelated_errors.py --quick  # 3 seeds of N = 200, t = 400 (a smoke run, 1-2 min)
 
 Results: benchmarks/results/decorrelated_errors.json (rewritten after every seed, so an interrupted run keeps
 the seeds it finished; a rerun with more --seeds adds the missing ones).
+
+Cited by: docs/shear.md, "Verdict".
+Stored results: benchmarks/results/decorrelated_errors.json.
+Run time: 17 min at --seeds 21 (--quick: a minute or two).
 """
 
 from __future__ import annotations
@@ -24,7 +28,9 @@ import os
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd
@@ -66,7 +72,9 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", type=int, default=7)
-    ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "decorrelated_errors.json"))
+    ap.add_argument(
+        "--out", default=os.path.join(os.path.dirname(os.path.dirname(__file__)), "results", "decorrelated_errors.json")
+    )
     args = ap.parse_args(argv)
     dim, alpha = 3, 0.5
     n, reps, t, seeds = (200, 8, 400.0, 3) if args.quick else (500, 16, 2000.0, args.seeds)

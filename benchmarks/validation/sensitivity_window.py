@@ -9,7 +9,11 @@ gives, by ``jaxdsmc.sensitivity`` (pathwise tangent + score, forward mode):
 - dT_st/dalpha, dzeta0/dalpha, da2/dalpha with their errors, against central finite differences of plain
   runs (alpha +- h, same N, replicas and seed) measured in the same script.
 
-    python benchmarks/sensitivity_window.py --out benchmarks/results        # about 10 minutes on 2 cores
+    python benchmarks/validation/sensitivity_window.py --out benchmarks/results        # about 10 minutes on 2 cores
+
+Cited by: docs/differentiability.md, "The window".
+Stored results: benchmarks/results/sensitivity_window.json.
+Run time: about 10 min.
 """
 
 from __future__ import annotations

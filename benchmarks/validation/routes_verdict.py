@@ -2,14 +2,19 @@
 per row the differences between the routes in standard errors, and over the rows chi2 of the response against
 the Green-Kubo integral of J' and of J, and of the decorrelated origins' J2(0) against 0, with p-values.
 
-    python benchmarks/routes_verdict.py [benchmarks/results/routes/routes.csv]
+    python benchmarks/validation/routes_verdict.py [benchmarks/results/routes/routes.csv]
+
+Cited by: docs/shear.md, "Routes to eta*".
+Stored results: benchmarks/results/routes/routes.csv (its input).
+Run time: 0.1 s (it reads the stored table).
 """
 
 from __future__ import annotations
 
+import argparse
 import csv
 import math
-import sys
+import os
 
 
 def _p_value(chi2: float, dof: int) -> float:
@@ -63,4 +68,9 @@ def main(path: str = "benchmarks/results/routes/routes.csv") -> dict:
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("table", nargs="?", default="benchmarks/results/routes/routes.csv", help="the routes table (CSV)")
+    args = ap.parse_args()
+    if not os.path.isfile(args.table):
+        ap.error(f"table: no such file: {args.table}")
+    main(args.table)

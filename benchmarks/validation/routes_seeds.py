@@ -7,16 +7,23 @@ replicas per batch, 1% target; the response by ``response.navier_stokes``, J' by
 with t <= 3000), cached in benchmarks/results/routes_seeds/points/ like the table's, and prints and saves
 (routes_seeds.json) eta* by both with the difference and its standard error.
 
-    python benchmarks/routes_seeds.py     # alpha = 0.95, 0.85, 0.7 (seed 0) and 0.9 (seeds 1, 2, 3): ~20 min
+    python benchmarks/validation/routes_seeds.py     # alpha = 0.95, 0.85, 0.7 (seed 0) and 0.9 (seeds 1, 2, 3): ~20 min
+
+Cited by: docs/shear.md, "Verdict".
+Stored results: benchmarks/results/routes_seeds/.
+Run time: about 20 min.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd
@@ -29,7 +36,7 @@ from jaxdsmc.scene import Scene  # noqa: E402
 # isort: on
 
 POINTS = ((0.95, 0), (0.85, 0), (0.7, 0), (0.9, 1), (0.9, 2), (0.9, 3))
-OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "routes_seeds")
+OUT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "routes_seeds")
 
 
 def main() -> list[dict]:
@@ -83,4 +90,5 @@ def main() -> list[dict]:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options: --help only
     main()

@@ -11,10 +11,16 @@ old.py``), with the shift of eta* between the two analyses of the same runs in u
 Wall times: three calls of each fit on each run's curves after a first (compilation), on the same machine; also
 of the search of every curve from every start (``jackknife=False``).
 
-    python benchmarks/distribution_fit.py [--compare old.py] [--json benchmarks/results/distribution_fit.json]
+    python benchmarks/validation/distribution_fit.py [--compare old.py] \
+        [--json benchmarks/results/distribution_fit.json]
     # the jackknife fit against the one before it (2026-12-24; about 10 minutes):
     git show 4a99cb0:jaxdsmc/distribution.py > old.py
-    python benchmarks/distribution_fit.py --compare old.py --json benchmarks/results/distribution_fit_jackknife.json
+    python benchmarks/validation/distribution_fit.py --compare old.py \
+        --json benchmarks/results/distribution_fit_jackknife.json
+
+Cited by: docs/validation.md, "The distribution fit".
+Stored results: benchmarks/results/distribution_fit.json, benchmarks/results/distribution_fit_jackknife.json.
+Run time: about 10 min with --compare.
 """
 
 from __future__ import annotations

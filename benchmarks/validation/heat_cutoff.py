@@ -5,8 +5,12 @@ the exponential fitted on the early window and the first-Sonine one) and the run
 K nu0 v0 Integral_0^t_c (no tail) against the cut-off t_c, with its jackknife error band, the exponential-fit
 kappa* and the direct integral (cut at ``jaxdsmc.transport.CUTOFF`` / (lambda - omega0) plus the fitted tail).
 
-    python benchmarks/heat_cutoff.py --out docs/heat_cutoff.png --json benchmarks/results/heat_cutoff.json
-    python benchmarks/heat_cutoff.py --from benchmarks/results/heat_cutoff.json --out docs/heat_cutoff.png
+    python benchmarks/validation/heat_cutoff.py --out docs/heat_cutoff.png --json benchmarks/results/heat_cutoff.json
+    python benchmarks/validation/heat_cutoff.py --from benchmarks/results/heat_cutoff.json --out docs/heat_cutoff.png
+
+Cited by: docs/validation.md, "Where to cut the integrand".
+Stored results: benchmarks/results/heat_cutoff.json, docs/heat_cutoff.png.
+Run time: about 10 min (the stored run: 572 s of simulation); --from replots in seconds.
 """
 
 from __future__ import annotations
@@ -16,7 +20,9 @@ import json
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd

@@ -10,7 +10,11 @@ estimator is on the validation page); it now integrates a2 in real time from sum
 collision. The same scenes run with a fold after every step and with the default folds, at one candidate per
 step (serial) and at several (deferred conflicts).
 
-    python benchmarks/a2_fold_sampling.py [--json benchmarks/results/a2_fold_sampling.json]
+    python benchmarks/validation/a2_fold_sampling.py [--json benchmarks/results/a2_fold_sampling.json]
+
+Cited by: docs/validation.md, "a2 at the folds, a bias at small N".
+Stored results: benchmarks/results/a2_fold_sampling.json.
+Run time: about 7 min (the stored run's nine rows: 400 s).
 """
 
 from __future__ import annotations
