@@ -6,7 +6,8 @@ on the smallest module and hours on the engine (docs/testing.md, "Mutation testi
 but is not collected by pytest (its name does not start with ``test_``); tests/test_mutants.py checks that
 every mutant still applies.
 
-    python tests/mutants.py [--only NAME,...] [--out benchmarks/results/mutants.json]
+    python tests/mutants.py [--baseline] [--only NAME,...] [--out benchmarks/results/mutants.json]
+    python tests/mutants.py --baseline --estimators      # the estimators' (benchmarks/results/mutants_estimators.json)
 
 Every mutant's text must occur exactly once in its file (checked). The unmutated copy must pass the same
 tests first (``--baseline``), else a "kill" would mean nothing.
@@ -503,11 +504,19 @@ def run(mutants, baseline: bool, timeout: float) -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--only", help="comma-separated mutant names")
+    ap.add_argument("--estimators", action="store_true", help="only the estimators' mutants (ESTIMATORS)")
     ap.add_argument("--baseline", action="store_true", help="first run the tests on the unmutated tree")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per test run")
-    ap.add_argument("--out", default=os.path.join(ROOT, "benchmarks", "results", "mutants.json"))
+    ap.add_argument("--out", help="the JSON (default benchmarks/results/mutants.json, or mutants_estimators.json)")
     args = ap.parse_args()
-    chosen = MUTANTS if not args.only else [m for m in MUTANTS if m.name in args.only.split(",")]
+    chosen = ESTIMATORS if args.estimators else MUTANTS
+    if args.only:
+        unknown = set(args.only.split(",")) - {m.name for m in chosen}
+        if unknown:
+            ap.error(f"--only: no such mutant{'s' if len(unknown) > 1 else ''} here: {', '.join(sorted(unknown))}")
+        chosen = [m for m in chosen if m.name in args.only.split(",")]
+    name = "mutants_estimators.json" if args.estimators else "mutants.json"
+    args.out = args.out or os.path.join(ROOT, "benchmarks", "results", name)
     rows = run(chosen, args.baseline, args.timeout)
     killed = sum(r["verdict"] == "killed" for r in rows)
     print(f"{killed} of {len(rows)} killed")
