@@ -7,7 +7,7 @@ throughput table (20 particles per cell, the default time step).
   stacked behind a barrier, the velocities as rows), the engine's rounds without the compaction (``pairing.FLOOR``
   set above the slots: every round over all slots) and the engine as it is (compacted levels);
 - grouping: the engine's sort of packed keys (``cells.group``) against a counting placement
-  (``benchmarks/prototypes/regroup.py``, not adopted) at its default reach and far-mover capacity and at others.
+  (``benchmarks/design/prototypes/regroup.py``, not adopted) at its default reach and far-mover capacity and at others.
 
 The variants run in turns (A, B, C, A, B, C, ...) so that each median spans the same drift of the machine's load;
 the load average is recorded with the results.
@@ -31,7 +31,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "prototypes"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "design", "prototypes"))
 
 # isort: off
 import jaxdsmc as jd

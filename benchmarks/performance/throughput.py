@@ -1,6 +1,6 @@
 """Collision throughput of jaxdsmc against a plain NumPy and a serial Numba implementation of the same
 algorithm (benchmarks/baselines.py), and against the serial Numba loop with the tighter majorant of speed classes
-(``baselines.classes_steady``, 6 classes, its fastest on this machine: benchmarks/serial_classes.py), measured
+(``baselines.classes_steady``, 6 classes, its fastest on this machine: benchmarks/design/serial_classes.py), measured
 side by side in one run, after compilation.
 
 The scene is the steady state of the HCS (accelerating streaming) at alpha = 0.6 from a Maxwellian at

@@ -9,7 +9,11 @@ only); the correlations with the self part; the stationary averages alone; the v
 as 50 folds in one compiled loop, a sweep as 10 sweeps; the best of five; all rows in turn, ``--rounds`` times
 (this machine's pace changes by tens of percent from one minute to the next).
 
-    python benchmarks/fold_cost.py [--rounds 2] [--json benchmarks/results/fold_cost.json]   # about three minutes
+    python benchmarks/design/fold_cost.py [--rounds 2] [--json benchmarks/results/fold_cost.json]   # about 3 min
+
+Cited by: docs/performance.md, "What the Green-Kubo bookkeeping costs".
+Stored results: benchmarks/results/fold_cost.json.
+Run time: about 3 min.
 """
 
 from __future__ import annotations
@@ -17,6 +21,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # benchmarks/: _timing, baselines
 
 # isort: off
 import jaxdsmc as jd

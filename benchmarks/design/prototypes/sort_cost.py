@@ -8,18 +8,25 @@ slots; compare-exchange passes of reshapes and elementwise selects, no gathers),
 N = 10^4 keys; in the same process a whole step of the global majorant (a sweep of the steady scene, N = 10^4,
 K = 500, 8 walkers, float32, over its 20 steps):
 
-    python benchmarks/prototypes/sort_cost.py   # seconds
+    python benchmarks/design/prototypes/sort_cost.py   # seconds
+
+Cited by: docs/performance.md, "Speed classes: a prototype".
+Stored results: benchmarks/results/sort_cost.txt.
+Run time: seconds.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 
 import jax
 import jax.numpy as jnp
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # benchmarks/: _timing, baselines
 from _timing import best_ms  # noqa: E402
 from prefix_sum_cost import global_step  # noqa: E402
 
@@ -66,6 +73,7 @@ def bitonic16(k, p):
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options: --help only
     x = jax.random.uniform(jax.random.key(1), (R, 992), jnp.float32)
     s, _ = bitonic16(x, jnp.zeros(x.shape, jnp.int32))
     assert bool(jnp.all(s.reshape(R, -1, 16) == jnp.sort(x.reshape(R, -1, 16), axis=-1)))

@@ -7,10 +7,14 @@ the project's): wall time after compilation and the final chi^2 of every curve (
 choices").
 
     pip install optimistix   # optional: without it that column is skipped
-    python benchmarks/fit_libraries.py [--curves 17] [--repeats 3]
+    python benchmarks/design/fit_libraries.py [--curves 17] [--repeats 3]
 
 The curves: a distribution with an exponential tail (that of tests/test_greenkubo.py), counting noise of
 0.2% at the peak of the radial density, one noise draw per curve (seeded).
+
+Cited by: docs/performance.md, "Library choices".
+Stored results: benchmarks/results/fit_libraries.json.
+Run time: not measured.
 """
 
 from __future__ import annotations

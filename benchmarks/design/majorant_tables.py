@@ -12,11 +12,16 @@ fold, the acceptance of the frozen table, <|g|> / (c <q_i + q_j>), beside the gl
 <|g|> / (2 max|v|). A fold of the engine's defaults lasts about 0.4 collisions per particle (N candidates at
 an acceptance of 0.2).
 
-    python benchmarks/majorant_tables.py      # about a minute; benchmarks/results/majorant_tables.json
+    python benchmarks/design/majorant_tables.py      # about a minute; benchmarks/results/majorant_tables.json
+
+Cited by: docs/performance.md, "A tighter majorant: why the engine keeps the global one".
+Stored results: benchmarks/results/majorant_tables.json.
+Run time: about a minute.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 
 import numpy as np
@@ -63,10 +68,11 @@ def main() -> list[dict]:
             row |= {f"frozen_floor_{m:g}": mean_g / (c[m] * 2 * q[m].mean()) for m in FLOORS}
             rows.append(row)
             print("  ".join(f"{k} {x:.3f}" for k, x in row.items()), flush=True)
-    out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "majorant_tables.json")
+    out = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "majorant_tables.json")
     _io.write_json(out, {"particles": N, "floors_in_mean_speeds": list(FLOORS), "rows": rows})
     return rows
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options: --help only
     main()

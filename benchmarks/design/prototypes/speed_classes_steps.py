@@ -4,15 +4,22 @@ the global majorant, with the prototype's safety class (bound sqrt(N d / 2) v_ha
 slots draw many candidates per step, only one per slot is processed and the rest are deferred, so the steps fill
 with deferred candidates and process few (docs/performance.md, "Speed classes: a prototype").
 
-    git apply benchmarks/prototypes/speed_classes.diff
-    python benchmarks/prototypes/speed_classes_steps.py   # about a minute
-    git apply -R benchmarks/prototypes/speed_classes.diff
+    git apply benchmarks/design/prototypes/speed_classes.diff
+    python benchmarks/design/prototypes/speed_classes_steps.py   # about a minute
+    git apply -R benchmarks/design/prototypes/speed_classes.diff
 
 One replica, d = 2, N = 10^4, alpha = 0.6, streaming, float32, the scene's defaults (K = 500, 20 steps per fold);
 30 sweeps from the Maxwellian; the figures are those of the last sweep.
+
+Cited by: docs/performance.md, "Speed classes: a prototype".
+Stored results: benchmarks/results/speed_classes_steps.txt.
+Run time: about a minute.
 """
 
 from __future__ import annotations
+
+import argparse
+import sys
 
 # isort: off
 import jaxdsmc as jd
@@ -21,7 +28,16 @@ jd.configure()
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
 
-from jaxdsmc import dynamics, majorant  # noqa: E402
+try:
+    from jaxdsmc import dynamics, majorant
+except ImportError:  # the prototype is not applied
+    print(
+        "speed_classes_steps.py: jaxdsmc.majorant is missing: "
+        "apply benchmarks/design/prototypes/speed_classes.diff first "
+        "(it applies to commit 5aa1a8c: git worktree add /tmp/classes 5aa1a8c)",
+        file=sys.stderr,
+    )
+    sys.exit(2)
 
 # isort: on
 
@@ -45,5 +61,6 @@ def row(classes: int, safety: float | None) -> str:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options: --help only
     for classes, safety in [(0, None), (12, None), (6, None), (12, 8.0), (6, 8.0)]:
         print(row(classes, safety), flush=True)

@@ -6,11 +6,16 @@ steps would be faster in proportion; if the work per candidate slot dominates, K
 deferrals (which grow as K^2 / N) cost. N = 2000, 16 replicas, alpha = 0.6, float32, t = 200 per run after
 compilation, three rounds, medians (docs/performance.md, "A tighter majorant: why the engine keeps the global one").
 
-    python benchmarks/slots_per_step.py      # about 3 minutes; benchmarks/results/slots_per_step.json
+    python benchmarks/design/slots_per_step.py      # about 3 minutes; benchmarks/results/slots_per_step.json
+
+Cited by: docs/performance.md, "The speed classes in a serial loop".
+Stored results: benchmarks/results/slots_per_step.json.
+Run time: about 3 min.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 
 # isort: off
@@ -52,9 +57,10 @@ def main() -> None:
     }
     for name, row in out.items():
         print(f"{name:18s} {row['median']:.3e} collisions/s  acceptance {row['acceptance']:.3f}", flush=True)
-    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "slots_per_step.json")
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "slots_per_step.json")
     _io.write_json(path, {"particles": 2000, "replicas": 16, "alpha": 0.6, "rows": out})
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options: --help only
     main()

@@ -9,7 +9,11 @@ time at which the last check's error, falling as t^(-p), would reach the target 
 the code's rule is margin ``experiments.CHECK_MARGIN``, p = 1). Prints, per rule, the runs that would stop
 later than checking every time (never earlier) and the checks made by the others.
 
-    python benchmarks/check_rule.py --json benchmarks/results/check_rule.json
+    python benchmarks/design/check_rule.py --json benchmarks/results/check_rule.json
+
+Cited by: docs/performance.md, "Accuracy and what it costs".
+Stored results: benchmarks/results/check_rule.json.
+Run time: about 7 s (it replays stored runs; its JSON equals the stored one).
 """
 
 from __future__ import annotations
@@ -20,11 +24,13 @@ import json
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 from jaxdsmc import _io, experiments  # noqa: E402
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+BENCHMARKS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RULES = ((0.5, 0.8), (0.75, 0.8), (1.0, 0.8), (1.0, 1.0))
 
 
@@ -46,8 +52,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
-    files = sorted(glob.glob(os.path.join(HERE, "results", "routes*", "points", "gk*.json")))
-    runs = {os.path.relpath(f, HERE): json.load(open(f))["result"] for f in files}
+    files = sorted(glob.glob(os.path.join(BENCHMARKS, "results", "routes*", "points", "gk*.json")))
+    runs = {os.path.relpath(f, BENCHMARKS): json.load(open(f))["result"] for f in files}
     out = []
     for p, margin in RULES:
         rows = {name: replay(run, p, margin) for name, run in runs.items() if run["convergence"]}

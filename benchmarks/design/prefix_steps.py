@@ -7,11 +7,16 @@ run with the clocks' proposals (proposer drawn with probability proportional to 
 from a Maxwellian gas of hard disks, and the acceptance |g| / (|v_i| + |v_j|) of the run's candidates,
 against the birthday estimate sqrt(pi N / 8) = 0.63 sqrt(N) and the engine's K = N / 20 slots per step.
 
-    python benchmarks/prefix_steps.py        # about a minute; benchmarks/results/prefix_steps.json
+    python benchmarks/design/prefix_steps.py        # about a minute; benchmarks/results/prefix_steps.json
+
+Cited by: docs/performance.md, "A tighter majorant: why the engine keeps the global one".
+Stored results: benchmarks/results/prefix_steps.json.
+Run time: about a minute.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import os
 
@@ -57,9 +62,10 @@ def main() -> None:
             }
         )
         print(rows[-1], flush=True)
-    out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "prefix_steps.json")
+    out = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "prefix_steps.json")
     _io.write_json(out, {"trials": TRIALS, "rows": rows})
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options: --help only
     main()

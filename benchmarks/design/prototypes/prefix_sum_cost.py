@@ -8,18 +8,25 @@ over the block totals; float32, exact for counts below 2^24), against a step tha
 process, a whole step of the global majorant (a sweep of the steady scene, N = 10^4, K = 500, 8 walkers, float32,
 over its 20 steps) (docs/performance.md, "Speed classes: a prototype"):
 
-    python benchmarks/prototypes/prefix_sum_cost.py   # seconds
+    python benchmarks/design/prototypes/prefix_sum_cost.py   # seconds
+
+Cited by: docs/performance.md, "Speed classes: a prototype".
+Stored results: benchmarks/results/prefix_sum_cost.txt.
+Run time: seconds.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 
 import jax
 import jax.numpy as jnp
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # benchmarks/: _timing, baselines
 from _timing import best_ms  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
@@ -64,6 +71,7 @@ def global_step() -> float:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options: --help only
     check = jax.random.randint(jax.random.key(1), (R, L, 3), 0, 2).astype(jnp.int64)
     assert bool(jnp.all(blocked(check) == jnp.cumsum(check, axis=1)))
     for name, prefix in [

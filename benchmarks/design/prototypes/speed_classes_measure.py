@@ -2,17 +2,23 @@
 
 The prototype is not part of the engine (docs/performance.md, "Speed classes: a prototype"); apply it first:
 
-    git apply benchmarks/prototypes/speed_classes.diff
-    python benchmarks/prototypes/speed_classes_measure.py --json benchmarks/results/speed_classes.json
-    python benchmarks/prototypes/speed_classes_measure.py --quick --json benchmarks/results/speed_classes_quick.json
-    python benchmarks/prototypes/speed_classes_measure.py --quick --safety 8 \
+    git apply benchmarks/design/prototypes/speed_classes.diff
+    python benchmarks/design/prototypes/speed_classes_measure.py --json benchmarks/results/speed_classes.json
+    python benchmarks/design/prototypes/speed_classes_measure.py --quick \
+        --json benchmarks/results/speed_classes_quick.json
+    python benchmarks/design/prototypes/speed_classes_measure.py --quick --safety 8 \
         --json benchmarks/results/speed_classes_quick_safety8.json
-    git apply -R benchmarks/prototypes/speed_classes.diff
+    git apply -R benchmarks/design/prototypes/speed_classes.diff
 
 Each row: one compiled sweep (``dynamics.sweep``, vmapped over the replicas on one device), ``--warm`` sweeps
 from the Maxwellian start, then ``--sweeps`` timed sweeps; acceptance = accepted / processed candidates over
 the timed sweeps. A row "bookkeeping off" replaces the prototype's slot moves by nothing (wrong physics: it
 only times what the moves cost).
+
+Cited by: docs/performance.md, "Speed classes: a prototype".
+Stored results: benchmarks/results/speed_classes.json, benchmarks/results/speed_classes_quick.json,
+benchmarks/results/speed_classes_quick_safety8.json.
+Run time: not measured.
 """
 
 from __future__ import annotations
@@ -22,7 +28,9 @@ import os
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # benchmarks/: _timing, baselines
 
 # isort: off
 import jaxdsmc as jd
@@ -31,9 +39,18 @@ jd.configure()
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
-from throughput import machine  # noqa: E402
+from _timing import machine  # noqa: E402
 
-from jaxdsmc import _io, dynamics, majorant  # noqa: E402
+try:
+    from jaxdsmc import _io, dynamics, majorant
+except ImportError:  # the prototype is not applied
+    print(
+        "speed_classes_measure.py: jaxdsmc.majorant is missing: "
+        "apply benchmarks/design/prototypes/speed_classes.diff first "
+        "(it applies to commit 5aa1a8c: git worktree add /tmp/classes 5aa1a8c)",
+        file=sys.stderr,
+    )
+    sys.exit(2)
 
 # isort: on
 

@@ -12,7 +12,11 @@ protocol of ``jaxdsmc.response`` (switch-on, plateau, end) and the same scene; t
 (eta* the default's), each from its own run on the same machine, one after the other, without the compilation (the
 runs are short).
 
-    python benchmarks/response_tangent.py [--alpha 0.6] [--particles 500] [--replicas 16]
+    python benchmarks/design/response_tangent.py [--alpha 0.6] [--particles 500] [--replicas 16]
+
+Cited by: docs/shear.md, "Navier-Stokes viscosity by response".
+Stored results: benchmarks/results/response_tangent_N500.json, benchmarks/results/response_tangent_N2000.json.
+Run time: not measured.
 """
 
 from __future__ import annotations

@@ -6,8 +6,13 @@ runs ``experiments.viscosity`` at alpha = 0.6 (or ``--alpha``; d = 2, N = 500, 1
 seeds (or ``--seeds``) with 20 and with 40 steps per fold, and prints the mean eta*, its scatter over the
 seeds and the rms reported error: if the origins' density mattered, the errors at 40 would be larger.
 
-    python benchmarks/origin_spacing.py [--alpha 0.6] [--seeds 8]   # about 6 minutes for 8 seeds
+    python benchmarks/design/origin_spacing.py [--alpha 0.6] [--seeds 8]   # about 6 minutes for 8 seeds
     # benchmarks/results/origin_spacing.json (origin_spacing_a0.2.json for --alpha 0.2, _s24 for --seeds 24)
+
+Cited by: docs/performance.md, "What the Green-Kubo bookkeeping costs".
+Stored results: benchmarks/results/origin_spacing.json, benchmarks/results/origin_spacing_a0.2.json,
+benchmarks/results/origin_spacing_a0.2_s24.json.
+Run time: about 6 min for 8 seeds.
 """
 
 from __future__ import annotations
@@ -47,7 +52,7 @@ def main(alpha: float, seeds: int = 8) -> dict:
         )
     name = "origin_spacing.json" if alpha == 0.6 else f"origin_spacing_a{alpha:g}.json"
     name = name if seeds == 8 else name.replace(".json", f"_s{seeds}.json")
-    _io.write_json(os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", name), out)
+    _io.write_json(os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", name), out)
     return out
 
 

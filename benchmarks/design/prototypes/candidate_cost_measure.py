@@ -10,18 +10,23 @@
 Run it on the engine and on each variant in turn, alternating, in separate processes (docs/performance.md,
 "Where a candidate's time goes"):
 
-    python benchmarks/prototypes/candidate_cost_measure.py
-    git apply benchmarks/prototypes/compacted_physics.diff
-    python benchmarks/prototypes/candidate_cost_measure.py
-    git apply -R benchmarks/prototypes/compacted_physics.diff
+    python benchmarks/design/prototypes/candidate_cost_measure.py
+    git apply benchmarks/design/prototypes/compacted_physics.diff
+    python benchmarks/design/prototypes/candidate_cost_measure.py
+    git apply -R benchmarks/design/prototypes/compacted_physics.diff
 
 Rows: the plain steady engine and the viscosity scene at N = 2000 (t = 200) and the plain engine at N = 10^4
 (t = 40), 16 replicas, alpha = 0.6, float32, after compilation; the better of two runs. Prints collisions/s,
 the acceptance and candidates/s (the figure to compare when a variant changes the acceptance).
+
+Cited by: docs/performance.md, "Where a candidate's time goes".
+Stored results: benchmarks/results/candidate_cost.txt.
+Run time: not measured.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 
 # isort: off
@@ -60,4 +65,5 @@ def main() -> int:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options: --help only
     sys.exit(main())

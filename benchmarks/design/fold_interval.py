@@ -4,7 +4,11 @@ The correlations' work (time origins, lag points, the update of C) is per fold, 
 collision (docs/performance.md, "What the Green-Kubo bookkeeping costs"). N = 2000, 16 replicas, alpha = 0.6,
 float32, after compilation; the two in turn, ``--rounds`` times, at run lengths t = 200 and 600.
 
-    python benchmarks/fold_interval.py [--rounds 4] [--json benchmarks/results/fold_interval.json]   # ~3 min
+    python benchmarks/design/fold_interval.py [--rounds 4] [--json benchmarks/results/fold_interval.json]   # ~3 min
+
+Cited by: docs/performance.md, "What the Green-Kubo bookkeeping costs".
+Stored results: benchmarks/results/fold_interval.json.
+Run time: about 3 min.
 """
 
 from __future__ import annotations
@@ -28,7 +32,9 @@ FOLDS, TIMES = (20, 40), (200.0, 600.0)
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=int, default=4)
-    ap.add_argument("--json", default=os.path.join(os.path.dirname(__file__), "results", "fold_interval.json"))
+    ap.add_argument(
+        "--json", default=os.path.join(os.path.dirname(os.path.dirname(__file__)), "results", "fold_interval.json")
+    )
     args = ap.parse_args()
     scenes = {f: experiments.viscosity_scene(jd.Scene(particles=2000, replicas=16, steps_per_fold=f)) for f in FOLDS}
     for scene in scenes.values():

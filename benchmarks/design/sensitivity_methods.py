@@ -13,7 +13,11 @@ the script prints value +- error, the relative error, z against the reference, a
 compilation; each estimator's first call compiles and is timed apart). The exact omega0 derivatives
 (omega0 dT_st/domega0 = 2 T_st, dzeta0/domega0 = da2/domega0 = 0) are checks of both.
 
-    python benchmarks/sensitivity_methods.py --out benchmarks/results     # about 20 minutes on 2 cores
+    python benchmarks/design/sensitivity_methods.py --out benchmarks/results     # about 20 minutes on 2 cores
+
+Cited by: docs/differentiability.md, "Two estimators".
+Stored results: benchmarks/results/sensitivity_methods.json, benchmarks/results/sensitivity_methods.txt.
+Run time: about 20 min.
 """
 
 from __future__ import annotations

@@ -2,10 +2,14 @@
 real run: wall time of a save and of a load, file size, and whether the loaded leaves are bitwise the saved
 ones (docs/performance.md, "Library choices").
 
-    python benchmarks/checkpoint_libraries.py [--particles 10000] [--replicas 16] [--repeats 5]
+    python benchmarks/design/checkpoint_libraries.py [--particles 10000] [--replicas 16] [--repeats 5]
 
 orbax-checkpoint is not a dependency of jaxdsmc: install it beside (``pip install orbax-checkpoint``) to
 measure it; without it only the project's format is timed.
+
+Cited by: docs/performance.md, "Library choices".
+Stored results: benchmarks/results/checkpoint_libraries.json.
+Run time: not measured.
 """
 
 from __future__ import annotations

@@ -6,6 +6,10 @@ sort of the few particles that moved farther), with the sort as its exact fallba
 counts and offsets as ``group`` (the particles within a cell in another order). On the shared 2-core machine
 (benchmarks/results/box_levers.json) it was faster than the sort only at N = 10^5 in d = 2 (9.1 against 12.4 ms
 at load 10-12), slower at 10^6 (184 against 142 ms) and in d = 3 (14.5 against 11.6 ms).
+
+Cited by: docs/performance.md, "The box", and docs/box.md, "Design measurements".
+Stored results: benchmarks/results/box_levers.json.
+Run time: none of its own: a module, which box_levers.py imports and times.
 """
 
 from __future__ import annotations

@@ -11,11 +11,16 @@ This script draws one step at a time from a Maxwellian gas of elastic hard disks
 NumPy) and counts, per accepted collision and per step, those hazards, beside the acceptance, for several
 K / N.
 
-    python benchmarks/clock_hazard.py        # about half a minute; benchmarks/results/clock_hazard.json
+    python benchmarks/design/clock_hazard.py        # about half a minute; benchmarks/results/clock_hazard.json
+
+Cited by: docs/performance.md, "A tighter majorant: why the engine keeps the global one".
+Stored results: benchmarks/results/clock_hazard.json.
+Run time: about half a minute.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 
 import numpy as np
@@ -82,11 +87,12 @@ def main() -> list[dict]:
         rows.append(row)
         print("  ".join(f"{key} {x:.4g}" for key, x in row.items()), flush=True)
     _io.write_json(
-        os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "clock_hazard.json"),
+        os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "clock_hazard.json"),
         {"particles": N, "steps": STEPS, "rows": rows},
     )
     return rows
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # no options: --help only
     main()

@@ -13,8 +13,12 @@ and, as a check that the classes leave the dynamics as it was, the collisions pe
 and a2 = (d/(d+2)) <c^4>/<c^2>^2 - 1 averaged over the end states of the measured run's ten pieces (with the
 standard error of that mean). Needs numba (``pip install '.[bench]'``).
 
-    python benchmarks/serial_classes.py [--rounds 3] [--json benchmarks/results/serial_classes.json] \
+    python benchmarks/design/serial_classes.py [--rounds 3] [--json benchmarks/results/serial_classes.json] \
         [--png docs/serial_classes.png]          # about ten minutes
+
+Cited by: docs/performance.md, "The speed classes in a serial loop".
+Stored results: benchmarks/results/serial_classes.json, docs/serial_classes.png.
+Run time: about 10 min.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import os
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # benchmarks/: _timing, baselines
 
 # isort: off
 import jaxdsmc as jd
