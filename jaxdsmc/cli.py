@@ -17,7 +17,7 @@ import sys
 from jaxdsmc import _interrupt, _supervisor, defaults, geometry
 from jaxdsmc._exit import BAD_INPUT, EXIT_CODES, INTERNAL, INTERRUPTED, LOST  # noqa: F401 (re-exported)
 from jaxdsmc._validate import BadInput
-from jaxdsmc.defaults import BOX, DEFAULT, HEAT, MAX_BATCHES, QUICK, SHEAR_RESPONSE, SHEAR_STEADY, VISCOSITY
+from jaxdsmc.defaults import BOX, BOX_SCAN, DEFAULT, HEAT, MAX_BATCHES, QUICK, SHEAR_RESPONSE, SHEAR_STEADY, VISCOSITY
 
 #: --json: where the result goes, with the conventions of ``jaxdsmc._io.target``.
 JSON_HELP = (
@@ -132,8 +132,19 @@ def _box_parser(sub) -> None:
     """``jaxdsmc box``: the gas in a periodic box (``jaxdsmc.commands.box``)."""
     p = sub.add_parser("box", help="the gas in a periodic box with cells and a time step: modes, cells, fields")
     p.add_argument("--alpha", required=True, help="coefficient of normal restitution, in [0, 1]")
-    p.add_argument("--size", required=True, metavar="L", help="side of the box along every axis (units l), > 0")
-    p.add_argument("--size-y", default=None, metavar="LY", help="side along y, > 0; default --size")
+    p.add_argument(
+        "--size",
+        default=None,
+        metavar="L",
+        help="side of the box along every axis (units l), > 0 (required unless --scan-sizes)",
+    )
+    p.add_argument(
+        "--size-y",
+        default=None,
+        metavar="LY",
+        help="side along y, > 0; default --size (--scan-sizes: the slab's "
+        "other sides, default 1 in d = 2, 0.4 in d = 3)",
+    )
     p.add_argument("--size-z", default=None, metavar="LZ", help="side along z (--dim 3 only), > 0; default --size")
     p.add_argument("--dim", default="2", help="2 (disks) or 3 (spheres); default 2")
     p.add_argument(
@@ -148,11 +159,19 @@ def _box_parser(sub) -> None:
         default=None,
         help=f"time step (units l/v0(T(0))), > 0; default {geometry.DEFAULT_STEP:g} mean free times at the expected T",
     )
+    p.add_argument("--particles", default=None, help=f"particles per replica, >= 2; default {BOX['particles']}")
     p.add_argument(
-        "--particles", default=BOX["particles"], help=f"particles per replica, >= 2; default {BOX['particles']}"
+        "--replicas",
+        default=None,
+        help=f"independent replicas, >= 1; default {BOX['replicas']} (--scan-sizes: walkers per size and batch, "
+        f">= 2, default {BOX_SCAN['replicas']})",
     )
-    p.add_argument("--replicas", default=BOX["replicas"], help=f"independent replicas, >= 1; default {BOX['replicas']}")
-    p.add_argument("--time", default=BOX["time"], help=f"simulated time (units l/v0(T(0))), > 0; default {BOX['time']}")
+    p.add_argument(
+        "--time",
+        default=None,
+        help=f"simulated time (units l/v0(T(0))), > 0; default {BOX['time']} (--scan-sizes: the longest run of a "
+        "size, default 4 / omega0)",
+    )
     p.add_argument("--transient", default=None, help="time discarded before averaging; default max(10, 5/omega0)")
     g = p.add_mutually_exclusive_group()
     g.add_argument(
@@ -162,7 +181,7 @@ def _box_parser(sub) -> None:
     )
     g.add_argument("--free-cooling", action="store_true", help="free cooling (no streaming) instead")
     p.add_argument(
-        "--lags", default=BOX["lags"], help=f"lags of the modes' correlations, in [1, 100000]; default {BOX['lags']}"
+        "--lags", default=None, help=f"lags of the modes' correlations, in [1, 100000]; default {BOX['lags']}"
     )
     p.add_argument(
         "--fields-every",
@@ -177,6 +196,42 @@ def _box_parser(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     checkpoint_flags(p)
     add_distributed(p)
+    g = p.add_argument_group(
+        "the critical size of the shearing instability (docs/box_cooling.md)",
+        "--scan-sizes runs slabs L x LY (x LY in d = 3) with a transverse wave at k = 2 pi / L in the steady "
+        "representation and fits where lambda_perp(k) crosses zero; it takes --alpha, --dim, --size-y, --replicas, "
+        "--time, --omega0, --seed, --dtype, --json, --quiet and the flags below, no others",
+    )
+    g.add_argument(
+        "--scan-sizes",
+        default=None,
+        metavar="L1,L2,...",
+        help="scan these slab lengths (at least 3, each in (0, 10000]) for L_perp, instead of one box",
+    )
+    g.add_argument(
+        "--density",
+        default=None,
+        help=f"particles per l^d, in (0, 1e7]; default {BOX_SCAN['density'][2]:g} (d = 2), "
+        f"{BOX_SCAN['density'][3]:g} (d = 3)",
+    )
+    g.add_argument(
+        "--amplitude",
+        default=None,
+        help=f"the wave's amplitude in sqrt(T_st), in (0, 10]; default {BOX_SCAN['amplitude']}",
+    )
+    g.add_argument(
+        "--eta-star",
+        default=None,
+        metavar="E[,ERR]",
+        help="eta* of the prediction (e.g. from shear --navier-stokes), in (0, 100], with its error; default the "
+        "shear-response value of the routes table (docs/shear.md)",
+    )
+    g.add_argument(
+        "--target-error",
+        default=None,
+        help="add batches of --replicas walkers per size (each with its own seed) until the relative error of L_perp "
+        f"is at most this, in (0, 1], or {MAX_BATCHES} batches have run; default: one batch",
+    )
 
 
 def _version() -> str:
@@ -316,6 +371,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="instead: eta* by Green-Kubo (J' and J) and by shear response, d = 2 and 3, to 1%% (J: 2%%; --quick: "
         "5%%, 10%%); routes.csv, routes.json, eta_routes.png, points/ (docs/shear.md)",
+    )
+    p.add_argument(
+        "--box",
+        action="store_true",
+        help="instead: every figure and table of the cooling gas in the box (docs/box_cooling.md): box_modes.png, "
+        "box_clusters.png/.gif, box_haff.png, the mode and L_perp tables (.md, .csv, .json); --quick: a reduced run",
     )
     p.add_argument("--alphas", default=None, help="comma-separated alphas in [0, 1]; default 1.0,0.9,...,0.2")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -33,6 +33,8 @@ MAX_BATCHES = 64
 SHEAR_MIN_TIME = 20.0
 #: box defaults (``jaxdsmc box``): the run and its sample of the modes' correlations
 BOX = {"time": "100", "particles": "10000", "replicas": "8", "lags": "100"}
+#: box --scan-sizes defaults (``jaxdsmc.hcs_box.scan``): walkers per size, particles per l^d, the wave's amplitude
+BOX_SCAN = {"replicas": "16", "density": {2: 1300.0, 3: 12000.0}, "amplitude": "0.2"}
 #: The paper's run (N = 10^4) and the quick one, for ``reproduce``.
 DEFAULT = {"dim": "2", "particles": "10000", "replicas": "16", "time": "1000", "seed": "0", "dtype": "float32"}
 QUICK = {"dim": "2", "particles": "2000", "replicas": "8", "time": "800", "seed": "0", "dtype": "float32"}

@@ -360,3 +360,44 @@ def heat_table(results: list[dict]) -> str:
         )
         rows.append(line)
     return "\n".join(rows)
+
+
+def report_box_scan(r: dict) -> str:
+    """The report of ``jaxdsmc box --scan-sizes``: the rates per size, L_perp measured against predicted."""
+    lines = [
+        f"jaxdsmc box --scan-sizes: d={r['dim']}  alpha={r['alpha']:g}  walkers={r['replicas']} per size x "
+        f"{r['batches']} batches  seed={r['seed']}  {r['dtype']}  omega0={r['omega0']:.6g}",
+        f"slabs L x {r['width']:g} l, {r['density']:g} particles per l^{r['dim']}, transverse wave A = "
+        f"{r['amplitude']:g}, runs at most t = {r['time_cap']:.4g}",
+        f"homogeneous engine: T_st = {fmt(r['temperature_st']['value'], r['temperature_st']['err'])}, zeta0 = "
+        f"{fmt(r['zeta0']['value'], r['zeta0']['err'])}; eta* = {fmt(r['eta_star']['value'], r['eta_star']['err'], 4)} "
+        f"({r['eta_star_source']})",
+        "",
+        f"{'L':>8} {'k lambda':>9} {'lambda_perp (T_st)':>22} {'Navier-Stokes':>14}  window",
+    ]
+    for x in r["rates"]:
+        if x["lambda_perp_st"] is None:
+            lines.append(f"{x['size']:8.4g} {x['k_lambda']:9.3f}   no rate: {x['error']}")
+            continue
+        window = f"{x['window'][0]:.1f}-{x['window'][1]:.1f}"
+        lines.append(
+            f"{x['size']:8.4g} {x['k_lambda']:9.3f} {fmt(x['lambda_perp_st'], x['lambda_perp_st_err'], 4):>22} "
+            f"{x['predicted']:+14.4f}  {window}"
+        )
+    fit, lp, pred = r["fit"], r["l_perp"], r["l_perp_predicted"]
+    lines.append("")
+    if fit is not None:
+        lines.append(
+            f"fit lambda_perp = c0 + c1 k^2: chi2 = {fit['chi2']:.3g} for {fit['dof']} dof, c0 - omega0 = "
+            f"{fmt(fit['intercept_minus_omega0']['value'], fit['intercept_minus_omega0']['err'], 4)}, eta* from "
+            f"the slope {fmt(fit['eta_star_slope']['value'], fit['eta_star_slope']['err'], 4)}"
+        )
+    lines.append(f"L_perp measured                   {fmt(lp['value'], lp['err'], 4)}")
+    dev = "" if r["l_perp_deviation"] is None else f"   (measured - predicted: {r['l_perp_deviation']:+.1f} errors)"
+    lines.append(f"L_perp predicted (Navier-Stokes)  {fmt(pred['value'], pred['err'], 4)}{dev}")
+    if r["target_error"] is not None:
+        reached = "reached" if r["target_reached"] else "NOT reached"
+        got = fmt(r["error_reached"], digits=4, with_err=False)
+        lines.append(f"target error {r['target_error']:g} {reached} (relative error of L_perp {got})")
+    lines.append(f"wall time {r['wall_time_s']:.1f} s (compile {r['compile_time_s']:.1f} s)")
+    return "\n".join(lines)

@@ -697,6 +697,87 @@ class BoxResult(_HcsAverages, _RunRecord, _RunSettings):
     fields_times: list[float] = field("the times of the fields saved, in that file")
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class ScanRate(Result):
+    """One size of ``jaxdsmc box --scan-sizes``: the growth rate of a transverse wave imposed at k = 2 pi / L on a
+    slab of length L (docs/box_cooling.md, "The critical size L_perp")."""
+
+    size: float = field("the slab's length L along x, in units l")
+    particles: int = field("particles of the slab")
+    cells: list[int] = field("cells along each axis (the box's default at T_st)")
+    k: float = field("the wave number 2 pi / L, in units 1 / l")
+    k_lambda: float = field("k times the mean free path lambda")
+    lambda_perp: Number = _measured(
+        "growth rate lambda_perp of the wave (positive: it grows), units v0(T(0)) / l, at the window's thermal "
+        "temperature; the weighted mean over the batches"
+    )
+    lambda_perp_err: Number = _measured("its standard error (the jackknife over the walkers, combined over batches)")
+    lambda_perp_st: Number = _measured(
+        "lambda_perp moved to the homogeneous T_st (the viscous part omega0 - lambda_perp scales as sqrt(T)): the "
+        "rate the L_perp fit uses"
+    )
+    lambda_perp_st_err: Number = _measured("its standard error")
+    predicted: float = field("the Navier-Stokes lambda_perp = omega0 - nu_st k^2 at T_st with eta_star")
+    temperature: Number = _measured("the fit window's thermal temperature T_w, mean over the batches")
+    window: list[float] | None = _measured("the fitted [t_min, t_max] of the first batch")
+    batches: int = field("batches that gave a rate")
+    error: str | None = field("why this size gave no rate (null: it gave one)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class ScanFit(Result):
+    """The weighted least-squares fit lambda_perp(k) = c0 + c1 k^2 of the scan's rates (at T_st)."""
+
+    coefficients: list[float] = field("c0, c1")
+    errors: list[float] = field("their standard errors (the stated errors of the rates, not rescaled by chi2)")
+    chi2: float = field("chi2 of the rates about the fit")
+    dof: int = field("its degrees of freedom: the rates fitted minus 2")
+    k_range: list[float] = field("the smallest and largest k fitted")
+    intercept_minus_omega0: ValueErr = field("c0 - omega0 (exactly 0 for Navier-Stokes: the anti-drag)")
+    eta_star_slope: ValueErr = field("the eta* the slope c1 implies, -c1 2 nu0-hat / sqrt(2 T_st)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class BoxScanResult(Result):
+    """``jaxdsmc box --scan-sizes``: the critical size L_perp of the shearing instability of the homogeneous cooling
+    state from transverse waves imposed on slabs of several lengths, against the Navier-Stokes prediction with the
+    tool's zeta0 and eta* (docs/box_cooling.md, "The critical size L_perp")."""
+
+    SCHEMA = "box_scan"
+    alpha: float = field("restitution coefficient")
+    dim: int = field("dimension d: 2 (disks) or 3 (spheres)")
+    replicas: int = field("walkers per size and batch")
+    seed: int = field("the seed of the scan (batch b runs with rng.sub_seed(seed, b))")
+    dtype: str = field("floating-point type of the velocities")
+    sizes: list[float] = field("the slab lengths L scanned, in units l")
+    width: float = field("the slab's other sides, in units l")
+    density: float = field("particles per unit volume l^d")
+    amplitude: float = field("the wave's amplitude, in units sqrt(T_st)")
+    time_cap: float = field("the longest run of a size")
+    t_min: float = field("the fits start at t_min")
+    growth: float = field("a growing wave is fitted until it has grown by this factor")
+    floor: float = field("a decaying wave is fitted until it falls to this fraction of its start")
+    omega0: float = field("rate omega0 of the accelerating streaming")
+    temperature_st: ValueErr = field("T_st of the homogeneous engine (N = 2000, 8 replicas, t = 150)")
+    zeta0: ValueErr = field("zeta0 = 2 omega0 / v0_st of the homogeneous engine")
+    eta_star: ValueErr = field("the eta* of the prediction")
+    eta_star_source: str = field("where eta_star comes from")
+    k_perp_predicted: ValueErr = field("Navier-Stokes k_perp l = sqrt(nu0-hat zeta0 / eta*), errors of both")
+    l_perp_predicted: ValueErr = field("Navier-Stokes L_perp = 2 pi / k_perp, in units l")
+    k_perp: ValueErr = field("k_perp measured: the zero crossing of the fit (null: not measured, a warning says why)")
+    l_perp: ValueErr = field("L_perp measured, 2 pi / k_perp, in units l, with its error from the fit")
+    l_perp_deviation: Number = _measured("(L_perp measured - predicted) / the two errors combined")
+    fit: ScanFit | None = _measured("the fit of the rates (null: fewer than 3 rates or no crossing)")
+    rates: list[ScanRate] = field("the rate of each size")
+    batches: int = field("batches of walkers run per size")
+    target_error: Number = field("the scan stopped once the relative error of L_perp was at most this (null: none)")
+    target_reached: bool | None = field(_REACHED.format("batch limit"))
+    error_reached: Number = field("the relative error of L_perp at the end (null: not measured)")
+    wall_time_s: float = field("wall time of the scan, in seconds")
+    compile_time_s: float = field("of which compilation, in seconds")
+    warnings: list[str] = field("what the scan could not give and why, and caveats of its numbers")
+
+
 #: The JSON Schema files of docs/schema/: name -> (result type, a list of them?).
 SCHEMAS: dict[str, tuple[type[Result], bool]] = {
     "cool": (CoolResult, False),
@@ -710,6 +791,7 @@ SCHEMAS: dict[str, tuple[type[Result], bool]] = {
     "reproduce": (TransportResult, True),
     "routes": (RoutesRow, True),
     "box": (BoxResult, False),
+    "box_scan": (BoxScanResult, False),
 }
 
 

@@ -67,7 +67,39 @@ def _routes(args) -> int:
     return 0
 
 
+def _box(args) -> int:
+    """``reproduce --box``: the figures and tables of docs/box_cooling.md (``jaxdsmc.box_reproduce``)."""
+    from jaxdsmc import box_reproduce
+
+    given = {"--heat": args.heat, "--routes": args.routes, "--distributed": args.distributed}
+    given |= {f"--{k.replace('_', '-')}": getattr(args, k) is not None for k in _SIZES}
+    unused = [flag for flag, on in given.items() if on]
+    if unused:
+        raise BadInput(
+            "box: --box runs the sets of docs/box_cooling.md with their own sizes, seeds and times, in one process, "
+            "without checkpoints; drop " + "/".join(unused)
+        )
+    make_out(args.out)
+    log = (lambda line: None) if args.quiet else (lambda line: print(line, flush=True))  # noqa: E731
+    report = box_reproduce.reproduce(args.out, quick=args.quick, progress=not args.quiet, log=log)
+    print(f"jaxdsmc reproduce --box{' --quick' if args.quick else ''}: {report['machine']}")
+    for e in report["l_perp"]:
+        m, pred = e.get("measured"), e.get("predicted_response")
+        got = "n/a" if m is None else fmt(*m["l_perp"], 3)
+        want = "n/a" if pred is None else fmt(*pred["l_perp"], 3)
+        print(f"  d={e['dim']}  alpha={e['alpha']:g}  L_perp measured {got}  predicted (response eta*) {want}")
+    print(f"wall time {report['wall_time_s']['total_s']:.0f} s; figures and tables in {args.out}")
+    return 0
+
+
+#: The size and run flags of ``reproduce`` (dests) that --box refuses.
+_SIZES = ("alphas", "dim", "particles", "replicas", "time", "seed", "dtype", "pairs", "checkpoint", "coordinator")
+_SIZES += ("num_processes", "process_id")
+
+
 def run(args) -> int:
+    if args.box:
+        return _box(args)
     if args.routes:
         return _routes(args)
     base = QUICK if args.quick else DEFAULT
