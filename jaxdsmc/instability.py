@@ -136,11 +136,13 @@ def longitudinal_matrix(
     kappa_star: float,
     mu_star: float,
     dim: int = 2,
+    sound_speed: float | None = None,
 ) -> np.ndarray:
     """The linearised Navier-Stokes equations of the HCS in the steady representation for the longitudinal fields
     x = (rho, w, theta) = (dn / n, u_x / sqrt(T), dT / T) ~ exp(i k x): d x / dt = M x (docs/box_cooling.md,
-    "Longitudinal modes"), with c = sqrt(T), e = l v0 / (2 nu0-hat) (v0 = sqrt(2 T)), nu = eta* e,
-    D_kappa = kappa* (d + 2) / (d - 1) e, D_mu = mu* (d + 2) / (d - 1) e:
+    "Longitudinal modes"), with c = sqrt(T) (or c = c_s / sqrt(gamma), gamma = (d + 2) / d, for a given
+    ``sound_speed`` c_s: the fit of ``fit_longitudinal`` leaves it free), e = l v0 / (2 nu0-hat) (v0 = sqrt(2 T)),
+    nu = eta* e, D_kappa = kappa* (d + 2) / (d - 1) e, D_mu = mu* (d + 2) / (d - 1) e:
 
         M = [[0,                   -i k c,                        0                  ],
              [-i k c,              omega0 - 2 (d - 1) / d nu k^2, -i k c             ],
@@ -156,7 +158,10 @@ def longitudinal_matrix(
     kappa_star = _validate.real("kappa_star", kappa_star, 0.0, lo_open=True)
     mu_star = _validate.real("mu_star", mu_star)
     d = _validate.choice("dim", dim, (2, 3))
-    c = math.sqrt(temperature)
+    if sound_speed is None:
+        c = math.sqrt(temperature)
+    else:
+        c = _validate.real("sound_speed", sound_speed, 0.0, lo_open=True) / math.sqrt((d + 2) / d)
     e = math.sqrt(2 * temperature) / (2 * theory.nu0(d))
     nu, d_kappa, d_mu = eta_star * e, kappa_star * (d + 2) / (d - 1) * e, mu_star * (d + 2) / (d - 1) * e
     ikc = 1j * k * c

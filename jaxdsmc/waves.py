@@ -430,3 +430,356 @@ def fit_quadratic(x, values, errors=None, leave=None) -> QuadraticFit:
         tuple(float(s) for s in sigma),
         fits,
     )
+
+
+# --- the three-mode fit of a longitudinal or heat wave (docs/box.md, "Elastic hydrodynamics";
+# docs/box_cooling.md, "Longitudinal modes") ---------------------------------------------------------------------
+
+#: The coefficients of ``instability.longitudinal_matrix`` that ``fit_longitudinal`` may leave free.
+FIT_NAMES = ("sound_speed", "eta_star", "kappa_star", "mu_star")
+#: The longitudinal fields ``LongitudinalTrace`` holds: rho = dn / n (cosine part), y = u_a / sqrt(T_w) (sine part),
+#: theta = dT / T (cosine part), the real form of ``instability.LONGITUDINAL_FIELDS``.
+TRACE_FIELDS = ("rho", "y", "theta")
+
+
+@dataclass(frozen=True)
+class LongitudinalCoefficients:
+    """The coefficients of ``instability.longitudinal_matrix`` at the trace's temperature: the sound speed c_s
+    (sqrt(gamma T) in Navier-Stokes, gamma = (d + 2) / d), eta*, kappa* and mu* (reduced units of
+    ``jaxdsmc.theory``; mu* = 0 in the elastic gas)."""
+
+    sound_speed: float
+    eta_star: float
+    kappa_star: float
+    mu_star: float = 0.0
+
+    def values(self) -> tuple:
+        return tuple(getattr(self, name) for name in FIT_NAMES)
+
+
+@dataclass(frozen=True)
+class LongitudinalTrace:
+    """The longitudinal fields of one wave vector (axis a, harmonic h: k = 2 pi h / L_a) per walker, from a
+    ``ModeTrace``: ``fields`` (W, samples, 3) = (rho, y, theta) of ``TRACE_FIELDS`` at the sample ``times`` and
+    on the ``clock`` the linearised equations run on (``longitudinal_trace``); ``window`` (samples,) the fitted
+    samples, ``temperature`` T_w, the mean background temperature over the window, ``temperatures`` (samples,)
+    the walkers' mean background temperature T(t), ``start`` (3,) the fields the box's waves imposed at t = 0
+    (linear order), ``omega0`` the anti-drag of the steady representation (0 without it), ``dim``."""
+
+    k: float
+    times: np.ndarray
+    clock: np.ndarray
+    fields: np.ndarray
+    window: np.ndarray
+    temperature: float
+    temperatures: np.ndarray
+    start: np.ndarray
+    omega0: float
+    dim: int
+
+
+def longitudinal_trace(run, axis: int = 0, harmonic: int = 1, t_min: float = 1.0, t_max: float | None = None,
+                       omega0: float = 0.0) -> LongitudinalTrace:  # fmt: skip
+    """The ``LongitudinalTrace`` of a run with ``ModeTrace`` at k = 2 pi ``harmonic`` / L_axis, fitted over
+    [``t_min``, ``t_max``] (to the last sample if None); ``omega0`` the run's anti-drag (``Params.omega0``) where it
+    streams in the steady representation.
+
+    From the Fourier sums A_m = sum_i f_m(i) exp(-i k r_ia) of ``modes.amplitudes`` (a field f(x) = Re[f_k exp(i k
+    x)] has A = N f_k / 2 at linear order): rho = 2 Re A_1 / N, y = -2 Im A_(1 + a) / (N sqrt(T_w)) (the flow
+    u_a = y sqrt(T_w) sin k x), and the pressure P = rho + theta = 4 Re A_E / (d N T(t)) (the energy
+    |v|^2 / 2 = (d / 2) n T at linear order). The background temperature T(t) is the thermal energy less the
+    wave's own, T(t) = (2 / d) [E / N - T_w (y^2 + P^2 / gamma) / 4] (the acoustic energy, kinetic plus
+    compression; a heat wave's is zero at linear order), from the walkers' mean fields. Without the steady
+    representation's streaming the clock is theta = int sqrt(T(t) / T_w) dt, as in ``decay`` (hard particles: every
+    rate of the linearised equations scales as sqrt(T), so the heating by the wave's dissipation drops out); with it
+    (T steady), the time."""
+    scene = run.scene
+    if scene.box is None:
+        raise BadInput("run: the longitudinal trace is of a box scene (Scene(box=...))")
+    d, n = scene.dim, scene.particles
+    axis = _validate.integer("axis", axis, 0, d - 1)
+    omega0 = _validate.real("omega0", omega0, 0.0)
+    obs, carry = _trace(run)
+    if harmonic not in obs.harmonics:
+        raise BadInput(f"harmonic: {harmonic!r} is not traced (ModeTrace.harmonics = {obs.harmonics})")
+    h = obs.harmonics.index(harmonic)
+    flat = jax.tree.map(lambda x: np.asarray(x).reshape((-1,) + np.asarray(x).shape[2:]), carry)
+    if flat.times.shape[0] < 2:
+        raise BadInput(f"run: the jackknife needs at least 2 walkers, got {flat.times.shape[0]}")
+    valid = np.all(np.isfinite(flat.times), axis=0)
+    times = flat.times[0][valid]
+    re, im = flat.re[:, valid, h, axis], flat.im[:, valid, h, axis]  # (W, samples, d + 2)
+    energy = flat.energy[:, valid] / (2 * n)  # E / N, the carry's sum being of |v|^2
+    gamma = (d + 2) / d
+    rho = 2 * re[..., 0] / n
+    t_w = float(energy.mean()) * 2 / d
+    window = times >= _validate.real("t_min", t_min, 0.0)
+    if t_max is not None:
+        window &= times <= _validate.real("t_max", t_max, float(t_min), lo_open=True)
+    if np.count_nonzero(window) < 8:
+        raise BadInput(f"t_min: fewer than 8 samples in the window [{t_min:g}, {t_max}] of the trace")
+    for _ in range(3):  # T_w and T(t) fixed together (the wave's energy is a few per cent of the heat at most)
+        y = -2 * im[..., 1 + axis] / (n * math.sqrt(t_w))
+        pressure = 4 * re[..., d + 1] / (d * n * t_w)
+        wave_energy = t_w * (y.mean(0) ** 2 + pressure.mean(0) ** 2 / gamma) / 4
+        temperatures = 2 / d * (energy.mean(0) - wave_energy)
+        t_w = float(temperatures[window].mean())
+    pressure = 4 * re[..., d + 1] / (d * n * temperatures)
+    clock = times
+    if not scene.streaming:
+        step = np.sqrt(np.clip(temperatures, 0, None) / t_w)
+        clock = np.concatenate([[0.0], np.cumsum((step[1:] + step[:-1]) / 2 * np.diff(times))])
+    start = np.zeros(3)
+    t0 = float(temperatures[0])
+    for w in scene.box.waves:
+        if w.axis == axis and w.harmonic == harmonic:
+            if w.kind == "heat":
+                start += [-w.amplitude, 0.0, w.amplitude]
+            elif w.kind == "longitudinal":
+                start[1] += w.amplitude * math.sqrt(t0 / t_w)
+    k = 2 * math.pi * harmonic / scene.box.sides[axis]
+    fields = np.stack([rho, y, pressure - rho], axis=-1)
+    return LongitudinalTrace(k, times, clock, fields, window, t_w, temperatures, start, omega0, d)
+
+
+@dataclass(frozen=True)
+class LongitudinalFit:
+    """The three-mode fit of ``fit_longitudinal``: (value, jackknife error) pairs of the coefficients (error 0 for
+    those held fixed; ``free`` names the fitted ones) and of what they give at the trace's k and T_w: the sound
+    damping ``sound_damping`` Gamma = [2 (d - 1) / d nu + 2 / (d + 2) D_kappa + d / (d + 2) D_mu] / 2 (elastic:
+    [2 (d - 1) / d nu + (gamma - 1) D_T] / 2), the heat diffusivity ``heat_diffusivity`` D_T = kappa* d / (d - 1) e,
+    the eigenvalues of the fitted matrix (``heat``, the real one, and ``sound`` = (Re, |Im|) of the pair, None where
+    all three are real), ``start`` the fields at t = 0 (fitted, or the trace's known start with zero errors);
+    the fit's ``chi2`` over ``points`` values (the walkers' mean of the fields ``use``, each weighted by its noise
+    pooled over the window, ``noise``, the standard error of the mean per field), ``chi2_null`` the mean of its
+    null distribution and ``p_value`` the fraction of ``flips`` noise draws that exceed it (the walkers'
+    deviations from their mean with random signs, which keep the noise's correlation in time, put on the fitted
+    signal and refitted to linear order), ``walkers``, the window [``t_min``, ``t_max``] on the
+    clock, ``leave`` (W, len(free)) the leave-one-walker-out fits, and ``clock``, ``mean`` and ``model``
+    (samples, 3) for plotting."""
+
+    free: tuple
+    use: tuple
+    noise: tuple
+    sound_speed: tuple
+    eta_star: tuple
+    kappa_star: tuple
+    mu_star: tuple
+    sound_damping: tuple
+    heat_diffusivity: tuple
+    heat: tuple | None
+    sound: tuple | None
+    start: tuple
+    chi2: float
+    points: int
+    chi2_null: float
+    p_value: float
+    flips: int
+    walkers: int
+    k: float
+    temperature: float
+    t_min: float
+    t_max: float
+    leave: np.ndarray
+    clock: np.ndarray
+    mean: np.ndarray
+    model: np.ndarray
+
+
+def _scale(temperature: float, dim: int) -> float:
+    """e = l v0 / (2 nu0-hat) at ``temperature`` (v0 = sqrt(2 T)): nu = eta* e (docs/box_cooling.md)."""
+    from jaxdsmc import theory
+
+    return math.sqrt(2 * temperature) / (2 * theory.nu0(dim))
+
+
+def sound_damping(coefficients: LongitudinalCoefficients, temperature: float, dim: int) -> float:
+    """The Navier-Stokes sound damping Gamma (the sound pair decays as exp(-Gamma k^2 t) at small k) of the
+    coefficients at ``temperature``: Gamma = [2 (d - 1) / d nu + 2 / (d + 2) D_kappa + d / (d + 2) D_mu] / 2
+    (docs/box_cooling.md, "Its modes"), which for the elastic gas (mu* = 0, D_kappa = gamma D_T) is the textbook
+    Gamma = [2 (d - 1) / d nu + (gamma - 1) D_T] / 2 (L. D. Landau and E. M. Lifshitz, Fluid Mechanics, 2nd ed.,
+    section 79, with 4 / 3 -> 2 (d - 1) / d and no bulk viscosity; J.-P. Hansen and I. R. McDonald, Theory of
+    Simple Liquids, chapter 8)."""
+    d = _validate.choice("dim", dim, (2, 3))
+    e = _scale(temperature, d)
+    nu = coefficients.eta_star * e
+    d_kappa = coefficients.kappa_star * (d + 2) / (d - 1) * e
+    d_mu = coefficients.mu_star * (d + 2) / (d - 1) * e
+    return (2 * (d - 1) / d * nu + 2 / (d + 2) * d_kappa + d / (d + 2) * d_mu) / 2
+
+
+def longitudinal_solution(clock, k: float, omega0: float, temperature: float, coefficients: LongitudinalCoefficients,
+                          start, dim: int = 2) -> np.ndarray:  # fmt: skip
+    """The fields (samples, 3) of ``TRACE_FIELDS`` under the linearised Navier-Stokes equations
+    (``instability.longitudinal_matrix`` in real form: y = i w_k sqrt(gamma T) / c_s) from ``start`` at clock 0:
+    x(t) = exp(M t) x(0), the sum of the three modes that the start excites."""
+    from jaxdsmc import instability
+
+    d = _validate.choice("dim", dim, (2, 3))
+    c = coefficients
+    m = instability.longitudinal_matrix(k, omega0, temperature, c.eta_star, c.kappa_star, c.mu_star, d,
+                                        sound_speed=c.sound_speed)  # fmt: skip
+    # w_k = -i y / s with s = c / sqrt(T) (the data's velocity is in units sqrt(T_w)): x_complex = D x_real
+    s = c.sound_speed / math.sqrt((d + 2) / d * temperature)
+    dmat = np.diag([1.0, -1j / s, 1.0])
+    real = np.linalg.solve(dmat, m @ dmat)
+    lam, vec = np.linalg.eig(real.real)
+    t = np.asarray(clock, float)
+    if np.linalg.cond(vec) < 1e8:
+        coef = np.linalg.solve(vec, np.asarray(start, float))
+        return ((vec * coef) @ np.exp(np.outer(lam, t))).real.T
+    from scipy.linalg import expm  # a (near) defective matrix: the exponential itself
+
+    return np.einsum("tij,j->ti", expm(real.real[None] * t[:, None, None]), np.asarray(start, float))
+
+
+def fit_longitudinal(trace: LongitudinalTrace, guess: LongitudinalCoefficients,
+                     free: tuple = ("sound_speed", "eta_star", "kappa_star"), fit_start: bool = True,
+                     use: tuple = TRACE_FIELDS, flips: int = 2000, seed: int = 0) -> LongitudinalFit:  # fmt: skip
+    """Fit the exact solution of the linearised Navier-Stokes equations to a longitudinal or heat wave's three
+    fields (``LongitudinalTrace``): the ``LongitudinalFit``.
+
+    The model is x(t) = exp(M t) x(0) with M = ``instability.longitudinal_matrix`` at the trace's k, omega0 and
+    T_w (docs/box_cooling.md, "The equations"; for omega0 = 0 and mu* = 0 the textbook elastic system, docs/box.md
+    "Modes"), so the heat mode that a velocity wave excites (and the sound that a heat wave excites) is part of it,
+    where a damped cosine or a single exponential (``decay``) leaves it out. All three fields of the walkers' mean
+    are fitted at once by least squares over the window, each weighted by its noise (the walkers' variance pooled
+    over the window); the jackknife over the walkers gives the errors, whatever the noise's correlation in time.
+
+    Parameters
+    ----------
+    trace : LongitudinalTrace
+        From ``longitudinal_trace``.
+    guess : LongitudinalCoefficients
+        The start of the fit, and the values of the coefficients not in ``free``.
+    free : tuple of str
+        The coefficients fitted, a non-empty subset of ``FIT_NAMES``.
+    fit_start : bool
+        Fit x(0) as well (3 more parameters; the kinetic transient of the first mean free times shifts the modes'
+        amplitudes from those of the imposed start), or hold it at the trace's known ``start``.
+    use : tuple of str
+        The fields fitted, a non-empty subset of ``TRACE_FIELDS`` (all three by default; ("rho", "y"), the
+        conserved density and momentum alone, leave out theta, whose normalisation by the changing background
+        temperature is exact only at linear order).
+    flips : int
+        Noise draws of the chi2's null distribution (``LongitudinalFit``), in [10, 10**6].
+    seed : int
+        Of the draws' random signs.
+    """
+    from scipy.optimize import least_squares
+
+    if not isinstance(trace, LongitudinalTrace):
+        raise BadInput(f"trace must be a waves.LongitudinalTrace, got {type(trace).__name__}")
+    if not isinstance(guess, LongitudinalCoefficients):
+        raise BadInput(f"guess must be a waves.LongitudinalCoefficients, got {type(guess).__name__}")
+    free = tuple(free) if isinstance(free, (tuple, list)) else (free,)
+    if not free or len(set(free)) != len(free) or any(f not in FIT_NAMES for f in free):
+        raise BadInput(f"free must be distinct names among {', '.join(FIT_NAMES)}, got {free!r}")
+    flips = _validate.integer("flips", flips, 10, 10**6)
+    use = tuple(use) if isinstance(use, (tuple, list)) else (use,)
+    if not use or len(set(use)) != len(use) or any(f not in TRACE_FIELDS for f in use):
+        raise BadInput(f"use must be distinct names among {', '.join(TRACE_FIELDS)}, got {use!r}")
+    cols = [TRACE_FIELDS.index(f) for f in use]
+    fields, window = np.asarray(trace.fields, float), np.asarray(trace.window, bool)
+    walkers = fields.shape[0]
+    if fields.ndim != 3 or fields.shape[2] != 3 or walkers < 3 or window.shape != fields.shape[1:2]:
+        raise BadInput(f"trace.fields must be (walkers >= 3, samples, 3) with a window per sample, got {fields.shape}")
+    if not np.all(np.isfinite(fields[:, window])):
+        raise BadInput("trace.fields: not finite in the window")
+    clock = np.asarray(trace.clock, float)
+    data = fields[:, window][..., cols]  # (W, S, fields used)
+    sigma = np.sqrt(data.var(axis=0, ddof=1).mean(axis=0) / walkers)  # per field: the noise of the mean
+    if not np.all(sigma > 0):
+        raise BadInput("trace.fields: a field without noise across the walkers (identical walkers?)")
+    base = list(guess.values())
+    index = [FIT_NAMES.index(f) for f in free]
+    positive = [f != "mu_star" for f in free]
+    k, omega0, t_w, d = trace.k, trace.omega0, trace.temperature, trace.dim
+
+    def unpack(p):
+        values = list(base)
+        for i, j in enumerate(index):
+            values[j] = float(p[i])
+        x0 = p[len(index) :] if fit_start else trace.start
+        return LongitudinalCoefficients(*values), x0
+
+    def model(p, times=clock[window]):
+        coef, x0 = unpack(p)
+        return longitudinal_solution(times, k, omega0, t_w, coef, x0, d)[:, cols]
+
+    def residual(p, mean):
+        return ((mean - model(p)) / sigma).ravel()
+
+    p0 = np.array([base[j] for j in index] + (list(trace.start) if fit_start else []), float)
+    lower = np.array([1e-6 if pos else -np.inf for pos in positive] + [-np.inf] * (3 if fit_start else 0))
+    p0 = np.maximum(p0, lower + 1e-6)
+
+    def fit(mean, start=p0):
+        return least_squares(residual, start, args=(mean,), bounds=(lower, np.inf), x_scale="jac")
+
+    total = data.sum(axis=0)
+    best = fit(total / walkers)
+    leave = np.array([fit((total - data[i]) / (walkers - 1), best.x).x for i in range(walkers)])
+
+    def derived(p):
+        from jaxdsmc import instability
+
+        coef, x0 = unpack(p)
+        lam = np.linalg.eigvals(
+            instability.longitudinal_matrix(
+                k, omega0, t_w, coef.eta_star, coef.kappa_star, coef.mu_star, d, sound_speed=coef.sound_speed
+            )  # fmt: skip
+        )
+        pair = lam[np.abs(lam.imag) > 1e-9 * max(1.0, float(np.abs(lam).max()))]
+        heat = float(lam[np.argmin(np.abs(lam.imag))].real) if pair.size == 2 else math.nan
+        sound = (float(pair[0].real), float(abs(pair[0].imag))) if pair.size == 2 else (math.nan, math.nan)
+        e = _scale(t_w, d)
+        return np.array(
+            [*coef.values(), sound_damping(coef, t_w, d), coef.kappa_star * d / (d - 1) * e, heat, *sound, *x0]
+        )
+
+    full, rows = derived(best.x), np.array([derived(p) for p in leave])
+    err = jackknife_error(rows)
+    pairs = [(float(v), float(e)) for v, e in zip(full, err, strict=True)]
+    fixed_start = not fit_start
+    if fixed_start:
+        pairs[-3:] = [(float(v), 0.0) for v in trace.start]
+    # the chi2's null: the walkers' deviations with random signs (the noise of the mean, its time correlation kept)
+    # on the fitted signal, refitted to linear order (the residual of its projection off the fit's Jacobian)
+    chi2 = float(np.sum(best.fun**2))
+    dev = ((data - total / walkers) / sigma).reshape(walkers, -1) * math.sqrt(1 / (walkers * (walkers - 1)))
+    signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=(flips, walkers))
+    noise = signs @ dev  # (flips, points)
+    q, _ = np.linalg.qr(best.jac)
+    null = np.sum(noise**2, axis=1) - np.sum((noise @ q) ** 2, axis=1)
+    heat = pairs[6] if math.isfinite(full[6]) else None
+    sound = (pairs[7], pairs[8]) if math.isfinite(full[7]) else None
+    times = clock[window]
+    return LongitudinalFit(
+        free=free,
+        use=use,
+        noise=tuple(float(x) for x in sigma),
+        sound_speed=pairs[0] if "sound_speed" in free else (pairs[0][0], 0.0),
+        eta_star=pairs[1] if "eta_star" in free else (pairs[1][0], 0.0),
+        kappa_star=pairs[2] if "kappa_star" in free else (pairs[2][0], 0.0),
+        mu_star=pairs[3] if "mu_star" in free else (pairs[3][0], 0.0),
+        sound_damping=pairs[4],
+        heat_diffusivity=pairs[5],
+        heat=heat,
+        sound=sound,
+        start=tuple(pairs[-3:]),
+        chi2=chi2,
+        points=int(best.fun.size),
+        chi2_null=float(null.mean()),
+        p_value=float(np.mean(null >= chi2)),
+        flips=flips,
+        walkers=walkers,
+        k=float(k),
+        temperature=float(t_w),
+        t_min=float(times[0]),
+        t_max=float(times[-1]),
+        leave=leave[:, : len(index)],
+        clock=clock,
+        mean=fields.mean(axis=0),
+        model=longitudinal_solution(clock, k, omega0, t_w, unpack(best.x)[0], unpack(best.x)[1], d),
+    )
