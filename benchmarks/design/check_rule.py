@@ -12,6 +12,8 @@ later than checking every time (never earlier) and the checks made by the others
     python benchmarks/design/check_rule.py --json benchmarks/results/check_rule.json
 
 Cited by: docs/performance.md, "Accuracy and what it costs".
+Decided: the `--target-error` check rule, experiments.CHECK_MARGIN = 0.8 with p = 1: on the stored runs it never
+stops later than checking every time, and makes 167 of their 254 checks.
 Stored results: benchmarks/results/check_rule.json.
 Run time: about 7 s (it replays stored runs; its JSON equals the stored one).
 """

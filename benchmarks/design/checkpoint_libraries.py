@@ -8,6 +8,8 @@ orbax-checkpoint is not a dependency of jaxdsmc: install it beside (``pip instal
 measure it; without it only the project's format is timed.
 
 Cited by: docs/performance.md, "Library choices".
+Decided: the project keeps its own checkpoint files: as fast or faster than orbax-checkpoint, bitwise, and no
+dependency.
 Stored results: benchmarks/results/checkpoint_libraries.json.
 Run time: not measured.
 """

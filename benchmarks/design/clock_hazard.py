@@ -14,6 +14,8 @@ K / N.
     python benchmarks/design/clock_hazard.py        # about half a minute; benchmarks/results/clock_hazard.json
 
 Cited by: docs/performance.md, "A tighter majorant: why the engine keeps the global one".
+Decided: per-particle clocks are not built: their redrawn proposals break a step's serial order in 9% of the default
+steps.
 Stored results: benchmarks/results/clock_hazard.json.
 Run time: about half a minute.
 """

@@ -13,6 +13,8 @@ The curves: a distribution with an exponential tail (that of tests/test_greenkub
 0.2% at the peak of the radial density, one noise draw per curve (seeded).
 
 Cited by: docs/performance.md, "Library choices".
+Decided: the distribution fit keeps its own Levenberg-Marquardt (docs/performance.md, "Library choices", gives the
+reasons).
 Stored results: benchmarks/results/fit_libraries.json.
 Run time: not measured.
 """

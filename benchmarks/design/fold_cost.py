@@ -12,6 +12,8 @@ as 50 folds in one compiled loop, a sweep as 10 sweeps; the best of five; all ro
     python benchmarks/design/fold_cost.py [--rounds 2] [--json benchmarks/results/fold_cost.json]   # about 3 min
 
 Cited by: docs/performance.md, "What the Green-Kubo bookkeeping costs".
+Decided: no single piece of the Green-Kubo fold is worth a rewrite: removing any one changes the viscosity scene's
+rate by at most about 10%.
 Stored results: benchmarks/results/fold_cost.json.
 Run time: about 3 min.
 """

@@ -7,6 +7,8 @@ float32, after compilation; the two in turn, ``--rounds`` times, at run lengths 
     python benchmarks/design/fold_interval.py [--rounds 4] [--json benchmarks/results/fold_interval.json]   # ~3 min
 
 Cited by: docs/performance.md, "What the Green-Kubo bookkeeping costs".
+Decided: the default of N / K steps per fold stayed (2026-12-23): at real run lengths 40 steps per fold gave no gain
+beyond the machine's scatter.
 Stored results: benchmarks/results/fold_interval.json.
 Run time: about 3 min.
 """

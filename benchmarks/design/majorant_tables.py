@@ -15,6 +15,8 @@ an acceptance of 0.2).
     python benchmarks/design/majorant_tables.py      # about a minute; benchmarks/results/majorant_tables.json
 
 Cited by: docs/performance.md, "A tighter majorant: why the engine keeps the global one".
+Decided: the engine keeps the global majorant g_max = 2 max|v|: weights frozen at a fold fall below its acceptance
+within a step (the scale follows the worst particle).
 Stored results: benchmarks/results/majorant_tables.json.
 Run time: about a minute.
 """

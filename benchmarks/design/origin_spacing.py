@@ -10,6 +10,8 @@ seeds and the rms reported error: if the origins' density mattered, the errors a
     # benchmarks/results/origin_spacing.json (origin_spacing_a0.2.json for --alpha 0.2, _s24 for --seeds 24)
 
 Cited by: docs/performance.md, "What the Green-Kubo bookkeeping costs".
+Decided: time origins every 40 steps instead of 20 cost no statistics (no shift of eta* at the 0.25% level), so the
+fold interval may be chosen for speed alone.
 Stored results: benchmarks/results/origin_spacing.json, benchmarks/results/origin_spacing_a0.2.json,
 benchmarks/results/origin_spacing_a0.2_s24.json.
 Run time: about 6 min for 8 seeds.

@@ -10,6 +10,8 @@ against the birthday estimate sqrt(pi N / 8) = 0.63 sqrt(N) and the engine's K =
     python benchmarks/design/prefix_steps.py        # about a minute; benchmarks/results/prefix_steps.json
 
 Cited by: docs/performance.md, "A tighter majorant: why the engine keeps the global one".
+Decided: the engine keeps the deferred-conflict steps: a step without deferral holds about 0.63 sqrt(N) candidates
+against the K = N/20 slots.
 Stored results: benchmarks/results/prefix_steps.json.
 Run time: about a minute.
 """

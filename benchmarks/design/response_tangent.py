@@ -15,6 +15,8 @@ runs are short).
     python benchmarks/design/response_tangent.py [--alpha 0.6] [--particles 500] [--replicas 16]
 
 Cited by: docs/shear.md, "Navier-Stokes viscosity by response".
+Decided: the shear response keeps the amplitudes' estimators as its default: the tangent estimator's 1% eta* costs
+far more wall time.
 Stored results: benchmarks/results/response_tangent_N500.json, benchmarks/results/response_tangent_N2000.json.
 Run time: not measured.
 """

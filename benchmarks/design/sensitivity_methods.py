@@ -16,6 +16,8 @@ compilation; each estimator's first call compiles and is timed apart). The exact
     python benchmarks/design/sensitivity_methods.py --out benchmarks/results     # about 20 minutes on 2 cores
 
 Cited by: docs/differentiability.md, "Two estimators".
+Decided: finite differences on common random numbers are the default sensitivity estimator: errors of 0.2-0.8%
+against 23-170% for tangent + score at the same size.
 Stored results: benchmarks/results/sensitivity_methods.json, benchmarks/results/sensitivity_methods.txt.
 Run time: about 20 min.
 """

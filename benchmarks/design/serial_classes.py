@@ -17,6 +17,8 @@ standard error of that mean). Needs numba (``pip install '.[bench]'``).
         [--png docs/serial_classes.png]          # about ten minutes
 
 Cited by: docs/performance.md, "The speed classes in a serial loop".
+Decided: what the speed classes gain at equal algorithm, as a serial loop (acceptance 0.49 with 6 classes); jaxdsmc
+ran at 2.0-2.9 times the class loop, and the engine keeps the global majorant.
 Stored results: benchmarks/results/serial_classes.json, docs/serial_classes.png.
 Run time: about 10 min.
 """

@@ -9,6 +9,8 @@ compilation, three rounds, medians (docs/performance.md, "A tighter majorant: wh
     python benchmarks/design/slots_per_step.py      # about 3 minutes; benchmarks/results/slots_per_step.json
 
 Cited by: docs/performance.md, "The speed classes in a serial loop".
+Decided: K = N/20 candidate slots per step stays the default: a step's fixed cost is a minor part of its time, so
+fewer candidates per collision (a tighter majorant) remain the lever.
 Stored results: benchmarks/results/slots_per_step.json.
 Run time: about 3 min.
 """

@@ -20,6 +20,8 @@ Rows: the plain steady engine and the viscosity scene at N = 2000 (t = 200) and 
 the acceptance and candidates/s (the figure to compare when a variant changes the acceptance).
 
 Cited by: docs/performance.md, "Where a candidate's time goes".
+Decided: neither variant was adopted: the collision physics is a small part of a candidate's cost, and computing it
+on the accepted candidates only pays only for the viscosity scene.
 Stored results: benchmarks/results/candidate_cost.txt.
 Run time: not measured.
 """

@@ -11,6 +11,8 @@ over its 20 steps) (docs/performance.md, "Speed classes: a prototype"):
     python benchmarks/design/prototypes/prefix_sum_cost.py   # seconds
 
 Cited by: docs/performance.md, "Speed classes: a prototype".
+Decided: part of the speed-class prototype's verdict: the prefix sums its bookkeeping needs cost, at the fastest,
+half to three quarters of a global step on XLA:CPU.
 Stored results: benchmarks/results/prefix_sum_cost.txt.
 Run time: seconds.
 """

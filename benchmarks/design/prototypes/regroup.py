@@ -8,6 +8,7 @@ counts and offsets as ``group`` (the particles within a cell in another order). 
 at load 10-12), slower at 10^6 (184 against 142 ms) and in d = 3 (14.5 against 11.6 ms).
 
 Cited by: docs/performance.md, "The box", and docs/box.md, "Design measurements".
+Decided: not adopted: faster than the sort only at N = 10^5 in d = 2.
 Stored results: benchmarks/results/box_levers.json.
 Run time: none of its own: a module, which box_levers.py imports and times.
 """

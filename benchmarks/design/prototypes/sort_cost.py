@@ -11,6 +11,7 @@ K = 500, 8 walkers, float32, over its 20 steps):
     python benchmarks/design/prototypes/sort_cost.py   # seconds
 
 Cited by: docs/performance.md, "Speed classes: a prototype".
+Decided: part of the speed-class prototype's verdict: not adopted.
 Stored results: benchmarks/results/sort_cost.txt.
 Run time: seconds.
 """

@@ -9,6 +9,7 @@ the global majorant's fold (docs/performance.md, "Speed classes: a prototype").
 the best of three; then the placement (``majorant.place``) alone, 20 calls.
 
 Cited by: docs/performance.md, "Speed classes: a prototype".
+Decided: part of the speed-class prototype's verdict: not adopted.
 Stored results: benchmarks/results/speed_classes_fold.txt.
 Run time: under a minute.
 """

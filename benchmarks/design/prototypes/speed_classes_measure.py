@@ -16,6 +16,7 @@ the timed sweeps. A row "bookkeeping off" replaces the prototype's slot moves by
 only times what the moves cost).
 
 Cited by: docs/performance.md, "Speed classes: a prototype".
+Decided: the speed-class majorant was not adopted (docs/performance.md, "Speed classes: a prototype").
 Stored results: benchmarks/results/speed_classes.json, benchmarks/results/speed_classes_quick.json,
 benchmarks/results/speed_classes_quick_safety8.json.
 Run time: not measured.

@@ -12,6 +12,7 @@ One replica, d = 2, N = 10^4, alpha = 0.6, streaming, float32, the scene's defau
 30 sweeps from the Maxwellian; the figures are those of the last sweep.
 
 Cited by: docs/performance.md, "Speed classes: a prototype".
+Decided: part of the speed-class prototype's verdict: not adopted.
 Stored results: benchmarks/results/speed_classes_steps.txt.
 Run time: about a minute.
 """
