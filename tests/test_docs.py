@@ -3,6 +3,7 @@ anchor to an existing section (with the slug that both mkdocs and GitHub give th
 benchmarks and notebooks: every repository path they cite (``docs/physics.md``, ``benchmarks/...``) exists, and
 every cited section (``docs/physics.md, "Collisions"`` or ``docs/physics.md#collisions``) is a heading there."""
 
+import ast
 import json
 import re
 from pathlib import Path
@@ -193,3 +194,40 @@ def test_distributed_and_reliability_pages_list_every_command_with_the_flags():
         listed = re.search(pattern, (ROOT / "docs" / page).read_text(), re.S).group(1)
         have = {name for name, p in commands.items() if any(a.dest == dest for a in p._actions)}
         assert set(re.findall(r"`(\w+)`", listed)) == have, page
+
+
+def benchmark_headers_missing(root: Path = ROOT) -> list[str]:
+    """What the benchmark scripts' headers lack (benchmarks/README.md): every script in benchmarks/performance/,
+    validation/ and design/ says in its module docstring the page that cites it ("Cited by"), its run time ("Run
+    time") and, if it runs as a script, its command line with its own path."""
+    missing = []
+    for folder in ("performance", "validation", "design"):
+        for path in sorted((root / "benchmarks" / folder).rglob("*.py")):
+            text = path.read_text()
+            doc = (ast.get_docstring(ast.parse(text)) or "").lower()
+            rel = path.relative_to(root).as_posix()
+            need = ["cited by", "run time"] + ([f"python {rel}"] if '__name__ == "__main__"' in text else [])
+            missing += [f"{rel}: no {n!r}" for n in need if n not in doc]
+    return missing
+
+
+def test_every_benchmark_script_has_its_header():
+    assert len(list((ROOT / "benchmarks").rglob("*.py"))) >= 40
+    assert benchmark_headers_missing() == []
+
+
+def test_the_header_check_fails_on_a_script_without_one(tmp_path):
+    script = tmp_path / "benchmarks" / "validation" / "study.py"
+    script.parent.mkdir(parents=True)
+    main = 'if __name__ == "__main__":\n    pass\n'
+    good = '"""A study.\n\n    python benchmarks/validation/study.py\n\nCited by: docs/x.md.\nRun time: 1 s.\n"""\n'
+    script.write_text(good + main)
+    assert benchmark_headers_missing(tmp_path) == []
+    script.write_text(good.replace("python benchmarks/validation/study.py", ""))  # a module: no command needed
+    assert benchmark_headers_missing(tmp_path) == []
+    script.write_text('"""A study.\n\n    python benchmarks/study.py\n"""\n' + main)  # no page, no time, old path
+    assert benchmark_headers_missing(tmp_path) == [
+        "benchmarks/validation/study.py: no 'cited by'",
+        "benchmarks/validation/study.py: no 'run time'",
+        "benchmarks/validation/study.py: no 'python benchmarks/validation/study.py'",
+    ]
