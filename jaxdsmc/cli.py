@@ -170,7 +170,7 @@ def _box_parser(sub) -> None:
         "--time",
         default=None,
         help=f"simulated time (units l/v0(T(0))), > 0; default {BOX['time']} (--scan-sizes: the longest run of a "
-        "size, default 4 / omega0)",
+        "size, > 1 (the fits start at t = 1), default 4 / omega0)",
     )
     p.add_argument("--transient", default=None, help="time discarded before averaging; default max(10, 5/omega0)")
     g = p.add_mutually_exclusive_group()

@@ -446,7 +446,8 @@ def scan(
     omega0 = experiments.box_omega0(alpha, dim, omega0, False)
     if omega0 == 0:
         raise BadInput("omega0: the scan runs the steady representation, omega0 in (0, inf)")
-    cap = SCAN_TIME / omega0 if time is None else _validate.real("time", time, 0.0, 1e6, lo_open=True)
+    t_min = SlabSettings.t_min  # the fits start there: a shorter run has no window
+    cap = SCAN_TIME / omega0 if time is None else _validate.real("time", time, t_min, 1e6, lo_open=True)
     for length in sizes:  # before anything runs: each slab has at least 2 particles
         particles = round(density * length * width ** (dim - 1))
         if particles < 2:

@@ -167,6 +167,7 @@ def test_scan_says_when_l_perp_is_an_extrapolation(synthetic):
         (["--scan-sizes", "4,5,6", "--eta-star", "1,2,3"], "eta_star"),
         (["--scan-sizes", "4,5,6", "--target-error", "0"], "target_error"),
         (["--scan-sizes", "4,5,6", "--time", "0"], "time"),
+        (["--scan-sizes", "4,5,6", "--time", "1"], "time"),  # the fits start at t = 1
         (["--scan-sizes", "4,5,6", "--size-y", "0"], "size_y"),
         (["--scan-sizes", "4,5,6", "--alpha", "1"], "alpha"),
         (["--scan-sizes", "4,5,6", "--alpha", "1.5"], "alpha"),

@@ -157,7 +157,7 @@ def scan_run(args) -> int:
         "amplitude": _validate.real(
             "amplitude", BOX_SCAN["amplitude"] if args.amplitude is None else args.amplitude, 0.0, 10.0, lo_open=True
         ),
-        "time": None if args.time is None else _validate.real("time", args.time, 0.0, 1e6, lo_open=True),
+        "time": None if args.time is None else _validate.real("time", args.time, 1.0, 1e6, lo_open=True),
         "omega0": None if args.omega0 is None else _validate.real("omega0", args.omega0, 0.0),
         "eta_star": eta_of(args.eta_star),
         "seed": _validate.integer("seed", args.seed, 0, 2**63 - 1),
