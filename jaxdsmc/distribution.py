@@ -175,8 +175,33 @@ def fit_inputs(chi: np.ndarray, chi_err: np.ndarray, max_rel_err: float = 0.2):
     return log_chi, weight, ok
 
 
+def model_errors(c: np.ndarray, chi: np.ndarray, chi_err: np.ndarray, volumes: np.ndarray, ok: np.ndarray, model):
+    """The relative errors that a histogram's shells have in expectation, from the fitted ``model`` of chi (curves,
+    shells) instead of the shells' own counts: the dispersion D(c) = Var(fraction) / fraction of the shells (1 / the
+    samples for independent ones; more for the correlated samples of a run), fitted as D0 + D1 c by least squares to
+    the shells ``ok`` of one curve ``chi`` with errors ``chi_err`` and shell ``volumes``, over the model's expected
+    fraction model * volumes: relative variance D(c) / (model volumes). A constant D where the line turns negative
+    on those shells."""
+    c, vol = np.asarray(c, np.float64), np.asarray(volumes, np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disp = np.where(ok, np.asarray(chi_err, np.float64) ** 2 * vol / np.where(chi > 0, chi, 1.0), np.nan)
+    keep = np.isfinite(disp)
+    line = np.polyfit(c[keep], disp[keep], 1) if keep.sum() >= 3 else np.array([0.0, np.nanmean(disp)])
+    d_c = np.polyval(line, c)
+    if not np.all(d_c[keep] > 0):
+        d_c = np.full_like(c, np.mean(disp[keep]))
+    with np.errstate(divide="ignore", over="ignore"):
+        return d_c / (np.exp(np.asarray(model, np.float64)) * vol)
+
+
 def fit_log_chi(
-    c: np.ndarray, chi: np.ndarray, chi_err: np.ndarray, max_rel_err: float = 0.2, *, jackknife: bool = False
+    c: np.ndarray,
+    chi: np.ndarray,
+    chi_err: np.ndarray,
+    max_rel_err: float = 0.2,
+    *,
+    jackknife: bool = False,
+    volumes: np.ndarray | None = None,
 ):
     """Fit the rational form of (ln chi)' to ln chi(c) by weighted least squares (Levenberg-Marquardt from
     each of ``STARTS``, the best one iterated on).
@@ -187,20 +212,26 @@ def fit_log_chi(
     ended, with fewer iterations (``SUBSET_SEARCH_STEPS``). Shells with a relative error above
     ``max_rel_err`` (the sparse tail) are left out. Returns the log-parameters (..., 4) and the reduced chi^2
     per curve.
+
+    With the shell ``volumes`` of a histogram, the fit is repeated with the weights and the shells kept from the
+    first fit's model (``model_errors``) instead of each shell's own count, and with the log's second-order bias
+    corrected (E ln chi = ln E chi - rel^2 / 2): weights 1 / rel^2 and a cut that follow a shell's own
+    fluctuation pull the fit toward the shells that fluctuated up, a heavier tail (the heat flux's equal-time
+    identities were off by 1-3 standard errors at N = 200, docs/validation.md, "The fit's bias at small samples").
     """
     chi = np.asarray(chi, np.float64)
     log_chi, weight, ok = fit_inputs(chi, chi_err, max_rel_err)
     shells = chi.shape[-1]
-    log_chi, weight = jnp.asarray(log_chi.reshape(-1, shells)), jnp.asarray(weight.reshape(-1, shells))
+    data = jnp.asarray(log_chi.reshape(-1, shells)), jnp.asarray(weight.reshape(-1, shells))
     grid = quadrature_grid(c)
-    curves, starts = log_chi.shape[0], np.log(np.asarray(STARTS))
+    curves, starts = data[0].shape[0], np.log(np.asarray(STARTS))
     sizes = sorted({max(len(STARTS), curves), len(STARTS) * curves})  # the two sizes M that ``_iterate`` compiles
 
     def iterate(theta, rows, steps):
         m = theta.shape[0]
         pad = next(size for size in sizes if size >= m) - m  # repeats of the last row, dropped after
         theta, rows = np.concatenate([theta, theta[-1:].repeat(pad, 0)]), np.concatenate([rows, rows[-1:].repeat(pad)])
-        params, value = _iterate(theta, rows.astype(np.int32), log_chi, weight, *grid, np.int32(steps))
+        params, value = _iterate(theta, rows.astype(np.int32), *data, *grid, np.int32(steps))
         return np.asarray(params)[:m], np.asarray(value)[:m]
 
     def search(thetas, rows, steps):
@@ -216,6 +247,19 @@ def fit_log_chi(
         params, value = search(starts, every, SEARCH_STEPS)
     best = np.argmin(np.where(np.isnan(value), np.inf, value), axis=0)
     params, value = iterate(params[best, every, :N_PARAMS], every, POLISH_STEPS)
+    if volumes is not None:
+        flat, ok0 = chi.reshape(-1, shells), np.broadcast_to(ok, chi.shape).reshape(-1, shells)[0]
+        if ok0.sum() > N_PARAMS + 1:
+            model = np.asarray(log_chi_model(jnp.asarray(params[:, :N_PARAMS]), grid)) + params[:, N_PARAMS:]
+            rel2 = model_errors(
+                c, flat[0], np.broadcast_to(chi_err, chi.shape).reshape(-1, shells)[0], volumes, ok0, model
+            )
+            ok = np.isfinite(rel2) & (rel2 < max_rel_err**2) & (flat > 0)
+            with np.errstate(divide="ignore"):
+                response = np.where(ok, np.log(np.where(flat > 0, flat, 1.0)) + rel2 / 2, 0.0)
+            data = jnp.asarray(response), jnp.asarray(np.where(ok, 1 / np.where(ok, rel2, 1.0), 0.0))
+            params, value = iterate(params[:, :N_PARAMS], every, POLISH_STEPS)
+            ok = ok.reshape(chi.shape)
     dof = np.maximum(ok.sum(-1) - N_PARAMS - 1, 1)
     theta = params[:, :N_PARAMS].reshape(chi.shape[:-1] + (N_PARAMS,))
     return theta, value.reshape(chi.shape[:-1]) / dof

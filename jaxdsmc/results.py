@@ -270,6 +270,12 @@ class TransportResult(ViscosityResult):
     mu_star_err: Number = _err("mu*", csv=True)
     mu_star_fit: Number = _measured("mu* of the exponential fit", csv=True)
     mu_star_fit_err: Number = _err("mu* (fit)", csv=True)
+    kappa_prime_star: Number = _measured(
+        "kappa'* = kappa* - mu*/2 by the direct integrals, the combination the heat-flux force measures"
+    )
+    kappa_prime_star_err: Number = _err("kappa'* (its jackknife holds the two integrals' correlation)")
+    kappa_prime_star_fit: Number = _measured("kappa'* of the exponential fits")
+    kappa_prime_star_fit_err: Number = _err("kappa'* (fit)")
     lambda_kappa: Number = _measured("decay rate of G_kappa(t), units v0_st / l", csv=True)
     lambda_kappa_err: Number = _err("lambda_kappa", csv=True)
     kappa_star_fit_minus_direct: Number = _measured("kappa* fit minus direct (the fit's bias)", csv=True)
@@ -298,6 +304,10 @@ class TransportResult(ViscosityResult):
     g_kappa_0_err: Number = _err("G_kappa(0)")
     g_mu_0: Number = _measured("G_mu(0)")
     g_mu_0_err: Number = _err("G_mu(0)")
+    g_kappa_distinct_0: Number = _measured("G_kappa(0) - g_kappa_self_0: the velocity correlations' part (as J2(0))")
+    g_kappa_distinct_0_err: Number = _err("g_kappa_distinct_0")
+    g_mu_distinct_0: Number = _measured("G_mu(0) - g_mu_self_0")
+    g_mu_distinct_0_err: Number = _err("g_mu_distinct_0")
     a2_origins: Number = _measured("a2 of the distribution the time origins sampled")
     a2_origins_err: Number = _err("a2_origins")
     g_kappa_self_0_exact: Number = _measured("(d+2)(1 + 2 a2)/4 for the sampled distribution")
@@ -572,6 +582,107 @@ class RoutesRow(Result):
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class HeatRoutesRow(Result):
+    """``jaxdsmc reproduce --routes --heat``: one row of heat_routes.json and heat_routes.csv, the heat-flux
+    coefficients at one (d, alpha) by three routes (docs/heat_response.md, "Routes to the heat-flux coefficients"):
+    the force response (``jaxdsmc heat``: kappa'* = kappa* - mu*/2 only), the Green-Kubo integrals of the
+    N-particle correlations (``jaxdsmc transport``, natural origins) and of the one-particle ones (decorrelated
+    origins)."""
+
+    SCHEMA = "heat_routes"
+    dim: int = _routes_field("dimension d: 2 (disks) or 3 (spheres)", number=False)
+    alpha: float = _routes_field("restitution coefficient", number=False)
+    kappa_prime_star_force: Number = _routes_field(
+        "kappa'* = kappa* - mu*/2 by the heat-flux force response (epsilon -> 0)"
+    )
+    kappa_prime_star_force_err: Number = _routes_field("its standard error")
+    kappa_star_force: Number = _routes_field("kappa* by the force response (= kappa'* at alpha = 1; null at alpha < 1)")
+    kappa_star_force_err: Number = _routes_field("its standard error")
+    force_fit_chi2: Number = _routes_field(
+        "chi2 of the force response's fit kappa'* + c epsilon^2 (1 dof at 3 amplitudes)"
+    )
+    kappa_prime_star_gk: Number = _routes_field("kappa'* by the direct integrals of the natural-origin Green-Kubo run")
+    kappa_prime_star_gk_err: Number = _routes_field("its standard error")
+    kappa_prime_star_fit_gk: Number = _routes_field(
+        "kappa'* by the exponential fits of the natural-origin Green-Kubo run"
+    )
+    kappa_prime_star_fit_gk_err: Number = _routes_field("its standard error")
+    kappa_star_gk: Number = _routes_field("kappa* by the direct integral of the natural-origin Green-Kubo run")
+    kappa_star_gk_err: Number = _routes_field("its standard error")
+    kappa_star_fit_gk: Number = _routes_field("kappa* by the exponential fit of the natural-origin Green-Kubo run")
+    kappa_star_fit_gk_err: Number = _routes_field("its standard error")
+    mu_star_gk: Number = _routes_field("mu* by the direct integral of the natural-origin Green-Kubo run")
+    mu_star_gk_err: Number = _routes_field("its standard error")
+    mu_star_fit_gk: Number = _routes_field("mu* by the exponential fit of the natural-origin Green-Kubo run")
+    mu_star_fit_gk_err: Number = _routes_field("its standard error")
+    g_kappa_distinct_0_gk: Number = _routes_field(
+        "G_kappa(0) minus its one-particle part (as J2(0)), of the natural-origin Green-Kubo run"
+    )
+    g_kappa_distinct_0_gk_err: Number = _routes_field("its standard error")
+    g_mu_distinct_0_gk: Number = _routes_field(
+        "G_mu(0) minus its one-particle part, of the natural-origin Green-Kubo run"
+    )
+    g_mu_distinct_0_gk_err: Number = _routes_field("its standard error")
+    g_kappa_self_0_deviation_gk: Number = _routes_field(
+        "<S_x Phi_kappa,x>(0) minus its exact value, of the natural-origin Green-Kubo run"
+    )
+    g_kappa_self_0_deviation_gk_err: Number = _routes_field("its standard error")
+    g_mu_self_0_deviation_gk: Number = _routes_field(
+        "<S_x Phi_mu,x>(0) minus its exact value, of the natural-origin Green-Kubo run"
+    )
+    g_mu_self_0_deviation_gk_err: Number = _routes_field("its standard error")
+    force_minus_gk: Number = _routes_field("kappa_prime_star_force - kappa_prime_star_gk")
+    force_minus_gk_err: Number = _routes_field("its standard error (the two errors combined)")
+    kappa_prime_star_gk1: Number = _routes_field(
+        "kappa'* by the direct integrals of the decorrelated-origin Green-Kubo run"
+    )
+    kappa_prime_star_gk1_err: Number = _routes_field("its standard error")
+    kappa_prime_star_fit_gk1: Number = _routes_field(
+        "kappa'* by the exponential fits of the decorrelated-origin Green-Kubo run"
+    )
+    kappa_prime_star_fit_gk1_err: Number = _routes_field("its standard error")
+    kappa_star_gk1: Number = _routes_field("kappa* by the direct integral of the decorrelated-origin Green-Kubo run")
+    kappa_star_gk1_err: Number = _routes_field("its standard error")
+    kappa_star_fit_gk1: Number = _routes_field(
+        "kappa* by the exponential fit of the decorrelated-origin Green-Kubo run"
+    )
+    kappa_star_fit_gk1_err: Number = _routes_field("its standard error")
+    mu_star_gk1: Number = _routes_field("mu* by the direct integral of the decorrelated-origin Green-Kubo run")
+    mu_star_gk1_err: Number = _routes_field("its standard error")
+    mu_star_fit_gk1: Number = _routes_field("mu* by the exponential fit of the decorrelated-origin Green-Kubo run")
+    mu_star_fit_gk1_err: Number = _routes_field("its standard error")
+    g_kappa_distinct_0_gk1: Number = _routes_field(
+        "G_kappa(0) minus its one-particle part (as J2(0)), of the decorrelated-origin Green-Kubo run"
+    )
+    g_kappa_distinct_0_gk1_err: Number = _routes_field("its standard error")
+    g_mu_distinct_0_gk1: Number = _routes_field(
+        "G_mu(0) minus its one-particle part, of the decorrelated-origin Green-Kubo run"
+    )
+    g_mu_distinct_0_gk1_err: Number = _routes_field("its standard error")
+    g_kappa_self_0_deviation_gk1: Number = _routes_field(
+        "<S_x Phi_kappa,x>(0) minus its exact value, of the decorrelated-origin Green-Kubo run"
+    )
+    g_kappa_self_0_deviation_gk1_err: Number = _routes_field("its standard error")
+    g_mu_self_0_deviation_gk1: Number = _routes_field(
+        "<S_x Phi_mu,x>(0) minus its exact value, of the decorrelated-origin Green-Kubo run"
+    )
+    g_mu_self_0_deviation_gk1_err: Number = _routes_field("its standard error")
+    force_minus_gk1: Number = _routes_field("kappa_prime_star_force - kappa_prime_star_gk1")
+    force_minus_gk1_err: Number = _routes_field("its standard error (the two errors combined)")
+    kappa_prime_star_sonine: float = _routes_field("standard first Sonine kappa* - mu*/2", number=False)
+    kappa_star_sonine: float = _routes_field("standard first Sonine kappa*", number=False)
+    mu_star_sonine: float = _routes_field("standard first Sonine mu*", number=False)
+    kappa_prime_star_modified_sonine: float = _routes_field("modified first Sonine kappa* - mu*/2", number=False)
+    kappa_star_modified_sonine: float = _routes_field("modified first Sonine kappa*", number=False)
+    mu_star_modified_sonine: float = _routes_field("modified first Sonine mu*", number=False)
+    wall_time_force_s: float = _routes_field("wall time of the force response run, in seconds", number=False)
+    wall_time_gk_s: float = _routes_field("wall time of the natural-origin Green-Kubo run, in seconds", number=False)
+    wall_time_gk1_s: float = _routes_field(
+        "wall time of the decorrelated-origin Green-Kubo run, in seconds", number=False
+    )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
 class Curve(Result):
     """A normalised time correlation function C(t) / C(0) at the lags, the ratio of the means over the
     replicas, with its jackknife standard error over the replicas (null with one replica)."""
@@ -790,6 +901,7 @@ SCHEMAS: dict[str, tuple[type[Result], bool]] = {
     "calibrate": (CalibrateResult, False),
     "reproduce": (TransportResult, True),
     "routes": (RoutesRow, True),
+    "heat_routes": (HeatRoutesRow, True),
     "box": (BoxResult, False),
     "box_scan": (BoxScanResult, False),
 }
@@ -818,6 +930,7 @@ def schema(name: str) -> dict:
 _LISTED = {
     "reproduce": "``jaxdsmc reproduce``: results.json, one row per alpha (transport rows with --heat)",
     "routes": "``jaxdsmc reproduce --routes``: routes.json, one row per dimension and alpha",
+    "heat_routes": "``jaxdsmc reproduce --routes --heat``: heat_routes.json, one row per dimension and alpha",
 }
 
 

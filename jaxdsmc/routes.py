@@ -1,10 +1,20 @@
-"""Routes to the Navier-Stokes eta* side by side (docs/shear.md, "Routes to eta*"): the paper's Green-Kubo
-integral of the N-particle J'(t) (Eqs. 24 and 27 of the seed paper, ``experiments.viscosity``), the same
-integral of the one-particle J(t) (Eq. 25, from decorrelated time origins, ``jaxdsmc.origins``) and the shear
-response (``response.navier_stokes``), with the standard and modified first Sonine values
-(``theory.eta_star``) and the velocity correlations J2(0) of both Green-Kubo runs. Every run of a point is
-saved in OUT/points/ as it finishes and reused by a later call with the same settings, so an interrupted
-table loses no finished run; the run that Ctrl-C stopped is not saved, and ends the table with KeyboardInterrupt.
+"""Routes to the Navier-Stokes transport coefficients side by side. A table is a small spec (``Table``): its
+routes (``Route``: a run, its result type, its seed and its target error), the row built from their results and
+the figure. Two tables:
+
+- ``ETA`` (docs/shear.md, "Routes to eta*"): the paper's Green-Kubo integral of the N-particle J'(t) (Eqs. 24 and
+  27 of the seed paper, ``experiments.viscosity``), the same integral of the one-particle J(t) (Eq. 25, from
+  decorrelated time origins, ``jaxdsmc.origins``) and the shear response (``response.navier_stokes``), with the
+  standard and modified first Sonine values (``theory.eta_star``) and the velocity correlations J2(0) of both
+  Green-Kubo runs;
+- ``HEAT`` (docs/heat_response.md, "Routes to the heat-flux coefficients"): kappa'* = kappa* - mu*/2 by the
+  heat-flux force (``heat.heat_response``), by the N-particle Green-Kubo integrals (``experiments.transport``,
+  natural origins) and by the one-particle ones (decorrelated origins), with kappa* and mu* apart from the
+  Green-Kubo runs and the heat flux's equal-time distinct parts.
+
+Every run of a point is saved in OUT/points/ as it finishes and reused by a later call with the same settings, so
+an interrupted table loses no finished run; the run that Ctrl-C stopped is not saved, and ends the table with
+KeyboardInterrupt.
 """
 
 from __future__ import annotations
@@ -13,12 +23,13 @@ import json
 import math
 import os
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
-from jaxdsmc import _io, experiments, response, theory
+from jaxdsmc import _io, experiments, heat, response, theory
 from jaxdsmc._schema import Result
-from jaxdsmc.results import NavierStokesResult, RoutesRow, ViscosityResult
+from jaxdsmc.results import HeatResult, HeatRoutesRow, NavierStokesResult, RoutesRow, TransportResult, ViscosityResult
 from jaxdsmc.rng import sub_seed
 from jaxdsmc.scene import Scene
 
@@ -62,15 +73,102 @@ def _cached(out: str | None, name: str, settings: dict, kind: type[Result], comp
     return result
 
 
-def point_seeds(seed: int, dim: int, alpha: float) -> dict[str, int]:
-    """The seeds of the three runs at (``dim``, ``alpha``) of the table with ``seed``: sub-runs of it
-    (``rng.sub_seed(seed, dim, round(10**6 alpha), k)``, k = 1, 2, 3 for J' (natural origins), J (decorrelated)
-    and the response), so that neither the points nor the routes of one point share random numbers (with one
-    seed for all, the J' and J runs of a point started from the same states and drew the same numbers)."""
+@dataclass(frozen=True)
+class Route:
+    """One run of a point of a routes table: ``name`` the prefix of its file in OUT/points/, ``seed_key`` and
+    ``index`` its seed (``point_seeds``), ``kind`` its result, ``run(scene, alpha, target_error=, time=, seed=,
+    progress=)`` the run (``time`` None where the run has no time cap), ``error`` its target error relative to the
+    table's, ``time`` its time cap and ``quick_time`` that of ``--quick`` (None: ``time``)."""
+
+    name: str
+    seed_key: str
+    index: int
+    kind: type[Result]
+    run: Callable[..., Result]
+    error: float = 1.0
+    time: float | None = None
+    quick_time: float | None = None
+
+
+def _green_kubo(command: str, origins: str) -> Callable[..., Result]:
+    """A Green-Kubo route: ``experiments.<command>`` with ``origins``, its one point (looked up at the call)."""
+
+    def run(scene, alpha, *, target_error, time, seed, progress):
+        fn = getattr(experiments, command)
+        return fn(scene, alpha, time=time, target_error=target_error, seed=seed, progress=progress, origins=origins)[0]
+
+    return run
+
+
+def _shear_response(scene, alpha, *, target_error, time, seed, progress) -> NavierStokesResult:
+    return response.navier_stokes(scene, alpha, target_error=target_error, seed=seed, progress=progress)
+
+
+def _force_response(scene, alpha, *, target_error, time, seed, progress) -> HeatResult:
+    return heat.heat_response(scene, alpha, target_error=target_error, seed=seed, progress=progress)
+
+
+@dataclass(frozen=True)
+class Table:
+    """A routes table: its files OUT/``stem``.json and .csv and the figure OUT/``figure_name``, its ``routes``, the
+    ``row(dim, alpha, results by route name)`` of a point (a ``row_type``), the alphas per dimension (``quick_alphas``
+    and ``quick_error`` for ``--quick``) and ``figure(rows, results at the strongest dissipation in d = 2, path)``."""
+
+    stem: str
+    figure_name: str
+    routes: tuple[Route, ...]
+    row: Callable[[int, float, dict[str, Result]], Result]
+    row_type: type[Result]
+    alphas: dict[int, tuple[float, ...]]
+    quick_alphas: dict[int, tuple[float, ...]]
+    quick_error: float
+    figure: Callable[..., None]
+
+
+def point_seeds(seed: int, dim: int, alpha: float, routes: tuple[Route, ...] | None = None) -> dict[str, int]:
+    """The seeds of the runs at (``dim``, ``alpha``) of a table with ``seed``, by the routes' ``seed_key``: sub-runs
+    of it (``rng.sub_seed(seed, dim, round(10**6 alpha), index)``; for the eta* table index 1, 2, 3 for J' (natural
+    origins), J (decorrelated) and the response, for the heat table 4, 5, 6), so that neither the points nor the
+    routes of one point nor the two tables share random numbers (with one seed for all, the J' and J runs of a
+    point started from the same states and drew the same numbers)."""
     code = round(1e6 * float(alpha))
-    return {
-        name: sub_seed(seed, dim, code, k) for k, name in enumerate(("natural", "decorrelated", "response"), start=1)
-    }
+    return {r.seed_key: sub_seed(seed, dim, code, r.index) for r in (ETA.routes if routes is None else routes)}
+
+
+def runs(
+    table: Table,
+    dim: int,
+    alpha: float,
+    *,
+    target_error: float,
+    particles: int,
+    replicas: int,
+    seed: int,
+    progress: bool,
+    errors: Mapping[str, float] | None = None,
+    times: Mapping[str, float] | None = None,
+    quick: bool = False,
+    out: str | None = None,
+) -> dict[str, Result]:
+    """The results of the routes of ``table`` at one point, by route name, each read from OUT/points/ when it was
+    run with the same settings (``_cached``). A route runs to ``errors[name]`` (default its ``error`` times
+    ``target_error``) with the time cap ``times[name]`` (default its own; ``quick_time`` with ``quick``)."""
+    scene = Scene(dim=dim, particles=particles, replicas=replicas)
+    common = {"dim": dim, "alpha": alpha, "particles": particles, "replicas": replicas, "seed": seed}
+    tag = f"d{dim}-a{alpha:g}"
+    seeds = point_seeds(seed, dim, alpha, table.routes)
+    done = {}
+    for r in table.routes:
+        error = (errors or {}).get(r.name, r.error * target_error)
+        time = (times or {}).get(r.name, r.quick_time if quick and r.quick_time is not None else r.time)
+        run_seed = seeds[r.seed_key]
+        settings = common | {"target_error": error} | ({} if time is None else {"time": time}) | {"run_seed": run_seed}
+
+        def compute(r=r, error=error, time=time, run_seed=run_seed):
+            return r.run(scene, alpha, target_error=error, time=time, seed=run_seed, progress=progress)
+
+        done[r.name] = _cached(out, f"{r.name}-{tag}", settings, r.kind, compute)
+    return done
 
 
 def point(
@@ -86,44 +184,24 @@ def point(
     one_particle_time: float = ONE_PARTICLE_TIME,
     out: str | None = None,
 ):
-    """One row of the table and the three runs' results (for the running-integral figure); the one-particle
+    """One row of the eta* table and the three runs' results (for the running-integral figure); the one-particle
     route runs to ``one_particle_error`` (default ``ONE_PARTICLE_ERROR`` times ``target_error``) or
     ``one_particle_time``. Each run has its own seed, ``point_seeds``: no two runs of a table share one."""
-    scene = Scene(dim=dim, particles=particles, replicas=replicas)
-    e1 = ONE_PARTICLE_ERROR * target_error if one_particle_error is None else one_particle_error
-    common = {"dim": dim, "alpha": alpha, "particles": particles, "replicas": replicas, "seed": seed}
-    tag = f"d{dim}-a{alpha:g}"
-    seeds = point_seeds(seed, dim, alpha)
-
-    def gk(origins, error, time):
-        return lambda: experiments.viscosity(
-            scene, alpha, time=time, target_error=error, seed=seeds[origins], progress=progress, origins=origins
-        )[0]
-
-    gk2 = _cached(
-        out,
-        f"gk-{tag}",
-        common | {"target_error": target_error, "time": GREEN_KUBO_TIME, "run_seed": seeds["natural"]},
-        ViscosityResult,
-        gk("natural", target_error, GREEN_KUBO_TIME),
+    errors = {} if one_particle_error is None else {"gk1": one_particle_error}
+    got = runs(
+        ETA,
+        dim,
+        alpha,
+        target_error=target_error,
+        particles=particles,
+        replicas=replicas,
+        seed=seed,
+        progress=progress,
+        errors=errors,
+        times={"gk1": one_particle_time},
+        out=out,
     )
-    gk1 = _cached(
-        out,
-        f"gk1-{tag}",
-        common | {"target_error": e1, "time": one_particle_time, "run_seed": seeds["decorrelated"]},
-        ViscosityResult,
-        gk("decorrelated", e1, one_particle_time),
-    )
-    ns = _cached(
-        out,
-        f"response-{tag}",
-        common | {"target_error": target_error, "run_seed": seeds["response"]},
-        NavierStokesResult,
-        lambda: response.navier_stokes(
-            scene, alpha, target_error=target_error, seed=seeds["response"], progress=progress
-        ),
-    )
-    return table_row(dim, alpha, gk2, gk1, ns), (gk2, gk1), ns
+    return table_row(dim, alpha, got["gk"], got["gk1"], got["response"]), (got["gk"], got["gk1"]), got["response"]
 
 
 def table_row(dim: int, alpha: float, gk2: ViscosityResult, gk1: ViscosityResult, ns: NavierStokesResult) -> RoutesRow:
@@ -177,10 +255,10 @@ def running_gk(gk: Mapping) -> tuple[np.ndarray, np.ndarray]:
     return t, 2 * theory.nu0(gk["dim"]) * cum / gk["v0"]
 
 
-def write(rows: list[RoutesRow], out: str) -> None:
-    """results/routes.json and .csv (atomically)."""
-    _io.write_json(os.path.join(out, "routes.json"), [_io.stamped(r) for r in rows])
-    _io.write_atomic(os.path.join(out, "routes.csv"), RoutesRow.csv_text(rows))
+def write(rows: list[Result], out: str, stem: str = "routes") -> None:
+    """OUT/``stem``.json and .csv (atomically)."""
+    _io.write_json(os.path.join(out, f"{stem}.json"), [_io.stamped(r) for r in rows])
+    _io.write_atomic(os.path.join(out, f"{stem}.csv"), type(rows[0]).csv_text(rows))
 
 
 def figure(
@@ -256,39 +334,233 @@ def figure(
     plt.close(fig)
 
 
+def heat_row(dim: int, alpha: float, got: Mapping[str, Result]) -> HeatRoutesRow:
+    """The heat table's row from its runs (``HEAT``): the force response ``got["force"]`` and the Green-Kubo runs
+    of natural (``"heat-gk"``) and decorrelated (``"heat-gk1"``) origins; a value that is not finite is null."""
+    force, gk, gk1 = got["force"], got["heat-gk"], got["heat-gk1"]
+    values = dict(
+        dim=dim,
+        alpha=float(alpha),
+        kappa_prime_star_force=force.kappa_prime_star,
+        kappa_prime_star_force_err=force.kappa_prime_star_err,
+        kappa_star_force=force.kappa_star,
+        kappa_star_force_err=force.kappa_star_err,
+        force_fit_chi2=force.fit.chi2,
+    )
+    for tag, run in (("gk", gk), ("gk1", gk1)):
+        for key in (
+            "kappa_prime_star",
+            "kappa_prime_star_fit",
+            "kappa_star",
+            "kappa_star_fit",
+            "mu_star",
+            "mu_star_fit",
+        ):
+            values[f"{key}_{tag}"], values[f"{key}_{tag}_err"] = run[key], run[f"{key}_err"]
+        for key in ("g_kappa_distinct_0", "g_mu_distinct_0", "g_kappa_self_0_deviation", "g_mu_self_0_deviation"):
+            values[f"{key}_{tag}"], values[f"{key}_{tag}_err"] = run[key], run[f"{key}_err"]
+        diff = _difference(
+            force.kappa_prime_star, force.kappa_prime_star_err, run.kappa_prime_star, run.kappa_prime_star_err
+        )
+        values[f"force_minus_{tag}"], values[f"force_minus_{tag}_err"] = diff
+        values[f"wall_time_{tag}_s"] = run.wall_time_s
+    sonine = {
+        kind: (theory.kappa_star(alpha, dim, kind), theory.mu_star(alpha, dim, kind))
+        for kind in ("standard", "modified")
+    }
+    values |= dict(
+        kappa_prime_star_sonine=float(sonine["standard"][0] - sonine["standard"][1] / 2),
+        kappa_prime_star_modified_sonine=float(sonine["modified"][0] - sonine["modified"][1] / 2),
+        kappa_star_sonine=float(sonine["standard"][0]),
+        kappa_star_modified_sonine=float(sonine["modified"][0]),
+        mu_star_sonine=float(sonine["standard"][1]),
+        mu_star_modified_sonine=float(sonine["modified"][1]),
+        wall_time_force_s=force.wall_time_s,
+    )
+    return HeatRoutesRow.build(_io.to_strict(values))
+
+
+def _errorbars(ax, rows, series, shift_step: float = 0.006) -> None:
+    """(key, label, marker) of ``series`` against alpha, each shifted a little to keep the bars apart."""
+    al = np.array([r["alpha"] for r in rows])
+    for i, (key, label, fmt) in enumerate(series):
+        shift = (i - (len(series) - 1) / 2) * shift_step
+        y = _floats([r[key] for r in rows])
+        e = _floats([r[key + "_err"] for r in rows])
+        ax.errorbar(al + shift, y, e, fmt=fmt, ms=4, capsize=2, label=label)
+
+
+def heat_figure(rows: list[HeatRoutesRow], strongest, path: str) -> None:
+    """kappa'* = kappa* - mu*/2 against alpha by the three routes with the Sonine curves (one panel per dimension),
+    and kappa*, mu* apart by the two Green-Kubo routes in d = 2."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    dims = sorted({r["dim"] for r in rows})
+    fig, axes = plt.subplots(1, len(dims) + 1, figsize=(5 * (len(dims) + 1), 4), squeeze=False)
+    curve = np.linspace(0.15, 1.0, 86)
+    for ax, dim in zip(axes[0], dims, strict=False):
+        _errorbars(
+            ax,
+            [r for r in rows if r["dim"] == dim],
+            (
+                ("kappa_prime_star_force", "heat-flux force response", "o"),
+                ("kappa_prime_star_gk", "Green-Kubo, natural origins (N-particle), direct", "s"),
+                ("kappa_prime_star_fit_gk", "Green-Kubo, natural origins, fit", "^"),
+                ("kappa_prime_star_gk1", "Green-Kubo, decorrelated origins (one-particle), direct", "D"),
+            ),
+        )
+        for kind, style in (("standard", "k-"), ("modified", "k--")):
+            k, m = theory.kappa_star(curve, dim, kind), theory.mu_star(curve, dim, kind)
+            ax.plot(curve, np.asarray(k - m / 2), style, lw=0.8, label=f"{kind} first Sonine")
+        ax.set_xlabel("alpha")
+        ax.set_ylabel("kappa'* = kappa* - mu*/2")
+        ax.set_title(f"d = {dim}")
+        ax.legend(fontsize=6)
+    ax = axes[0][-1]
+    two = [r for r in rows if r["dim"] == 2] or rows
+    _errorbars(
+        ax,
+        two,
+        (
+            ("kappa_star_gk", "kappa*, natural origins", "s"),
+            ("kappa_star_gk1", "kappa*, decorrelated origins", "D"),
+            ("mu_star_gk", "mu*, natural origins", "v"),
+            ("mu_star_gk1", "mu*, decorrelated origins", "<"),
+        ),
+    )
+    dim = two[0]["dim"]
+    for kind, style in (("standard", "-"), ("modified", "--")):
+        ax.plot(
+            curve, np.asarray(theory.kappa_star(curve, dim, kind)), "C0" + style, lw=0.8, label=f"kappa* {kind} Sonine"
+        )
+        ax.plot(curve, np.asarray(theory.mu_star(curve, dim, kind)), "C2" + style, lw=0.8, label=f"mu* {kind} Sonine")
+    ax.set_ylim(0, 3.0)
+    ax.set_xlabel("alpha")
+    ax.set_ylabel("kappa*, mu* (Green-Kubo)")
+    ax.set_title(f"d = {dim}: kappa* and mu* apart")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    _io.write_with(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+
+
+#: The heat table's Green-Kubo time caps: ``transport``'s J' cap as for eta*, and four times that for the one-particle
+#: route (its origins come once per correlation window); with ``--quick``, t = 150 and 300.
+HEAT_GK_TIME = GREEN_KUBO_TIME
+HEAT_ONE_PARTICLE_TIME = ONE_PARTICLE_TIME
+
+ETA = Table(
+    stem="routes",
+    figure_name="eta_routes.png",
+    routes=(
+        Route("gk", "natural", 1, ViscosityResult, _green_kubo("viscosity", "natural"), time=GREEN_KUBO_TIME),
+        Route(
+            "gk1",
+            "decorrelated",
+            2,
+            ViscosityResult,
+            _green_kubo("viscosity", "decorrelated"),
+            error=ONE_PARTICLE_ERROR,
+            time=ONE_PARTICLE_TIME,
+        ),
+        Route("response", "response", 3, NavierStokesResult, _shear_response),
+    ),
+    row=lambda dim, alpha, got: table_row(dim, alpha, got["gk"], got["gk1"], got["response"]),
+    row_type=RoutesRow,
+    alphas=ALPHAS,
+    quick_alphas=QUICK_ALPHAS,
+    quick_error=0.05,
+    figure=lambda rows, got, path: figure(
+        rows, None if got is None else ((got["gk"], got["gk1"]), got["response"]), path
+    ),
+)
+
+HEAT = Table(
+    stem="heat_routes",
+    figure_name="kappa_routes.png",
+    routes=(
+        Route(
+            "heat-gk",
+            "heat_natural",
+            4,
+            TransportResult,
+            _green_kubo("transport", "natural"),
+            time=HEAT_GK_TIME,
+            quick_time=HEAT_GK_TIME / 20,
+        ),
+        Route(
+            "heat-gk1",
+            "heat_decorrelated",
+            5,
+            TransportResult,
+            _green_kubo("transport", "decorrelated"),
+            error=ONE_PARTICLE_ERROR,
+            time=HEAT_ONE_PARTICLE_TIME,
+            quick_time=HEAT_ONE_PARTICLE_TIME / 40,
+        ),
+        Route("force", "force", 6, HeatResult, _force_response),
+    ),
+    row=heat_row,
+    row_type=HeatRoutesRow,
+    alphas=ALPHAS,
+    quick_alphas={2: (0.6,)},
+    quick_error=0.1,
+    figure=heat_figure,
+)
+
+#: The heat table's target error (kappa'* of the force; the Green-Kubo runs stop when eta*, kappa* and mu* reach it,
+#: the one-particle ones at ``ONE_PARTICLE_ERROR`` times it, or at their time caps).
+HEAT_ERROR = 0.03
+
+
 def reproduce(
     out: str,
     *,
+    table: Table | None = None,
     quick: bool = False,
     target_error: float | None = None,
     one_particle_error: float | None = None,
+    alphas: Mapping[int, tuple[float, ...]] | None = None,
+    times: Mapping[str, float] | None = None,
     particles: int = 2000,
     replicas: int = 16,
     seed: int = 0,
     figure_path: str | None = None,
     progress: bool = True,
-) -> list[RoutesRow]:
-    """The table at every alpha of ``ALPHAS`` (``QUICK_ALPHAS`` and a 5% target with ``quick``; the
-    one-particle route to ``ONE_PARTICLE_ERROR`` times that), the table saved after each point and every run in
-    OUT/points/ (reused by a later call with the same settings); the figure (default OUT/eta_routes.png)."""
-    target = (0.05 if quick else 0.01) if target_error is None else target_error
+) -> list[Result]:
+    """The ``table`` (default ``ETA``) at every alpha of its ``alphas`` (or ``alphas``; ``quick_alphas`` and its
+    ``quick_error`` with ``quick``, else 1% for eta*, ``HEAT_ERROR`` for the heat table; the one-particle route to
+    ``ONE_PARTICLE_ERROR`` times that, or ``one_particle_error``), with the routes' time caps (or ``times`` by route
+    name), the table saved after each point and every run in OUT/points/ (reused by a later call with the same
+    settings); the figure (default OUT/<its figure_name>)."""
+    table = ETA if table is None else table
+    default = table.quick_error if quick else (0.01 if table is ETA else HEAT_ERROR)
+    target = default if target_error is None else target_error
+    one = next(r.name for r in table.routes if r.error == ONE_PARTICLE_ERROR)
+    errors = {} if one_particle_error is None else {one: one_particle_error}
     rows, strongest = [], None
-    for dim, alphas in (QUICK_ALPHAS if quick else ALPHAS).items():
-        for alpha in alphas:
-            row, gks, ns = point(
+    for dim, values in (alphas or (table.quick_alphas if quick else table.alphas)).items():
+        for alpha in values:
+            got = runs(
+                table,
                 dim,
                 alpha,
                 target_error=target,
-                one_particle_error=one_particle_error,
                 particles=particles,
                 replicas=replicas,
                 seed=seed,
                 progress=progress,
+                errors=errors,
+                times=times,
+                quick=quick,
                 out=out,
             )
-            rows.append(row)
-            if dim == 2 and (strongest is None or alpha < strongest[0][0]["alpha"]):
-                strongest = (gks, ns)
-            write(rows, out)
-    figure(rows, strongest, figure_path or os.path.join(out, "eta_routes.png"))
+            rows.append(table.row(dim, alpha, got))
+            if dim == 2 and (strongest is None or alpha < strongest[0]):
+                strongest = (alpha, got)
+            write(rows, out, table.stem)
+    table.figure(rows, None if strongest is None else strongest[1], figure_path or os.path.join(out, table.figure_name))
     return rows

@@ -170,6 +170,9 @@ def heat(ctx: Prepared) -> dict:
             "g_mu_self_0_exact": exact_mu,
             "g_kappa_self_0_deviation": k.j1_0 - exact_k,
             "g_mu_self_0_deviation": mu.j1_0 - exact_mu,
+            # the distinct (velocity-correlation) parts of the equal-time correlations, the analogues of J2(0)
+            "g_kappa_distinct_0": k.j[:, 0] - k.j1_0,
+            "g_mu_distinct_0": mu.j[:, 0] - mu.j1_0,
         }
 
     # decorrelated origins: the equal-time errors from the time blocks
@@ -180,6 +183,12 @@ def heat(ctx: Prepared) -> dict:
             # the exponential fit against the direct integral on the same data: the fit's bias, with the
             # jackknife error of the difference (smaller than either error: the two share the early decay)
             **{f"{c}_fit_minus_direct": np.array([f[f"{c}_fit"] - f[c] for f in fits]) for c in COEFFICIENTS},
+            # kappa'* = kappa* - mu*/2, the combination the heat-flux force measures (docs/heat_response.md), per
+            # subset: its error holds the correlation of the two estimates of one run
+            **{
+                f"kappa_prime_star{e}": np.array([f[f"kappa_star{e}"] - f[f"mu_star{e}"] / 2 for f in fits])
+                for e in ("", "_fit")
+            },
             **equal_time(corr, s, v0),
         },
         blocks,

@@ -212,3 +212,46 @@ def test_a_tail_rate_beyond_the_data_is_not_measured():
     flat = np.array([0.3, -40.0, 0.5, 1.0])  # p = e^-40: a tail rate of 4e-18 where the data fall steeply
     rate, reason = distribution.measured_tail_rate(flat, 4.0)
     assert rate is None and "not within a factor" in reason
+
+
+def _heat_identity_deviations(samples: int, per_sample: int, seed: int) -> np.ndarray:
+    """(samples, 2): the deviations of <S_x Phi_mu,x> and <S_x Phi_kappa,x> from their exact values (the sample's
+    <c^2>, <c^4>, ``jaxdsmc.transport``) for psi fitted as the analysis fits it (``viscosity.prepare``: the shell
+    volumes given) to histograms of ``per_sample`` independent speeds from a known HCS-like chi of disks (the
+    fitted form at alpha = 0.3: kappa 2.61, an exponential tail of rate 2.0), bins of 0.025, Poisson errors."""
+    dim, dv, bins = 2, 0.025, 320
+    theta = np.log([2.6056, 0.0093292, 0.21881, 0.00077061])
+    fine = np.linspace(0.0, 10.0, 20001)
+    f = np.asarray(distribution.fitted_log_derivative(theta, fine))
+    radial = fine * np.exp(np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(fine))]))
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (radial[1:] + radial[:-1]) * np.diff(fine))])
+    edges = dv * np.arange(bins + 1)
+    centres, shells = 0.5 * (edges[1:] + edges[:-1]), distribution.shell_volume(edges[:-2], edges[1:-1], dim)
+    rng, out = np.random.default_rng(seed), []
+    for _ in range(samples):
+        c = np.interp(rng.random(per_sample), cdf / cdf[-1], fine)
+        b = np.minimum((c / dv).astype(int), bins - 1)
+        counts = np.bincount(b, minlength=bins)[:-1].astype(float)
+        dens = counts / per_sample / shells
+        err = dens / np.sqrt(np.maximum(counts, 1))
+        fit = distribution.fit_log_chi(centres[:-1], dens, err, volumes=shells)[0]
+        psi = (np.asarray(distribution.fitted_log_derivative(fit, centres)) / centres)[b]
+        m2, m4 = np.mean(c**2), np.mean(c**4)
+        s_c = (c**2 - (dim + 2) / 2) * c**2 / dim  # S_x c_x averaged over the components
+        mu = np.mean(s_c * (1 + psi / 2)) - (m4 / dim - (dim + 2) / dim * m2 + (dim + 2) / 4)
+        kappa = np.mean(s_c * ((psi - dim) - psi * c**2) / 2) - (2 / dim * m4 - (dim + 2) / dim * m2 + (dim + 2) / 4)
+        out.append((mu, kappa))
+    return np.array(out)
+
+
+@pytest.mark.slow
+def test_the_fit_leaves_the_heat_identities_unbiased_at_small_samples():
+    """psi fitted to small histograms (120000 independent speeds each, 24 of them, seed 0) satisfies the heat
+    flux's equal-time identities on average: the mean deviation of each within 3 standard errors of the mean
+    (0.001 for mu, 0.01 for kappa). The fit with each shell's weight and cut from its own count (the analysis
+    before 2026-12-25) was biased toward a heavier tail: +0.0046(8) for mu (+3% of its 0.154) and -0.032(7)
+    for kappa (docs/validation.md, "The fit's bias at small samples")."""
+    dev = _heat_identity_deviations(24, 120_000, 0)
+    mean, sem = dev.mean(axis=0), dev.std(axis=0, ddof=1) / np.sqrt(dev.shape[0])
+    assert np.all(np.abs(mean) < 3 * sem), (mean, sem)
+    assert sem[0] < 0.0013, sem  # resolved: a bias of the former size would be > 3.5 standard errors

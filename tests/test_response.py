@@ -218,10 +218,94 @@ def test_routes_runs_have_their_own_seeds(monkeypatch):
     assert again == [routes.point_seeds(1, 2, 0.6)["response"]] and again[0] in used
 
 
+def test_heat_routes_row_and_files(tmp_path):
+    """The heat table (``routes.HEAT``) from three typed runs: kappa'* by the force and by both Green-Kubo runs,
+    the force's differences from them with the errors combined, null where a run cannot give a value, kappa* and
+    mu* apart from the Green-Kubo runs, the Sonine values of kappa* - mu*/2; heat_routes.csv and .json (under its
+    schema) and kappa_routes.png."""
+    from test_results import _sample
+
+    from jaxdsmc import results, routes
+
+    gk = _sample(results.TransportResult).replace(kappa_prime_star=0.95, kappa_prime_star_err=0.02, interrupted=False)
+    gk1 = gk.replace(kappa_prime_star=float("nan"), kappa_star=1.3, mu_star=0.7)
+    force = _sample(results.HeatResult).replace(kappa_prime_star=0.91, kappa_prime_star_err=0.03, kappa_star=None)
+    row = routes.heat_row(2, 0.6, {"force": force, "heat-gk": gk, "heat-gk1": gk1})
+    assert row.force_minus_gk == pytest.approx(-0.04)
+    assert row.force_minus_gk_err == pytest.approx(math.hypot(0.02, 0.03))
+    assert row.kappa_prime_star_gk1 is None and row.force_minus_gk1 is None and row.kappa_star_force is None
+    assert (row.kappa_star_gk1, row.mu_star_gk1) == (1.3, 0.7)
+    sonine = theory.kappa_star(0.6, 2, "modified") - theory.mu_star(0.6, 2, "modified") / 2
+    assert row.kappa_prime_star_modified_sonine == pytest.approx(float(sonine))
+    routes.write([row, row.replace(alpha=0.2)], str(tmp_path), routes.HEAT.stem)
+    conforms(json.loads((tmp_path / "heat_routes.json").read_text()), "heat_routes")
+    lines = (tmp_path / "heat_routes.csv").read_text().splitlines()
+    assert lines[0].split(",")[:3] == ["dim", "alpha", "kappa_prime_star_force"] and len(lines) == 3
+    routes.HEAT.figure([row, row.replace(alpha=0.2)], None, str(tmp_path / "kappa_routes.png"))
+    assert (tmp_path / "kappa_routes.png").stat().st_size > 10_000
+
+
+def test_heat_routes_have_their_own_seeds(monkeypatch):
+    """The heat table's runs (transport of natural and decorrelated origins, the force) get seeds of their own,
+    shared with no run of the eta* table at any point, and the table's target errors and time caps: the
+    one-particle route at twice the target, t = 3000 and 12000 (150 and 300 with --quick)."""
+    from test_results import _sample
+
+    from jaxdsmc import heat, results, routes
+
+    calls = []
+    tr = _sample(results.TransportResult).replace(interrupted=False)
+    hr = _sample(results.HeatResult).replace(interrupted=False)
+    monkeypatch.setattr(experiments, "transport", lambda *a, seed, **k: calls.append((seed, k)) or [tr])
+    monkeypatch.setattr(heat, "heat_response", lambda *a, seed, **k: calls.append((seed, k)) or hr)
+    for quick in (False, True):
+        size = {"particles": 200, "replicas": 6, "seed": 0, "progress": False}
+        routes.runs(routes.HEAT, 2, 0.6, target_error=0.03, quick=quick, **size)
+    (s1, k1), (s2, k2), (s3, k3) = calls[:3]
+    assert (k1["origins"], k1["time"], k1["target_error"]) == ("natural", 3000.0, 0.03)
+    assert (k2["origins"], k2["time"], k2["target_error"]) == ("decorrelated", 12000.0, 0.06)
+    assert k3["target_error"] == 0.03 and [c[1].get("time") for c in calls[3:5]] == [150.0, 300.0]
+    eta = {s for dim, alphas in routes.ALPHAS.items() for a in alphas for s in routes.point_seeds(0, dim, a).values()}
+    heat_seeds = {
+        s
+        for dim, alphas in routes.ALPHAS.items()
+        for a in alphas
+        for s in routes.point_seeds(0, dim, a, routes.HEAT.routes).values()
+    }
+    assert len(heat_seeds) == 3 * 9 and not heat_seeds & eta and {s1, s2, s3} <= heat_seeds
+
+
+@pytest.mark.slow
+def test_reproduce_routes_heat_quick(tmp_path):
+    """``jaxdsmc reproduce --routes --heat --quick`` at N = 100 and 6 replicas: the three runs of its point (alpha =
+    0.6), the table and the figure, the JSON under its schema, every kappa'* measured; run again, it reads the
+    finished runs from points/ instead of running them."""
+    from jaxdsmc import cli
+
+    out = tmp_path / "heat"
+    args = ["reproduce", "--routes", "--heat", "--quick", "--particles", "100", "--replicas", "6", "--quiet"]
+    assert cli.main([*args, "--out", str(out)]) == 0
+    data = json.loads((out / "heat_routes.json").read_text())
+    conforms(data, "heat_routes")
+    assert [r["alpha"] for r in data] == [0.6]
+    routes = ("force", "gk", "gk1")
+    assert all(data[0][f"kappa_prime_star_{k}"] is not None for k in routes), data[0]
+    assert (out / "kappa_routes.png").stat().st_size > 10_000
+    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "points").iterdir()}
+    assert len(stamps) == 3
+    assert cli.main([*args, "--out", str(out)]) == 0
+    assert {p.name: p.stat().st_mtime_ns for p in (out / "points").iterdir()} == stamps
+
+
 def test_routes_bad_input(tmp_path, capsys):
     from jaxdsmc import cli
 
-    for extra, name in ((["--heat"], "routes"), (["--replicas", "3"], "replicas"), (["--alphas", "0.5"], "routes")):
+    for extra, name in (
+        (["--dim", "3"], "routes"),
+        (["--replicas", "3"], "replicas"),
+        (["--alphas", "0.5"], "routes"),
+        (["--heat", "--replicas", "4"], "replicas"),  # the force's fit needs 6
+    ):
         code = cli.main(["reproduce", "--routes", "--out", str(tmp_path / "r"), *extra])
         err = capsys.readouterr().err
         assert code == 2 and err.count("\n") == 1 and name in err, err

@@ -1,6 +1,8 @@
 """kappa* and mu* by Green-Kubo (docs/physics.md, "Green-Kubo for the heat flux"): the estimators on synthetic
 correlations with known answers, and a small DSMC run (fixed seed, tolerances in standard errors)."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -81,6 +83,32 @@ def test_elastic_limit(results):
     assert abs(r["kappa_star"] - 1.029) < 4 * r["kappa_star_err"], r["kappa_star"]
     assert r["kappa_star_err"] < 0.1
     assert r["mu_star_fit"] == 0.0
+
+
+def test_kappa_prime_and_the_distinct_parts(results):
+    """kappa'* = kappa* - mu*/2 (the combination the heat-flux force measures), by the direct integrals and by the
+    fits, with a jackknife error that holds the two estimates' correlation (below the uncorrelated sum of the two);
+    the distinct parts of the equal-time correlations are G(0) minus their one-particle parts."""
+    r = results[0.6]
+    for e in ("", "_fit"):
+        assert r[f"kappa_prime_star{e}"] == pytest.approx(r[f"kappa_star{e}"] - r[f"mu_star{e}"] / 2, rel=1e-12)
+        assert 0 < r[f"kappa_prime_star{e}_err"] < math.hypot(r[f"kappa_star{e}_err"], r[f"mu_star{e}_err"] / 2)
+    for kind in ("kappa", "mu"):
+        assert r[f"g_{kind}_distinct_0"] == pytest.approx(r[f"g_{kind}_0"] - r[f"g_{kind}_self_0"], abs=1e-12)
+        assert r[f"g_{kind}_distinct_0_err"] > 0
+
+
+def test_the_analysis_fits_psi_with_the_model_weights(monkeypatch):
+    """The Green-Kubo analysis hands the fit the histogram's shell volumes, so that the fit takes its weights and
+    shells from the model (``distribution.fit_log_chi``; without them the heat identities were biased at small
+    samples: tests/test_greenkubo.py::test_the_fit_leaves_the_heat_identities_unbiased_at_small_samples)."""
+    from jaxdsmc import distribution
+
+    seen, fit = [], distribution.fit_log_chi
+    monkeypatch.setattr(distribution, "fit_log_chi", lambda *a, **k: seen.append(k.get("volumes")) or fit(*a, **k))
+    scene = jd.Scene(particles=500, replicas=8)
+    experiments.transport(scene, np.array([1.0, 0.6]), time=30.0, seed=5, progress=False)
+    assert seen and all(v is not None and np.all(v > 0) for v in seen)
 
 
 def test_keys_and_shear_part(results):

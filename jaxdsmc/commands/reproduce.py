@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-from jaxdsmc import _io, _validate, distributed, experiments, response
+from jaxdsmc import _io, _validate, distributed, experiments, heat, response
 from jaxdsmc._exit import INTERRUPTED
 from jaxdsmc._validate import BadInput
 from jaxdsmc.commands._common import join_run, make_out, scene_of, settings_of, strict, warn
@@ -34,11 +34,12 @@ def _alphas(text: str | None) -> np.ndarray:
 
 
 def _routes(args) -> int:
-    """``reproduce --routes``: the routes table (``jaxdsmc.routes``), N = 2000 and 16 replicas unless given."""
+    """``reproduce --routes [--heat]``: the routes table of eta* or, with --heat, of kappa* and mu*
+    (``jaxdsmc.routes``), N = 2000 and 16 replicas unless given."""
     from jaxdsmc import routes
 
-    if args.heat or args.alphas is not None or args.dim is not None:
-        own = "has its own alphas and dimensions (docs/shear.md); drop --heat/--alphas/--dim"
+    if args.alphas is not None or args.dim is not None:
+        own = "has its own alphas and dimensions (docs/shear.md, docs/heat_response.md); drop --alphas/--dim"
         raise BadInput(f"routes: --routes {own}")
     given = {"--time": args.time, "--dtype": args.dtype, "--pairs": args.pairs, "--checkpoint": args.checkpoint}
     given |= {"--coordinator": args.coordinator, "--num-processes": args.num_processes, "--process-id": args.process_id}
@@ -54,12 +55,24 @@ def _routes(args) -> int:
         "replicas": _validate.integer("replicas", args.replicas or 16, response.MIN_REPLICAS),
         "seed": _validate.integer("seed", args.seed or 0, 0, 2**62),
     }
+    if args.heat and size["replicas"] < heat.MIN_REPLICAS:
+        raise BadInput(
+            f"replicas: the heat-flux force's fit needs at least {heat.MIN_REPLICAS} replicas per batch, "
+            f"got {size['replicas']}"
+        )
     make_out(args.out)
-    rows = routes.reproduce(args.out, quick=args.quick, progress=not args.quiet, **size)
+    table = routes.HEAT if args.heat else routes.ETA
+    rows = routes.reproduce(args.out, table=table, quick=args.quick, progress=not args.quiet, **size)
     n, r, seed = size["particles"], size["replicas"], size["seed"]
-    print(f"jaxdsmc reproduce --routes: N={n}  replicas={r} per batch  seed={seed}")
-    keys = ("eta_star_response", "eta_star_gk_direct", "eta_star_gk1_direct", "j2_0", "j2_0_decorrelated")
-    print("  d  alpha   response            GK J' direct        GK J direct         J2(0)               J2(0) decorr.")
+    print(f"jaxdsmc reproduce --routes{' --heat' * args.heat}: N={n}  replicas={r} per batch  seed={seed}")
+    if args.heat:
+        keys = ("kappa_prime_star_force", "kappa_prime_star_gk", "kappa_prime_star_gk1")
+        keys += ("kappa_star_gk1", "mu_star_gk1")
+        head = "force kappa'*       GK kappa'* natural  GK kappa'* decorr.  kappa* decorr.      mu* decorr."
+    else:
+        keys = ("eta_star_response", "eta_star_gk_direct", "eta_star_gk1_direct", "j2_0", "j2_0_decorrelated")
+        head = "response            GK J' direct        GK J direct         J2(0)               J2(0) decorr."
+    print(f"  d  alpha   {head}")
     for r in rows:
         cells = [fmt(r[k], r[k + "_err"], 4) for k in keys]
         print(f"  {r['dim']}  {r['alpha']:5.2f}   " + "  ".join(f"{c:18s}" for c in cells))
