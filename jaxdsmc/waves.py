@@ -696,30 +696,49 @@ def fit_longitudinal(trace: LongitudinalTrace, guess: LongitudinalCoefficients,
     positive = [f != "mu_star" for f in free]
     k, omega0, t_w, d = trace.k, trace.omega0, trace.temperature, trace.dim
 
-    def unpack(p):
+    times = clock[window]
+
+    def coefficients_of(q):
         values = list(base)
         for i, j in enumerate(index):
-            values[j] = float(p[i])
-        x0 = p[len(index) :] if fit_start else trace.start
-        return LongitudinalCoefficients(*values), x0
+            values[j] = float(q[i])
+        return LongitudinalCoefficients(*values)
 
-    def model(p, times=clock[window]):
-        coef, x0 = unpack(p)
-        return longitudinal_solution(times, k, omega0, t_w, coef, x0, d)[:, cols]
+    def basis(q):
+        # the solutions from the three unit starts (samples, fields used, 3): the model is linear in x(0), which
+        # is therefore solved for at every q (variable projection), and only the coefficients are searched
+        coef = coefficients_of(q)
+        return np.stack([longitudinal_solution(times, k, omega0, t_w, coef, e, d)[:, cols] for e in np.eye(3)], -1)
 
-    def residual(p, mean):
-        return ((mean - model(p)) / sigma).ravel()
+    def start_of(b, mean):
+        if not fit_start:
+            return np.asarray(trace.start, float)
+        return np.linalg.lstsq((b / sigma[:, None]).reshape(-1, 3), (mean / sigma).ravel(), rcond=None)[0]
 
-    p0 = np.array([base[j] for j in index] + (list(trace.start) if fit_start else []), float)
-    lower = np.array([1e-6 if pos else -np.inf for pos in positive] + [-np.inf] * (3 if fit_start else 0))
-    p0 = np.maximum(p0, lower + 1e-6)
+    def residual(q, mean):
+        b = basis(q)
+        return ((mean - b @ start_of(b, mean)) / sigma).ravel()
 
-    def fit(mean, start=p0):
-        return least_squares(residual, start, args=(mean,), bounds=(lower, np.inf), x_scale="jac")
+    q0 = np.array([base[j] for j in index], float)
+    lower = np.array([1e-6 if pos else -np.inf for pos in positive])
+    q0 = np.maximum(q0, lower + 1e-6)
 
+    def fit(mean, starts):
+        outs = [least_squares(residual, s, args=(mean,), bounds=(lower, np.inf), xtol=1e-10) for s in starts]
+        best = min(outs, key=lambda o: o.cost)
+        return np.concatenate([best.x, start_of(basis(best.x), mean)])
+
+    # several starts (each positive coefficient 0.6 and 1.6 times the guess as well): the three-field misfit
+    # has more than one minimum
+    starts = [q0] + [
+        q0 * np.where(np.arange(q0.size) == i, f, 1.0) for i in np.flatnonzero(positive) for f in (0.6, 1.6)
+    ]
     total = data.sum(axis=0)
-    best = fit(total / walkers)
-    leave = np.array([fit((total - data[i]) / (walkers - 1), best.x).x for i in range(walkers)])
+    best_p = fit(total / walkers, starts)
+    leave = np.array([fit((total - data[i]) / (walkers - 1), [best_p[: len(index)]]) for i in range(walkers)])
+
+    def unpack(p):
+        return coefficients_of(p[: len(index)]), p[len(index) :]
 
     def derived(p):
         from jaxdsmc import instability
@@ -738,7 +757,7 @@ def fit_longitudinal(trace: LongitudinalTrace, guess: LongitudinalCoefficients,
             [*coef.values(), sound_damping(coef, t_w, d), coef.kappa_star * d / (d - 1) * e, heat, *sound, *x0]
         )
 
-    full, rows = derived(best.x), np.array([derived(p) for p in leave])
+    full, rows = derived(best_p), np.array([derived(p) for p in leave])
     err = jackknife_error(rows)
     pairs = [(float(v), float(e)) for v, e in zip(full, err, strict=True)]
     fixed_start = not fit_start
@@ -746,15 +765,26 @@ def fit_longitudinal(trace: LongitudinalTrace, guess: LongitudinalCoefficients,
         pairs[-3:] = [(float(v), 0.0) for v in trace.start]
     # the chi2's null: the walkers' deviations with random signs (the noise of the mean, its time correlation kept)
     # on the fitted signal, refitted to linear order (the residual of its projection off the fit's Jacobian)
-    chi2 = float(np.sum(best.fun**2))
+    q_best, x_best = best_p[: len(index)], best_p[len(index) :]
+    chi2 = float(np.sum(residual(q_best, total / walkers) ** 2))
     dev = ((data - total / walkers) / sigma).reshape(walkers, -1) * math.sqrt(1 / (walkers * (walkers - 1)))
     signs = np.random.default_rng(seed).choice([-1.0, 1.0], size=(flips, walkers))
     noise = signs @ dev  # (flips, points)
-    q, _ = np.linalg.qr(best.jac)
+    # the Jacobian of the weighted model in all the fitted parameters (the coefficients by central differences,
+    # the start exactly: the basis)
+    columns = []
+    for i in range(len(index)):
+        h = 1e-6 * max(1.0, abs(q_best[i]))
+        up, down = q_best.copy(), q_best.copy()
+        up[i] += h
+        down[i] -= h
+        columns.append(((basis(up) - basis(down)) @ x_best / (2 * h) / sigma).ravel())
+    if fit_start:
+        columns += list((basis(q_best) / sigma[:, None]).reshape(-1, 3).T)
+    q, _ = np.linalg.qr(np.stack(columns, axis=1))
     null = np.sum(noise**2, axis=1) - np.sum((noise @ q) ** 2, axis=1)
     heat = pairs[6] if math.isfinite(full[6]) else None
     sound = (pairs[7], pairs[8]) if math.isfinite(full[7]) else None
-    times = clock[window]
     return LongitudinalFit(
         free=free,
         use=use,
@@ -769,7 +799,7 @@ def fit_longitudinal(trace: LongitudinalTrace, guess: LongitudinalCoefficients,
         sound=sound,
         start=tuple(pairs[-3:]),
         chi2=chi2,
-        points=int(best.fun.size),
+        points=int(data[0].size),
         chi2_null=float(null.mean()),
         p_value=float(np.mean(null >= chi2)),
         flips=flips,
@@ -781,5 +811,5 @@ def fit_longitudinal(trace: LongitudinalTrace, guess: LongitudinalCoefficients,
         leave=leave[:, : len(index)],
         clock=clock,
         mean=fields.mean(axis=0),
-        model=longitudinal_solution(clock, k, omega0, t_w, unpack(best.x)[0], unpack(best.x)[1], d),
+        model=longitudinal_solution(clock, k, omega0, t_w, coefficients_of(q_best), x_best, d),
     )
