@@ -16,7 +16,7 @@ Where a run stops scatters with its error estimate's own noise (16 replicas), so
 this reports each seed's stop, eta* and wall time and the medians (docs/performance.md, "Time to a 1% eta*").
 
     python benchmarks/time_to_target.py [--seeds 5] [--json benchmarks/results/time_to_target_cache.json]  # ~9 min
-    python benchmarks/time_to_target.py --command shear --json benchmarks/results/time_to_target_shear.json
+    python benchmarks/time_to_target.py --command shear --json PATH
 """
 
 from __future__ import annotations

@@ -73,8 +73,8 @@ def test_stationary_identity_omega0_dT_domega0_equals_2T():
     """Exact (docs/physics.md, "Steady representation"): T_st = 2 omega0^2 / zeta0(alpha)^2, so
     omega0 dT_st/domega0 / T_st = 2 and dzeta0/domega0 = 0 (zeta0 of Eq. 10), within 4 standard errors (alpha = 0.6
     here, 0.9 in the slow suite). Windows of 8/omega0 leave an expected truncation bias of about -2 exp(-7.5) ~ -0.001
-    (the relaxation of T at the rate omega0, as measured at shorter windows by benchmarks/validation/sensitivity_window.py), far
-    below the errors (about 0.03 with 20 windows of 32 replicas)."""
+    (the relaxation of T at the rate omega0, as measured at shorter windows by
+    benchmarks/validation/sensitivity_window.py), far below the errors (about 0.03 with 20 windows of 32 replicas)."""
     _check_identity(_identity([0.6], windows=20, replicas=32, seed=3))
 
 
