@@ -178,6 +178,8 @@ class FluxCorrelation:
         origins of ``jaxdsmc.origins``, one per walker per renewal, each closed at the next; their equal-time
         sums are also kept per time block (``EqualTimeBlocks``, ``blocks`` of them) for the error bars.
 
+    Notes
+    -----
     In a box scene (``Scene(box=...)``) the box folds after every time step, so every step is a time origin,
     weighted by the step's duration dt; the velocities are those the box stores, relative to the box's
     centre-of-mass velocity (zero), so local flows are part of them, as in Eq. 26 of the seed paper. The box
