@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import jaxdsmc as jd
-from jaxdsmc import instability, theory, waves
+from jaxdsmc import geometry, instability, theory, waves
 from jaxdsmc._validate import BadInput
 
 Z = 3.0  # standard errors allowed
@@ -180,3 +180,32 @@ def test_fit_bad_input(kwargs, match):
     args = {"trace": synthetic(truth, (0.0, 0.4, 0.0), walkers=4), "guess": truth, **kwargs}
     with pytest.raises(BadInput, match=match):
         waves.fit_longitudinal(**args)
+
+
+@pytest.mark.slow
+def test_elastic_sound_damping_is_the_chapman_enskog_gamma():
+    """A longitudinal wave (A = 0.2) in a 16 x 1 slab of disks, k lambda = 0.139: the three-mode fit of the conserved
+    fields (rho, y) gives Gamma within 3 errors of [2 (d - 1) / d nu + (gamma - 1) D_T] / 2 with the Chapman-Enskog
+    eta* and kappa* (raised by the error laws at the box's cells and step), to better than 4%, and the fit is
+    within its noise (docs/box.md, "The sound damping")."""
+    wave = jd.Wave("longitudinal", 0.2)
+    scene = jd.Scene(
+        dim=2,
+        particles=16000,
+        replicas=32,
+        box=jd.Box(sides=(16.0, 1.0), waves=(wave,)),
+        observables=(jd.ModeTrace(samples=400),),
+    )
+    run = jd.simulate(scene, jd.Params(alpha=1.0), time=24.0, seed=4, progress=False)
+    trace = waves.longitudinal_trace(run, t_min=1.0)
+    disc = scene.box.discretisation(2)
+    law = geometry.error_law(2)
+    cell = disc.cell_over_lambda[0]
+    eta = ETA_CE * (1 + law.viscosity(cell, disc.dt_over_tau))
+    kappa = KAPPA_CE * (1 + law.conductivity(cell, disc.dt_over_tau))
+    ce = waves.LongitudinalCoefficients(math.sqrt(2 * trace.temperature), eta, kappa)
+    fit = waves.fit_longitudinal(trace, ce, use=("rho", "y"), flips=500)
+    gamma = waves.sound_damping(ce, trace.temperature, 2)
+    assert 0 < fit.sound_damping[1] < 0.04 * gamma
+    within(fit.sound_damping, gamma)
+    assert fit.p_value > 1e-3
