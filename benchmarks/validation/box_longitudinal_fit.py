@@ -26,6 +26,7 @@ ignores npz files, so the traces stay on the machine that ran them); ``--refit``
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
 import os
@@ -194,13 +195,10 @@ def load_traces(out: str) -> dict:
 
 
 def save_traces(out: str, arrays: dict) -> None:
-    """The npz written whole, atomically (``_io.write_with``)."""
-
-    def write(tmp: str) -> None:
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-
-    _io.write_with(traces_path(out), write)
+    """The npz written whole, atomically (``_io.write_atomic``)."""
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    _io.write_atomic(traces_path(out), buffer.getvalue())
 
 
 def stored_trace(row: dict, arrays: dict) -> waves.LongitudinalTrace:
