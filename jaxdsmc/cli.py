@@ -370,7 +370,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--routes",
         action="store_true",
         help="instead: eta* by Green-Kubo (J' and J) and by shear response, d = 2 and 3, to 1%% (J: 2%%; --quick: "
-        "5%%, 10%%); routes.csv, routes.json, eta_routes.png, points/ (docs/shear.md)",
+        "5%%, 10%%); routes.csv, routes.json, eta_routes.png, points/ (docs/shear.md); with --heat kappa* - mu*/2 by "
+        "the heat-flux force and kappa*, mu* by Green-Kubo (natural and decorrelated origins), to 3%% (6%%; --quick: "
+        "alpha 0.6 to 10%%): heat_routes.csv, heat_routes.json, kappa_routes.png (docs/heat_response.md)",
     )
     p.add_argument(
         "--box",

@@ -429,11 +429,12 @@ def transport(
     )
 
 
-#: Measured with 21 independent seeds (docs/shear.md, "Verdict"); said in the JSON of every such run.
+#: Measured with 21 independent seeds (docs/shear.md, "Verdict") and for the heat flux with 12 (docs/validation.md,
+#: "The one-particle heat-flux Green-Kubo"); said in the JSON of every such run.
 DECORRELATED_ERRORS = (
     "decorrelated origins: the errors of J'(0), J1(0) and J2(0) are a jackknife over time blocks (the renewed "
-    "replicas share particles); measured, those of J'(0), J1(0), J2(0) and eta* hold (kappa* and mu* not "
-    "measured)"
+    "replicas share particles); measured, those of J'(0), J1(0), J2(0), eta* and kappa'* = kappa* - mu*/2 hold, "
+    "those of kappa* and mu* apart are 1.3-1.6 times their scatter at N = 200 (conservative)"
 )
 
 

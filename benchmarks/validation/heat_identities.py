@@ -11,7 +11,8 @@ standard error of about 1 / sqrt(2 (S - 1)) for S seeds).
     python benchmarks/validation/heat_identities.py --dim 2 --origins natural --seeds 16 --time 200
     python benchmarks/validation/heat_identities.py --origins decorrelated --alphas 0.9,0.6,0.3,0.2 --time 400
 
-Cited by: docs/validation.md, "The fit's bias at small samples".
+Cited by: docs/validation.md, "The fit's bias at small samples"; docs/validation.md, "The one-particle heat-flux
+Green-Kubo".
 Stored results: benchmarks/results/heat_identities/<dim>_<origins>.json (one row per seed and alpha).
 Run time: d = 2 natural, 16 seeds of N = 200, 4 replicas, t = 200 at three alphas: 8 min on the loaded 2-core
 machine; decorrelated, t = 400, four alphas: about 5 min per seed there.
