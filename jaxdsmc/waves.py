@@ -672,6 +672,9 @@ def fit_longitudinal(trace: LongitudinalTrace, guess: LongitudinalCoefficients,
         raise BadInput(f"trace must be a waves.LongitudinalTrace, got {type(trace).__name__}")
     if not isinstance(guess, LongitudinalCoefficients):
         raise BadInput(f"guess must be a waves.LongitudinalCoefficients, got {type(guess).__name__}")
+    for name in FIT_NAMES[:3]:
+        _validate.real(f"guess.{name}", getattr(guess, name), 0.0, lo_open=True)
+    _validate.real("guess.mu_star", guess.mu_star)
     free = tuple(free) if isinstance(free, (tuple, list)) else (free,)
     if not free or len(set(free)) != len(free) or any(f not in FIT_NAMES for f in free):
         raise BadInput(f"free must be distinct names among {', '.join(FIT_NAMES)}, got {free!r}")

@@ -173,6 +173,9 @@ def test_trace_reads_the_imposed_fields():
         ({"flips": 1}, "flips"),
         ({"trace": "trace"}, "trace"),
         ({"guess": (1.0, 1.0, 1.0)}, "guess"),
+        ({"guess": waves.LongitudinalCoefficients(1.0, -1.0, 1.0)}, "guess.eta_star"),
+        ({"guess": waves.LongitudinalCoefficients(1.0, 1.0, 1.0, math.nan)}, "guess.mu_star"),
+        ({"use": ("rho", "pressure")}, "use"),
     ],
 )
 def test_fit_bad_input(kwargs, match):
