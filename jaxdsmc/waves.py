@@ -492,7 +492,20 @@ def longitudinal_trace(run, axis: int = 0, harmonic: int = 1, t_min: float = 1.0
     compression; a heat wave's is zero at linear order), from the walkers' mean fields. Without the steady
     representation's streaming the clock is theta = int sqrt(T(t) / T_w) dt, as in ``decay`` (hard particles: every
     rate of the linearised equations scales as sqrt(T), so the heating by the wave's dissipation drops out); with it
-    (T steady), the time."""
+    (T steady), the time.
+
+    Parameters
+    ----------
+    run : Run
+        A box run with ``ModeTrace`` tracing ``harmonic``, at least 2 walkers.
+    axis, harmonic : int
+        The wave vector k = 2 pi ``harmonic`` / L_axis (the box's longitudinal or heat waves along it give the
+        known start).
+    t_min, t_max : float
+        The fitted window (at least 8 samples), in the run's time.
+    omega0 : float
+        The anti-drag of the steady representation, >= 0 (0 for the elastic or freely cooling gas).
+    """
     scene = run.scene
     if scene.box is None:
         raise BadInput("run: the longitudinal trace is of a box scene (Scene(box=...))")
