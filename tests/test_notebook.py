@@ -30,6 +30,10 @@ def test_shear_notebook_executes(tmp_path):
     text = _execute("shear.ipynb", tmp_path)
     assert "energy balance" in text and "response eta*=" in text and "Green-Kubo J' eta*=" in text
     assert (tmp_path / "shear_routes.png").stat().st_size > 10_000
+    # the heat-flux routes: kappa'* measured by each (a null one stops the notebook: None has no :.3f)
+    routes = "force response|Green-Kubo, natural origins|Green-Kubo, decorrelated"
+    kappa = re.findall(rf"^({routes}): kappa'\*=\d", text, re.M)
+    assert len(kappa) == 3, text
 
 
 @pytest.mark.slow
