@@ -1,9 +1,10 @@
 """``jaxdsmc reproduce --box``: every figure and table of the cooling gas in the box (docs/box_cooling.md), from the
 runs of ``jaxdsmc.hcs_box`` with the settings of that page, written into one folder.
 
-The sets are those of the page's commands (``TRANSVERSE``, ``LONGITUDINAL``, ``CLUSTERS``), the same code the
-benchmarks benchmarks/box_hcs_modes.py, benchmarks/box_hcs_longitudinal.py and benchmarks/box_clusters.py run; the
-homogeneous state (zeta0, T_st) of each (d, alpha) is run once and shared by its transverse and longitudinal slabs.
+The sets are those of the page's commands (``TRANSVERSE``, ``LONGITUDINAL``, ``CLUSTERS``), the same code the benchmarks
+benchmarks/validation/box_hcs_modes.py, benchmarks/validation/box_hcs_longitudinal.py and
+benchmarks/validation/box_clusters.py run; the homogeneous state (zeta0, T_st) of each (d, alpha) is run once and shared
+by its transverse and longitudinal slabs.
 ``quick`` runs a reduced version (``QUICK_*``): one slab with three harmonics for the transverse table and its
 L_perp fit, one heat wave, a small cluster box; its numbers test the pipeline, not the physics.
 

@@ -2,7 +2,7 @@
 by cell (a counting layout from one sort of packed keys) and the per-cell speed bounds.
 
 Grouping is the step's only O(N log N) part. The alternatives were measured on the 2-core CPU machine
-(``benchmarks/box_cells.py``, docs/box.md "Design measurements"): a sort of one packed key (cell above
+(``benchmarks/design/box_cells.py``, docs/box.md "Design measurements"): a sort of one packed key (cell above
 index) costs a fourth to a seventh of ``argsort`` (a two-operand sort); a 32-bit key is no faster than a 64-bit
 one (it is used where the labels fit, for its memory), nearly sorted input no cheaper; the counts and offsets
 (a scatter-add and a prefix sum over the cells) cost 2-4% of the sort.

@@ -34,7 +34,7 @@ class ErrorLaw:
     (dt / tau_c)^2, a factor pi / 4). Disks: the same two arguments for d = 2 (docs/box.md, "Discretisation
     errors"; derived for this project, not published): pi / 24 and pi / 96 in the cell size, 1 / 12 and 1 / 48 in
     the time step. ``error_law``, what the box reports: the measured coefficients where they differ from these
-    (docs/box.md, "Discretisation errors"; benchmarks/box_error_laws.py).
+    (docs/box.md, "Discretisation errors"; benchmarks/validation/box_error_laws.py).
     """
 
     viscosity_cell: float
@@ -57,7 +57,7 @@ def predicted_law(dim: int) -> ErrorLaw:
 
 
 #: The coefficients measured to differ from ``predicted_law`` by more than 3 standard errors (docs/box.md,
-#: "Discretisation errors"; benchmarks/box_error_laws.py), at the smallest wave number measured (k lambda = 0.139;
+#: "Discretisation errors"; benchmarks/validation/box_error_laws.py), at the smallest k measured (k lambda = 0.139;
 #: the coefficients fall with k): eta's cell coefficient, 0.0939 +- 0.0035 for disks (three measurements at
 #: k lambda = 0.139 and 0.28 combined) and 0.0896 +- 0.0050 for spheres (against pi / 24 = 0.131 and
 #: 16 / (45 pi) = 0.113), and kappa's for spheres, 0.0319 +- 0.0043 (against 32 / (225 pi) = 0.0453; for disks

@@ -1,7 +1,7 @@
 """The cooling gas in the box, measured (docs/box_cooling.md): the homogeneous engine's steady state, transverse and
-longitudinal waves imposed on slabs in the steady representation, the scan of the box size for the critical size
-L_perp of the shearing instability (``scan``, ``jaxdsmc box --scan-sizes``), and the tables of that page. The
-benchmarks benchmarks/box_hcs_modes.py and benchmarks/box_hcs_longitudinal.py and ``jaxdsmc reproduce --box``
+longitudinal waves imposed on slabs in the steady representation, the scan of the box size for the critical size L_perp
+of the shearing instability (``scan``, ``jaxdsmc box --scan-sizes``), and the tables of that page. The benchmarks
+benchmarks/validation/box_hcs_modes.py and benchmarks/validation/box_hcs_longitudinal.py and ``jaxdsmc reproduce --box``
 (``jaxdsmc.box_reproduce``) call these; the formulas and the fit are ``jaxdsmc.instability``'s.
 
 A slab's row (``transverse_box``, ``longitudinal_box``) is the JSON-ready mapping the benchmarks store under

@@ -77,7 +77,7 @@ def collide_cells(
     The cells that hold a pair are gathered into slots (at most min(C, N / 2)); every round draws the next
     candidate of every slot whose clock has not passed ``dtau``. The slots are compacted whenever the active
     ones fit into half of them (static sizes ``levels``: one ``while_loop`` per level), so the rounds' work
-    follows the active cells (measured in benchmarks/box_levers.py, docs/performance.md "The box"). The six
+    follows the active cells (measured in benchmarks/design/box_levers.py, docs/performance.md "The box"). The six
     random words of a slot's next round are drawn at the end of the round before and carried (a loop carry is
     computed once; a value read by several fusions is recomputed by each of them on XLA:CPU), the velocities
     are gathered and scattered per component (no concatenations), and the tallies are kept per slot and

@@ -1,5 +1,5 @@
 """A counting placement into cells, measured against the sort of ``jaxdsmc.cells.group`` and not adopted
-(benchmarks/box_levers.py, docs/performance.md "The box"): ``regroup`` places every particle by the cells it
+(benchmarks/design/box_levers.py, docs/performance.md "The box"): ``regroup`` places every particle by the cells it
 crossed in one step, from the cell order the previous step left, in O(N) (a scatter-add of the counts per new cell
 and displacement class, an exclusive prefix over them, a look-back over the particles of the same old cell, a
 sort of the few particles that moved farther), with the sort as its exact fallback. It gives the same cells,

@@ -3,19 +3,20 @@ reduced size, each stopped by its own error check, against a reference value; pe
 runs within 1 and 2 reported errors of the reference (0.683 and 0.954 for honest Gaussian errors) and the
 ratio of the mean reported error to the scatter of the values (1 for honest errors; below 1: optimistic).
 
-    python benchmarks/stopping_coverage.py viscosity --seeds 40 --particles 200 --target-error 0.02 \
+    python benchmarks/validation/stopping_coverage.py viscosity --seeds 40 --particles 200 --target-error 0.02 \
         --reference-factor 6 --json benchmarks/results/stopping_coverage_viscosity.json      # 6 min
-    python benchmarks/stopping_coverage.py viscosity --seeds 30 --first-seed 100 --particles 200 \
+    python benchmarks/validation/stopping_coverage.py viscosity --seeds 30 --first-seed 100 --particles 200 \
         --target-error 0.01 --reference eta_star=1.1031388827935054:0.002651626030775194 \
         --json benchmarks/results/stopping_coverage_viscosity_e0.01.json                     # 6 min of CPU
-    python benchmarks/stopping_coverage.py viscosity --seeds 2 --first-seed 1000000001 --particles 200 --fixed \
+    python benchmarks/validation/stopping_coverage.py viscosity --seeds 2 --first-seed 1000000001 --particles 200 \
+        --fixed \
         --time 20000 --target-error 0.01 --reference eta_star=1.1031388827935054:0.002651626030775194 \
         --json benchmarks/results/stopping_coverage_viscosity_references.json  # two more references, 4 min of CPU
-    python benchmarks/stopping_coverage.py shear --seeds 40 --particles 500 --target-error 0.03 \
+    python benchmarks/validation/stopping_coverage.py shear --seeds 40 --particles 500 --target-error 0.03 \
         --json benchmarks/results/stopping_coverage_shear.json                               # 8 min
-    python benchmarks/stopping_coverage.py transport --seeds 30 --particles 200 --target-error 0.08 \
+    python benchmarks/validation/stopping_coverage.py transport --seeds 30 --particles 200 --target-error 0.08 \
         --json benchmarks/results/stopping_coverage_transport.json                           # 12 min of CPU
-    python benchmarks/stopping_coverage.py viscosity --seeds 3 --particles 200 --replicas 4 --time 300 \
+    python benchmarks/validation/stopping_coverage.py viscosity --seeds 3 --particles 200 --replicas 4 --time 300 \
         --target-error 0.2 --json /tmp/coverage.json     # a smoke run, about a minute
 
 (alpha = 0.6 and 16 replicas by default; the times are a quiet 2-core machine's, or the CPU time where the machine
@@ -28,8 +29,16 @@ runs': it must be well below theirs for the fractions to mean what they say). Th
 independent runs since every sub-run's seed derives from its run's (``jaxdsmc.rng.sub_seed``). ``--past F``
 measures the rule with the continuation F past the first check within the target (``experiments.STOP_PAST``);
 ``--fixed`` runs the seeds to their cap without a rule (the control). Results: ``--json`` (strict JSON), with each
-run's length (simulated time, or batches) and their mean: the rule's cost. Cited by docs/reliability.md ("Runs
-that stop themselves") and docs/performance.md ("Time to a 1% eta*").
+run's length (simulated time, or batches) and their mean: the rule's cost.
+
+Cited by: docs/reliability.md, "Runs that stop themselves", and docs/performance.md, "Time to a 1% eta*".
+Stored results: benchmarks/results/stopping_coverage_viscosity.json,
+benchmarks/results/stopping_coverage_viscosity_e0.01.json,
+benchmarks/results/stopping_coverage_viscosity_e0.01_past1.json,
+benchmarks/results/stopping_coverage_viscosity_references.json,
+benchmarks/results/stopping_coverage_viscosity_seeds40.json, benchmarks/results/stopping_coverage_shear.json,
+benchmarks/results/stopping_coverage_transport.json.
+Run time: 6-12 min per command (a smoke run about a minute).
 """
 
 from __future__ import annotations
@@ -43,7 +52,9 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd

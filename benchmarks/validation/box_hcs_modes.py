@@ -3,9 +3,10 @@ on a slab in the steady representation, their growth or decay rate lambda_perp(k
 prediction omega0 - nu_st k^2 with the tool's own zeta0 (the homogeneous engine's steady state, run here) and
 eta* (docs/shear.md, "Routes to eta*": the shear response and the Green-Kubo integral of J').
 
-    python benchmarks/box_hcs_modes.py --alpha 0.8 --time 15 --boxes "15.3:1;10.2:1;7.6:1;6.8:1;6.1:1;5.5:1,2;4.1:1"
-    python benchmarks/box_hcs_modes.py --table       # the tables of docs/box_cooling.md from the json
-    python benchmarks/box_hcs_modes.py --plot        # docs/box_modes.png and the L_perp fits (JSON) from the json
+    python benchmarks/validation/box_hcs_modes.py --alpha 0.8 --time 15 \
+        --boxes "15.3:1;10.2:1;7.6:1;6.8:1;6.1:1;5.5:1,2;4.1:1"
+    python benchmarks/validation/box_hcs_modes.py --table       # the tables of docs/box_cooling.md from the json
+    python benchmarks/validation/box_hcs_modes.py --plot  # docs/box_modes.png and the L_perp fits (JSON) from the json
 
 (the commands of every stored set are in docs/box_cooling.md). Per box of ``--boxes`` "L:m,m;L:m": a slab L x
 ``--width`` (d = 2; L x width x width in d = 3) of ``--density`` particles per l^d, ``--replicas`` walkers, in
@@ -20,6 +21,12 @@ The measurement, the fits, the tables and the figure are ``jaxdsmc.hcs_box`` and
 ``jaxdsmc reproduce --box`` runs with the sets of docs/box_cooling.md (``jaxdsmc.box_reproduce.TRANSVERSE``); this
 script runs one set and keeps its rows in ``--out``. Run time: 40-130 s a box on the 2 shared cores (the stored
 sets, 8-14 min each).
+
+Cited by: docs/box_cooling.md, "lambda_perp against Navier-Stokes", and docs/box_cooling.md, "The critical size
+L_perp".
+Stored results: benchmarks/results/box_hcs_modes.json, benchmarks/results/box_hcs_modes_amplitude.json,
+benchmarks/results/box_hcs_modes_seed6.json, docs/box_modes.png.
+Run time: 8-14 min per set of boxes.
 """
 
 from __future__ import annotations
@@ -30,7 +37,9 @@ import os
 import platform
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd

@@ -9,8 +9,8 @@ default time step (0.2 tau_c). Particle-steps are N x steps x replicas; collisio
 measurement runs ``--repeats`` times: the medians are reported with the spread (min, max); the machine is shared,
 so its load average is recorded with the results.
 
-    python benchmarks/box_throughput.py            # N = 10^5, 10^6 (d = 2), 10^5 (d = 3) and the breakdown: ~5 min
-    python benchmarks/box_throughput.py --quick    # N = 10^4 (d = 2) and the breakdown at 10^4: ~1 min
+    python benchmarks/performance/box_throughput.py  # N = 10^5, 10^6 (d = 2), 10^5 (d = 3) and the breakdown: ~5 min
+    python benchmarks/performance/box_throughput.py --quick    # N = 10^4 (d = 2) and the breakdown at 10^4: ~1 min
 
 The JAX run's first sweep is timed with its compilation (``Run.compile_time``), so its rates count the sweeps
 after the first: particle-steps exactly, collisions in proportion to the steps (the gas is stationary). The two
@@ -21,7 +21,12 @@ in turns, ``--repeats`` times): streaming and wrap, the cell labels, ``cells.gro
 sort, and the counts and offsets), the reorder gathers, the per-cell max, ``pairing.collide_cells`` (its rounds
 and its cost per candidate), the fold, and the whole step. Pieces timed alone need not add up to the step (XLA
 fuses the step as a whole). The levers of the collisions and of the grouping are measured one by one in
-``benchmarks/box_levers.py``.
+``benchmarks/design/box_levers.py``.
+
+Cited by: docs/performance.md, "The box", and docs/box.md, "Design measurements".
+Stored results: benchmarks/results/box_throughput.json, benchmarks/results/box_throughput_1device.json,
+benchmarks/results/box_throughput_quick.json.
+Run time: about 5 min (--quick about 1 min).
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # benchmarks/: _timing, baselines
 
 # isort: off
 import jaxdsmc as jd
@@ -55,7 +60,9 @@ from _timing import machine  # noqa: E402
 # isort: on
 
 TEMPERATURE = 0.5
-DEFAULT_JSON = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "box_throughput.json")
+DEFAULT_JSON = os.path.join(
+    os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "box_throughput.json"
+)
 
 
 @dataclass(frozen=True)

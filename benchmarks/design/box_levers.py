@@ -12,11 +12,17 @@ throughput table (20 particles per cell, the default time step).
 The variants run in turns (A, B, C, A, B, C, ...) so that each median spans the same drift of the machine's load;
 the load average is recorded with the results.
 
-    python benchmarks/box_levers.py                 # ~3 min
-    python benchmarks/box_levers.py --sizes 2:100000 --repeats 3
+    python benchmarks/design/box_levers.py                 # ~3 min
+    python benchmarks/design/box_levers.py --sizes 2:100000 --repeats 3
 
 With ``--replica-scan R1,R2,...`` it also times the whole step (``box.step`` under ``vmap``) on one device at the
 first size for those replica counts, as nanoseconds per particle-step (whether more replicas per device pay).
+
+Cited by: docs/performance.md, "The box", and docs/box.md, "Design measurements".
+Decided: the box adopted the compacted collision rounds; the counting placement (prototypes/regroup.py) was not
+adopted.
+Stored results: benchmarks/results/box_levers.json, benchmarks/results/box_replicas.json.
+Run time: about 3 min.
 """
 
 from __future__ import annotations
@@ -30,8 +36,11 @@ import sys
 import tempfile
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "design", "prototypes"))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # benchmarks/: _timing, baselines
+sys.path.insert(
+    0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "performance")
+)  # box_throughput
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "design", "prototypes"))
 
 # isort: off
 import jaxdsmc as jd
@@ -47,8 +56,8 @@ from _timing import machine  # noqa: E402
 
 # isort: on
 
-DEFAULT_JSON = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "box_levers.json")
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_JSON = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "box_levers.json")
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def _old_pairing(base: str):

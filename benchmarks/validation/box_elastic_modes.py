@@ -3,10 +3,14 @@ from the heat mode at k = 2 pi / L, against the Chapman-Enskog values (docs/box.
 
 Measures: for each slab length L (the modes along its long axis x), the decay rates of the transverse and heat
 autocorrelations (jaxdsmc.modes.elastic_transport, jackknife errors over the replicas) and the eta*, kappa* they
-imply. Cited by: docs/box.md. Run time: about 10 min per length at the default size on the 2-core machine.
+imply.
 
-    python benchmarks/box_elastic_modes.py [--dim 2] [--lengths 6,8] [--width 1] [--per-cell 8] [--replicas 8]
-                                           [--time 400] [--out benchmarks/results/box_elastic_modes.json]
+    python benchmarks/validation/box_elastic_modes.py [--dim 2] [--lengths 6,8] [--width 1] [--per-cell 8] \
+        [--replicas 8] [--time 400] [--out benchmarks/results/box_elastic_modes.json]
+
+Cited by: docs/box.md, "Elastic hydrodynamics".
+Stored results: benchmarks/results/box_elastic_modes.json.
+Run time: about 10 min per length.
 """
 
 import argparse

@@ -6,8 +6,8 @@ Green-Kubo integrals (benchmarks/results/heat_2d.csv, docs/validation.md) and by
 (``theory``), zeta0 and T_st of the homogeneous engine (stored with the transverse study,
 benchmarks/results/box_hcs_modes.json).
 
-    python benchmarks/box_hcs_longitudinal.py --alpha 0.8 --boxes "16;8;5" --kind heat
-    python benchmarks/box_hcs_longitudinal.py --table      # the table of docs/box_cooling.md from the json
+    python benchmarks/validation/box_hcs_longitudinal.py --alpha 0.8 --boxes "16;8;5" --kind heat
+    python benchmarks/validation/box_hcs_longitudinal.py --table      # the table of docs/box_cooling.md from the json
 
 Per box of ``--boxes`` "L;L": a slab L x ``--width`` of ``--density`` particles per l^2, ``--replicas`` walkers,
 omega0 = zeta0_Sonine / 2, started from the Maxwellian at the homogeneous T_st with one wave (harmonic 1, amplitude
@@ -21,8 +21,12 @@ fitted rate" the measurement is compared with; the eigenvalues are listed beside
 The measurement and the tables are ``jaxdsmc.hcs_box``'s (``longitudinal_box``, ``longitudinal_table``,
 ``differences``), which ``jaxdsmc reproduce --box`` runs with the sets of docs/box_cooling.md
 (``jaxdsmc.box_reproduce.LONGITUDINAL``); this script runs one set with the homogeneous state stored by
-benchmarks/box_hcs_modes.py. Run time: 3-19 s a box on the 2 shared cores, plus compilation (125 s for the 16
+benchmarks/validation/box_hcs_modes.py. Run time: 3-19 s a box on the 2 shared cores, plus compilation (125 s for the 16
 boxes of the page).
+
+Cited by: docs/box_cooling.md, "Longitudinal modes".
+Stored results: benchmarks/results/box_hcs_longitudinal.json, benchmarks/results/box_hcs_longitudinal_seed6.json.
+Run time: not measured.
 """
 
 from __future__ import annotations
@@ -33,7 +37,9 @@ import os
 import platform
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd
@@ -45,8 +51,8 @@ from jaxdsmc import _io, hcs_box  # noqa: E402
 
 # isort: on
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-HCS = os.path.join(HERE, "results", "box_hcs_modes.json")
+BENCHMARKS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+HCS = os.path.join(BENCHMARKS, "results", "box_hcs_modes.json")
 OUT = "benchmarks/results/box_hcs_longitudinal.json"
 #: the script's API (benchmarks/validation/box_longitudinal_fit.py uses them)
 coefficients = hcs_box.longitudinal_coefficients

@@ -2,13 +2,18 @@
 "Imposed waves"): eta* from a transverse wave, kappa* from a heat wave, c_s and Gamma from a longitudinal one,
 each against its Chapman-Enskog value, with the box's discretisation.
 
-    python benchmarks/box_waves.py --kind transverse --length 8 --particles 8000 --replicas 16 --time 16
-    python benchmarks/box_waves.py --kind longitudinal --length 8 --particles 8000 --replicas 16 --time 16 --t-min 0.5
-    python benchmarks/box_waves.py --kind heat --length 16 --particles 16000 --replicas 16 --time 30
-    python benchmarks/box_waves.py --kind heat --length 8 --particles 8000 --replicas 16 --time 16
+    python benchmarks/validation/box_waves.py --kind transverse --length 8 --particles 8000 --replicas 16 --time 16
+    python benchmarks/validation/box_waves.py --kind longitudinal --length 8 --particles 8000 --replicas 16 --time 16 \
+        --t-min 0.5
+    python benchmarks/validation/box_waves.py --kind heat --length 16 --particles 16000 --replicas 16 --time 30
+    python benchmarks/validation/box_waves.py --kind heat --length 8 --particles 8000 --replicas 16 --time 16
 
 Each about 10-40 s on 2 cores. One json row per run is appended to ``--out`` (default
 benchmarks/results/box_waves.json; rewritten whole, strict JSON).
+
+Cited by: docs/box.md, "Imposed waves".
+Stored results: benchmarks/results/box_waves.json.
+Run time: 10-40 s per run.
 """
 
 from __future__ import annotations
@@ -21,7 +26,9 @@ import platform
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd

@@ -2,8 +2,8 @@
 cell size and time step, and DSMC's discretisation error laws measured (``jaxdsmc.waves``; docs/box.md,
 "Discretisation errors", "Elastic hydrodynamics").
 
-    python benchmarks/box_error_laws.py --series SERIES   # run one series (below), its rows replaced
-    python benchmarks/box_error_laws.py --analyse         # the fits, the figure docs/box_error_laws.png
+    python benchmarks/validation/box_error_laws.py --series SERIES   # run one series (below), its rows replaced
+    python benchmarks/validation/box_error_laws.py --analyse         # the fits, the figure docs/box_error_laws.png
 
 Series (``SERIES``): ``{eta,kappa}-{dx,dt}-{2,3}d``, the error laws: one wave of harmonic 1 (k lambda about
 0.28) at cell sides along the wave vector dx / lambda from 0.2 to 2 (at dt = 0.2 tau_c) or time steps dt / tau_c
@@ -16,6 +16,10 @@ eta k series at dt = tau_c. Each series takes one to five minutes on the 2 cores
 (each wave's coefficient, its error and its leave-one-walker-out values) go to ``--out`` (default
 benchmarks/results/box_error_laws.json, rewritten whole, strict JSON); ``--analyse`` adds the fits to it and
 draws the figure.
+
+Cited by: docs/box.md, "Discretisation errors", and docs/box.md, "Elastic hydrodynamics".
+Stored results: benchmarks/results/box_error_laws.json, docs/box_error_laws.png.
+Run time: 1-5 min per series; all series about 30 CPU min.
 """
 
 from __future__ import annotations
@@ -29,7 +33,9 @@ import sys
 import time
 from dataclasses import dataclass, replace
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd

@@ -15,8 +15,14 @@ also runs each at 40 steps per fold (`--steps-per-fold 40`; the default is N / K
 Where a run stops scatters with its error estimate's own noise (16 replicas), so one seed's time says little:
 this reports each seed's stop, eta* and wall time and the medians (docs/performance.md, "Time to a 1% eta*").
 
-    python benchmarks/time_to_target.py [--seeds 5] [--json benchmarks/results/time_to_target_cache.json]  # ~9 min
-    python benchmarks/time_to_target.py --command shear --json PATH
+    python benchmarks/performance/time_to_target.py [--seeds 5] \
+        [--json benchmarks/results/time_to_target_cache.json]  # ~9 min
+    python benchmarks/performance/time_to_target.py --command shear --json PATH
+
+Cited by: docs/performance.md, "Time to a 1% eta*", and docs/performance.md, "Compilation".
+Stored results: benchmarks/results/time_to_target.json, benchmarks/results/time_to_target_cache.json,
+benchmarks/results/time_to_target_jackknife.json.
+Run time: about 9 min at 5 seeds.
 """
 
 from __future__ import annotations
@@ -33,7 +39,7 @@ import numpy as np
 
 from jaxdsmc import _io  # JSON only: this process never starts JAX (the runs are subprocesses)
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+BENCHMARKS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CACHES = ("cold", "warm")
 #: The Numba rate (collisions/s) of the machine the times are scaled to.
 YARDSTICK = 3.0e6
@@ -45,7 +51,7 @@ _NUMBA = (
 
 def _numba_rate() -> float:
     """The serial Numba loop's collisions/s now (a process of its own: this one never starts JAX)."""
-    code = _NUMBA.format(here=os.path.join(HERE, "performance"))  # benchmarks/performance/throughput.py
+    code = _NUMBA.format(here=os.path.join(BENCHMARKS, "performance"))  # benchmarks/performance/throughput.py
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout
     return float(out.split()[-1])
 
@@ -87,7 +93,7 @@ def main() -> int:
     ap.add_argument("--command", choices=sorted(COMMANDS), default="viscosity")
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--folds", type=int, nargs="+", default=[20])
-    ap.add_argument("--json", default=os.path.join(HERE, "results", "time_to_target_cache.json"))
+    ap.add_argument("--json", default=os.path.join(BENCHMARKS, "results", "time_to_target_cache.json"))
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

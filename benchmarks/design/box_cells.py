@@ -20,8 +20,14 @@ each cell of a snapshot): with cell rates w_c = n_c (n_c - 1) / 2 the fraction o
 sum_c w_c <|g|>_c / sum_c w_c g_c, with g_c = 2 max_c |u| (per cell) or g_c = 2 max |u| (one global bound).
 Three snapshots (seeds) per size; medians and spread.
 
-    python benchmarks/box_cells.py              # about 3 minutes on the 2-core machine
-    python benchmarks/box_cells.py --sizes 10000,100000 --repeats 5
+    python benchmarks/design/box_cells.py              # about 3 minutes on the 2-core machine
+    python benchmarks/design/box_cells.py --sizes 10000,100000 --repeats 5
+
+Cited by: docs/box.md, "Design measurements".
+Decided: the box groups particles by one sort of packed keys (cells.group) and bounds each cell by its own maximum
+speed.
+Stored results: benchmarks/results/box_cells.json.
+Run time: about 3 min.
 """
 
 from __future__ import annotations
@@ -33,7 +39,10 @@ import os
 import sys
 from dataclasses import dataclass
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # benchmarks/: _timing, baselines
+sys.path.insert(
+    0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "performance")
+)  # box_throughput
 
 # isort: off
 import jaxdsmc as jd
@@ -51,7 +60,7 @@ from _timing import machine  # noqa: E402
 
 # isort: on
 
-DEFAULT_JSON = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "box_cells.json")
+DEFAULT_JSON = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "box_cells.json")
 
 
 @dataclass(frozen=True)

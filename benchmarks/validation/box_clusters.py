@@ -9,8 +9,8 @@ time), and the energy of the smallest transverse
 and density modes against time, with the linear growth exp(2 lambda_perp t) that Navier-Stokes predicts from the
 tool's own eta* (the shear response of docs/shear.md) and the run's own zeta0.
 
-    python benchmarks/box_clusters.py                      # alpha 0.6, 20 x 20 l (4.3 L_perp), 64000 disks
-    python benchmarks/box_clusters.py --quick              # 10 x 10 l, 16000 disks: a smoke run
+    python benchmarks/validation/box_clusters.py                      # alpha 0.6, 20 x 20 l (4.3 L_perp), 64000 disks
+    python benchmarks/validation/box_clusters.py --quick              # 10 x 10 l, 16000 disks: a smoke run
 
 Writes docs/box_clusters.png, docs/box_clusters.gif, docs/box_haff.png and benchmarks/results/box_clusters.json.
 281 s on 2 cores at load 6-8 (the quick run 46 s). Longer runs slow down sharply: in the clusters the flow's
@@ -19,6 +19,10 @@ energy grows as exp(2 omega0 t) and the crowded cells' collision rounds with it 
 
 The run and the figures are ``jaxdsmc.hcs_box.clusters`` and ``jaxdsmc.box_figures`` (``clusters``, ``haff``), which
 ``jaxdsmc reproduce --box`` runs with these settings (``jaxdsmc.box_reproduce.CLUSTERS``).
+
+Cited by: docs/box_cooling.md, "Vortices and clusters".
+Stored results: benchmarks/results/box_clusters.json, docs/box_clusters.png.
+Run time: 281 s (--quick 46 s).
 """
 
 from __future__ import annotations
@@ -28,7 +32,9 @@ import os
 import platform
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(
+    0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+)  # the repository: jaxdsmc
 
 # isort: off
 import jaxdsmc as jd
