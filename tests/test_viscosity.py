@@ -111,17 +111,18 @@ def test_error_checks_wait_for_the_predicted_time(monkeypatch):
         # monitor time k is the end of the first step past k * every
         assert math.floor(t2 / every) == max(math.floor(t1 / every) + 1, math.ceil(due / every)), (t1, e1, t2)
     assert len(checks) < math.floor(out["time"] / every)
-    # checking at every monitor time stops no later: here earlier, at t = 700, where the error of this small run
-    # (4 replicas: its own error is large) dipped to 1.8% between 3.0% and 2.4%; the skipped check at t = 700
-    # would have needed a fall faster than 1 / t from the 3.0% at t = 600
+    # checking at every monitor time stops no later: here earlier, at t = 200, where the error of this small run
+    # (4 replicas: its own error is large) dipped to 1.99% after 6.5% at t = 100; the skipped check at t = 200
+    # would have needed a fall faster than 1 / t
     monkeypatch.setattr(experiments, "CHECK_MARGIN", 0.0)
     every_time = _stop_early(target)
     assert len(every_time["convergence"]) == math.floor(every_time["time"] / every)
     assert every_time["time"] < out["time"]
-    # skipping checks leaves the run alone: where both checked, the errors are the same numbers
+    # skipping checks leaves the run alone: every check of the skipping run up to where the other stopped is one
+    # of the other's, with the same error to the bit
     both = {round(t / every): e for t, _, e in every_time["convergence"]}
-    common = [(both[round(t / every)], e) for t, e in checks if round(t / every) in both]
-    assert len(common) >= 2 and all(a == b for a, b in common), common
+    shared = [(t, e) for t, e in checks if t <= every_time["time"]]
+    assert shared and all(both.get(round(t / every)) == e for t, e in shared), (shared, both)
 
 
 def test_a_resumed_run_checks_and_stops_where_the_uninterrupted_one_does(tmp_path, monkeypatch):
