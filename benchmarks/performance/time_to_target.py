@@ -17,7 +17,8 @@ this reports each seed's stop, eta* and wall time and the medians (docs/performa
 
     python benchmarks/performance/time_to_target.py [--seeds 5] \
         [--json benchmarks/results/time_to_target_cache.json]  # ~9 min
-    python benchmarks/performance/time_to_target.py --command shear --json PATH
+    python benchmarks/performance/time_to_target.py --command shear \
+        --json benchmarks/results/time_to_target_shear.json  # ~5 min
 
 Cited by: docs/performance.md, "Time to a 1% eta*", and docs/performance.md, "Compilation".
 Stored results: benchmarks/results/time_to_target.json, benchmarks/results/time_to_target_cache.json,
