@@ -38,7 +38,7 @@ def test_the_sets_are_the_commands_of_the_page():
     """Each transverse set of ``TRANSVERSE`` is a command of docs/box_cooling.md (its alpha, time and boxes), and
     the stored rows of benchmarks/results/box_hcs_modes.json and box_hcs_longitudinal.json are those sets."""
     page = (ROOT / "docs" / "box_cooling.md").read_text()
-    commands = re.findall(r"python benchmarks/box_hcs_modes\.py (.*--boxes \"[^\"]+\")", page)
+    commands = re.findall(r"python benchmarks/validation/box_hcs_modes\.py (.*--boxes \"[^\"]+\")", page)
     for settings, spec in box_reproduce.TRANSVERSE:
         line = next((c for c in commands if f'--boxes "{spec}"' in c), None)
         assert line is not None, spec
