@@ -275,8 +275,9 @@ def prepare(run: Run, point: int = 0, start: float | None = None) -> Prepared:
         psi_b = np.full((v0.size, obs.bins), -2.0)
         theta = None
     else:
-        # weights and shells kept from the model, not the shells' own counts (the fit's small-sample bias)
-        theta = distribution.fit_log_chi(centres_v[:-1], dens, dens_err, jackknife=reps >= 2, volumes=shells)[0]
+        # the single-pass fit: the two-pass one (volumes=shells) removes a small-sample bias but its jackknife errors
+        # are not yet shown to hold at large samples (docs/validation.md, "The fit's bias at small samples")
+        theta = distribution.fit_log_chi(centres_v[:-1], dens, dens_err, jackknife=reps >= 2)[0]
         # the fitted form is -kappa c at c << 1/sqrt(q) (in units of v0_st): below the first bin no data
         # fix kappa, and on sparse histograms the parameters drift there along a nearly flat direction
         q = float(distribution.parameters(theta[0])[2])

@@ -98,19 +98,6 @@ def test_kappa_prime_and_the_distinct_parts(results):
         assert r[f"g_{kind}_distinct_0_err"] > 0
 
 
-def test_the_analysis_fits_psi_with_the_model_weights(monkeypatch):
-    """The Green-Kubo analysis hands the fit the histogram's shell volumes, so that the fit takes its weights and
-    shells from the model (``distribution.fit_log_chi``; without them the heat identities were biased at small
-    samples: tests/test_greenkubo.py::test_the_fit_leaves_the_heat_identities_unbiased_at_small_samples)."""
-    from jaxdsmc import distribution
-
-    seen, fit = [], distribution.fit_log_chi
-    monkeypatch.setattr(distribution, "fit_log_chi", lambda *a, **k: seen.append(k.get("volumes")) or fit(*a, **k))
-    scene = jd.Scene(particles=500, replicas=8)
-    experiments.transport(scene, np.array([1.0, 0.6]), time=30.0, seed=5, progress=False)
-    assert seen and all(v is not None and np.all(v > 0) for v in seen)
-
-
 def test_keys_and_shear_part(results):
     r = results[0.6]
     for key in (
