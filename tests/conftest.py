@@ -58,3 +58,20 @@ def interrupt_after(monkeypatch, calls: int, error=KeyboardInterrupt):
         return chunk
 
     monkeypatch.setattr(runner, "_chunk_fn", patched)
+
+
+def run_cli(args: list[str]) -> tuple[int, str, str]:
+    """``jaxdsmc ARGS`` in this process: the exit code (argparse's SystemExit included) and what it printed to
+    stdout and stderr."""
+    import contextlib
+    import io
+
+    from jaxdsmc import cli
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = cli.main(args)
+        except SystemExit as exc:  # argparse's errors (one line too: cli._Parser)
+            code = exc.code
+    return code, out.getvalue(), err.getvalue()

@@ -2,8 +2,6 @@
 its schema, the fields file, bad input (one line, exit 2, nothing written) and extreme input (no traceback,
 strict JSON). The runs are tiny and shared by a module fixture: the compilation is the slow part."""
 
-import contextlib
-import io
 import json
 import math
 
@@ -11,8 +9,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from conftest import conforms
+from conftest import run_cli as _main
 
-from jaxdsmc import box_fields, cells, cli, geometry, theory
+from jaxdsmc import box_fields, cells, geometry, theory
 from jaxdsmc.commands import box as box_command
 from jaxdsmc.modes import ModeCorrelations
 from jaxdsmc.results import Discretisation
@@ -23,16 +22,6 @@ def _strict(text: str) -> dict:
         raise ValueError(f"not strict JSON: {name}")
 
     return json.loads(text, parse_constant=refuse)
-
-
-def _main(args: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = cli.main(args)
-        except SystemExit as exc:  # argparse's errors (one line too: cli._Parser)
-            code = exc.code
-    return code, out.getvalue(), err.getvalue()
 
 
 #: The shared run: an elastic 6 x 3 box, square cells from one number (24 along x, so 12 along y).

@@ -3,28 +3,17 @@ into one folder; the reduced run (--quick) writes them all, strict JSON and CSV,
 library's functions on the stored rows (the benchmarks print the same from theirs); bad input is one line, exit 2,
 nothing written. The page's sets are those the page's commands name."""
 
-import contextlib
 import csv
-import io
 import json
 import re
 from pathlib import Path
 
 import pytest
+from conftest import run_cli as _main
 
-from jaxdsmc import box_reproduce, cli, hcs_box
+from jaxdsmc import box_reproduce, hcs_box
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def _main(args: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = cli.main(args)
-        except SystemExit as exc:
-            code = exc.code
-    return code, out.getvalue(), err.getvalue()
 
 
 def _strict(text: str):

@@ -5,9 +5,7 @@ fit) on synthetic rates in place of the slabs; bad input (one line, exit 2, noth
 against the Navier-Stokes prediction within 3 standard errors (slow suite: three slabs, three compilations); the
 library's tables of the tool's eta*, kappa*, mu* against the stored results they quote."""
 
-import contextlib
 import csv
-import io
 import json
 import math
 from pathlib import Path
@@ -15,22 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import conforms
+from conftest import run_cli as _main
 
-from jaxdsmc import _io, cli, hcs_box, instability, theory
+from jaxdsmc import _io, hcs_box, instability, theory
 from jaxdsmc._validate import BadInput
 
 ROOT = Path(__file__).resolve().parent.parent
 Z = 3.0  # standard errors allowed
-
-
-def _main(args: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = cli.main(args)
-        except SystemExit as exc:
-            code = exc.code
-    return code, out.getvalue(), err.getvalue()
 
 
 def test_eta_and_heat_tables_are_the_stored_results():
