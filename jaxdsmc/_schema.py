@@ -207,13 +207,23 @@ def _check(value, hint, where: str) -> None:
 
 
 def _convert(value, hint):
-    """``value`` with the mappings that the type ``hint`` declares as results built as such."""
+    """``value`` with the mappings that the type ``hint`` declares as results built as such (of a union of
+    results, the first that builds; none: the TypeError of each)."""
     if isinstance(value, Mapping) and not isinstance(value, Result):
+        failed: list[TypeError] = []
         for h in _args(hint) if _is_union(hint) else (hint,):
             if isinstance(h, type) and issubclass(h, Result):
-                return h.build(value)
+                try:
+                    return h.build(value)
+                except TypeError as exc:
+                    failed.append(exc)
+                    continue
             if typing.get_origin(h) is dict:
                 return {k: _convert(v, _args(h)[1]) for k, v in value.items()}
+        if len(failed) == 1:
+            raise failed[0]
+        if failed:
+            raise TypeError("; or ".join(str(e) for e in failed))
     if isinstance(value, (list, tuple)):
         for h in _args(hint) if _is_union(hint) else (hint,):
             if typing.get_origin(h) is list:

@@ -16,6 +16,10 @@ The folder gets, each written whole or not at all:
   kappa* - mu* tables);
 - box_clusters.png, box_clusters.gif, box_haff.png and box_clusters.json (the energies against time);
 - box_reproduce.json: the settings of every set, the wall times and the files written.
+
+The four JSON files are typed results of ``jaxdsmc.results`` (``BoxModesResult``, ``BoxLongitudinalResult``,
+``BoxClustersResult``, ``BoxReproduceResult``), led by schema_version and jaxdsmc_version, with their JSON Schemas
+under docs/schema/ (box_modes.json, box_longitudinal.json, box_clusters.json, box_reproduce.json).
 """
 
 from __future__ import annotations
@@ -28,7 +32,15 @@ import platform
 import time as _time
 
 from jaxdsmc import _io, hcs_box
-from jaxdsmc.hcs_box import ClusterSettings, SlabSettings
+from jaxdsmc._schema import Result
+from jaxdsmc.results import (
+    BoxClustersResult,
+    BoxLongitudinalResult,
+    BoxModesResult,
+    BoxReproduceResult,
+    ClusterSettings,
+    SlabSettings,
+)
 
 #: The transverse sets of docs/box_cooling.md ("lambda_perp against Navier-Stokes"): (settings, boxes "L:m,m;L:m").
 TRANSVERSE = (
@@ -125,7 +137,7 @@ def longitudinal_csv(rows: list) -> str:
     return _csv(head.split(), out)
 
 
-def reproduce(out: str, quick: bool = False, progress: bool = True, log=print) -> dict:
+def reproduce(out: str, quick: bool = False, progress: bool = True, log=print) -> BoxReproduceResult:
     """Run every set (``quick``: the reduced ones) and write the files of the module docstring into the folder
     ``out`` (which must exist); returns the summary written to box_reproduce.json. ``log`` gets one line per
     slab."""
@@ -154,7 +166,7 @@ def reproduce(out: str, quick: bool = False, progress: bool = True, log=print) -
             log(f"transverse d={settings.dim} alpha={settings.alpha:g} L={length:g}: {_rates(row)}")
             rows.append(row)
     walls["transverse_s"] = _time.perf_counter() - t0
-    _io.write_json(os.path.join(out, "box_modes.json"), {"machine": machine, "rows": rows})
+    _write(os.path.join(out, "box_modes.json"), BoxModesResult, {"machine": machine, "rows": rows})
     _io.write_atomic(os.path.join(out, "box_modes.csv"), transverse_csv(rows))
     _io.write_atomic(os.path.join(out, "box_l_perp.csv"), l_perp_csv(rows))
     _io.write_atomic(os.path.join(out, "box_modes.md"), hcs_box.transverse_tables(rows) + "\n")
@@ -169,7 +181,7 @@ def reproduce(out: str, quick: bool = False, progress: bool = True, log=print) -
             log(f"{settings.kind} d={settings.dim} alpha={settings.alpha:g} L={length:g}: rate {row['rate'][0]:+.4f}")
             lrows.append(row)
     walls["longitudinal_s"] = _time.perf_counter() - t0
-    _io.write_json(os.path.join(out, "box_longitudinal.json"), {"machine": machine, "rows": lrows})
+    _write(os.path.join(out, "box_longitudinal.json"), BoxLongitudinalResult, {"machine": machine, "rows": lrows})
     _io.write_atomic(os.path.join(out, "box_longitudinal.csv"), longitudinal_csv(lrows))
     tables = hcs_box.longitudinal_table(lrows) + "\n\n" + hcs_box.differences(lrows) + "\n"
     _io.write_atomic(os.path.join(out, "box_longitudinal.md"), tables)
@@ -178,7 +190,7 @@ def reproduce(out: str, quick: bool = False, progress: bool = True, log=print) -
     summary, fields = hcs_box.clusters(cluster, progress=progress)
     walls["clusters_s"] = _time.perf_counter() - t0
     summary["machine"] = machine
-    _io.write_json(os.path.join(out, "box_clusters.json"), summary)
+    _write(os.path.join(out, "box_clusters.json"), BoxClustersResult, summary)
     box_figures.clusters(summary, fields, os.path.join(out, "box_clusters.png"), os.path.join(out, "box_clusters.gif"))
     box_figures.haff(summary, os.path.join(out, "box_haff.png"))
     log(f"clusters alpha={cluster.alpha:g} box {cluster.size:g} l: wall {summary['wall_s']:.0f} s")
@@ -198,8 +210,15 @@ def reproduce(out: str, quick: bool = False, progress: bool = True, log=print) -
         "files": sorted(FILES),
         "wall_time_s": {**walls, "total_s": _time.perf_counter() - start},
     }
-    _io.write_json(os.path.join(out, "box_reproduce.json"), report)
-    return report
+    return _write(os.path.join(out, "box_reproduce.json"), BoxReproduceResult, report)
+
+
+def _write(path: str, cls: type[Result], data: dict) -> Result:
+    """``data`` built as the typed result ``cls`` (a key or a type that its declaration does not have fails here,
+    before the file is written) and written as its strict JSON led by the versions (``_io.stamped``)."""
+    result = cls.build(_io.to_strict(data))
+    _io.write_json(path, _io.stamped(result.to_data()))
+    return result
 
 
 #: The files ``reproduce`` writes.

@@ -7,7 +7,8 @@ benchmarks/validation/box_hcs_modes.py and benchmarks/validation/box_hcs_longitu
 A slab's row (``transverse_box``, ``longitudinal_box``) is the JSON-ready mapping the benchmarks store under
 benchmarks/results/ (box_hcs_modes.json, box_hcs_longitudinal.json) and the tables read: its "settings" (those of
 the set, the slab's length, harmonics and particles), the box, the homogeneous state, the coefficients, the fitted
-rates and their predictions, the traces for the figures and the wall time.
+rates and their predictions, the traces for the figures and the wall time; ``jaxdsmc.results`` declares them
+(``TransverseRow``, ``LongitudinalRow``: the rows of reproduce --box's box_modes.json and box_longitudinal.json).
 """
 
 from __future__ import annotations
@@ -15,14 +16,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import time as _time
-from dataclasses import dataclass
 
 import numpy as np
 
 from jaxdsmc import _validate, experiments, geometry, instability, modes, theory, waves
 from jaxdsmc._validate import BadInput
 from jaxdsmc.defaults import MAX_BATCHES
-from jaxdsmc.results import BoxScanResult
+from jaxdsmc.results import BoxScanResult, ClusterSettings, SlabSettings
 from jaxdsmc.rng import sub_seed
 from jaxdsmc.scene import Scene
 
@@ -92,32 +92,6 @@ def homogeneous(dim: int, alpha: float, seed: int, omega0: float | None = None, 
         "temperature": [res.temperature, res.temperature_err],
         "zeta0": [res.zeta0, res.zeta0_err],
     }
-
-
-@dataclass(frozen=True)
-class SlabSettings:
-    """A set of slabs L x ``width`` (x ``width`` in d = 3) of ``density`` particles per l^d, ``replicas`` walkers,
-    in the steady representation, started from the Maxwellian at the homogeneous T_st with imposed waves of
-    ``amplitude``; the run at most ``time`` long; the fits from ``t_min``, a decaying wave to where it falls to
-    ``floor`` of its start, a growing one until it has grown by ``growth``; ``samples`` of the mode trace
-    (docs/box_cooling.md, "The measurement"). The longitudinal slabs' ``kind`` ("heat" or "longitudinal") and
-    ``shear_max``, where the fit of a longitudinal wave ends once the transverse mode at its k reaches it."""
-
-    alpha: float = 0.8
-    dim: int = 2
-    width: float = 1.0
-    density: float = 1300.0
-    replicas: int = 16
-    amplitude: float = 0.2
-    time: float = 30.0
-    growth: float = 2.5
-    samples: int = 400
-    t_min: float = 1.0
-    floor: float = 0.25
-    seed: int = 5
-    dtype: str = "float32"
-    kind: str = "transverse"
-    shear_max: float = 0.1
 
 
 def _slab_scene(s: SlabSettings, length: float, t_st: float, wave_list: tuple, harmonics: tuple):
@@ -861,21 +835,6 @@ def differences(rows: list) -> str:
 
 
 # --- beyond the threshold: vortices and clusters (docs/box_cooling.md, "Vortices and clusters") -----------------
-
-
-@dataclass(frozen=True)
-class ClusterSettings:
-    """A square box ``size`` x ``size`` l of ``particles`` disks in ``cells`` x ``cells`` cells, one replica, in the
-    steady representation (omega0 = zeta0_Sonine / 2) at ``alpha``, from a Maxwellian with uniform positions, to
-    ``time``, with ``frames`` snapshots of the fields."""
-
-    alpha: float = 0.6
-    size: float = 20.0
-    particles: int = 64000
-    cells: int = 80
-    time: float = 21.0
-    frames: int = 14
-    seed: int = 1
 
 
 def clusters(s: ClusterSettings, progress: bool = True) -> tuple[dict, dict]:

@@ -889,6 +889,371 @@ class BoxScanResult(Result):
     warnings: list[str] = field("what the scan could not give and why, and caveats of its numbers")
 
 
+# --- reproduce --box (docs/box_cooling.md): the sets' settings, the slabs' rows and the summary ------------------
+
+_PAIR = "[value, standard error]"
+_UNIT_T = "in units l / v0(T(0))"
+_UNIT_RATE = "in units v0(T(0)) / l"
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class SlabSettings(Result):
+    """A set of slabs L x ``width`` (x ``width`` in d = 3) of ``density`` particles per l^d, ``replicas`` walkers,
+    in the steady representation, started from the Maxwellian at the homogeneous T_st with imposed waves of
+    ``amplitude``; the run at most ``time`` long; the fits from ``t_min``, a decaying wave to where it falls to
+    ``floor`` of its start, a growing one until it has grown by ``growth``; ``samples`` of the mode trace
+    (docs/box_cooling.md, "The measurement"). The longitudinal slabs' ``kind`` ("heat" or "longitudinal") and
+    ``shear_max``, where the fit of a longitudinal wave ends once the transverse mode at its k reaches it."""
+
+    alpha: float = field("restitution coefficient", default=0.8)
+    dim: int = field("dimension d: 2 (disks) or 3 (spheres)", default=2)
+    width: float = field("the slab's other sides, in units l", default=1.0)
+    density: float = field("particles per unit volume l^d", default=1300.0)
+    replicas: int = field("walkers (independent replicas) per slab", default=16)
+    amplitude: float = field("the imposed wave's amplitude, in units sqrt(T_st)", default=0.2)
+    time: float = field(f"the longest run of a slab, {_UNIT_T}", default=30.0)
+    growth: float = field("a growing wave is fitted until it has grown by this factor", default=2.5)
+    samples: int = field("samples of the mode trace over the run", default=400)
+    t_min: float = field(f"the fits start at t_min, {_UNIT_T}", default=1.0)
+    floor: float = field("a decaying wave is fitted until it falls to this fraction of its start", default=0.25)
+    seed: int = field("the seed of the slabs' runs", default=5)
+    dtype: str = field("floating-point type of the velocities", default="float32")
+    kind: str = field('the imposed wave: "transverse", or "heat" or "longitudinal"', default="transverse")
+    shear_max: float = field(
+        "a longitudinal wave's fit ends where the transverse mode at its k reaches shear_max sqrt(T)", default=0.1
+    )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class ClusterSettings(Result):
+    """A square box ``size`` x ``size`` l of ``particles`` disks in ``cells`` x ``cells`` cells, one replica, in the
+    steady representation (omega0 = zeta0_Sonine / 2) at ``alpha``, from a Maxwellian with uniform positions, to
+    ``time``, with ``frames`` snapshots of the fields (docs/box_cooling.md, "Vortices and clusters")."""
+
+    alpha: float = field("restitution coefficient", default=0.6)
+    size: float = field("the square box's side, in units l", default=20.0)
+    particles: int = field("disks in the box", default=64000)
+    cells: int = field("cells along each axis", default=80)
+    time: float = field(f"the run's length, {_UNIT_T}", default=21.0)
+    frames: int = field("snapshots of the fields over the run (and one at the end)", default=14)
+    seed: int = field("the seed of the run", default=1)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class _Slab(SlabSettings):
+    """The settings of a set and the slab's own length."""
+
+    length: float = field("the slab's length L along x, in units l")
+
+
+_PARTICLES = "particles of the slab, round(density L width^(d-1))"
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class TransverseSlab(_Slab):
+    """One transverse slab: the settings of its set, its length, harmonics and particles."""
+
+    harmonics: list[int] = field("the harmonics m of the imposed transverse waves, k = 2 pi m / L")
+    particles: int = field(_PARTICLES)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class LongitudinalSlab(_Slab):
+    """One heat or longitudinal slab (harmonic 1): the settings of its set, its length and particles."""
+
+    particles: int = field(_PARTICLES)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class HomogeneousState(Result):
+    """The homogeneous engine's steady state at the slabs' omega0 (``hcs_box.homogeneous``: ``jaxdsmc steady``,
+    N = 2000, 8 replicas, t = 150; the elastic gas T = 1/2 with omega0 = 0, not run)."""
+
+    omega0: float = field("rate omega0 of the accelerating streaming (by default zeta0_Sonine / 2; 0: the elastic gas)")
+    temperature: Series = field(f"the steady temperature T_st, {_PAIR}")
+    zeta0: Series = field(f"zeta0 = 2 omega0 / v0_st (the reduced cooling rate), {_PAIR}")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class _SlabRun(Result):
+    """What every slab's row says of its run and its box, after its settings."""
+
+    time: float = field(
+        f"the run's length (where the slowest wave is due at its floor or growth, at most the set's time), {_UNIT_T}"
+    )
+    sides: list[float] = field("the box's sides L_a, in units l")
+    cells: list[int] = field("cells along each axis (the box's default at T_st)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class _TransverseSettings(Result):
+    settings: TransverseSlab = field("the set's settings, the slab's length, particles and harmonics")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class _LongitudinalSettings(Result):
+    settings: LongitudinalSlab = field("the set's settings, the slab's length and particles")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class TransverseWave(Result):
+    """A transverse wave u_y = A sqrt(T_st) sin(k x) of a slab, fitted (``waves.decay``): its growth rate against
+    the Navier-Stokes lambda_perp = omega0 - nu k^2 with each eta* (docs/box_cooling.md, "lambda_perp against
+    Navier-Stokes"), and its trace for the figure (every n-th sample)."""
+
+    harmonic: int = field("the harmonic m")
+    k: float = field("the wave number 2 pi m / L, in units 1 / l")
+    k_lambda: float = field("k times the mean free path lambda")
+    lambda_perp: Series = field(f"growth rate lambda_perp (positive: it grows), {_UNIT_RATE}, {_PAIR}")
+    window: Series = field(f"the fitted [t_min, t_max], {_UNIT_T}")
+    temperature: Number = field("the window's mean thermal temperature T_w (the rate is at T_w)")
+    predicted: dict[str, Number] = field(
+        "the Navier-Stokes lambda_perp at T_w with each eta* of the row's eta_star (response, j_prime or given)"
+    )
+    times: Series = field(f"the trace's times, {_UNIT_T}")
+    amplitude: Series = field("the walkers' mean amplitude a(t) / a(0)")
+    temperatures: Series = field("the walkers' mean thermal temperature T(t)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class FailedWave(Result):
+    """A transverse wave that gave no rate, and why."""
+
+    harmonic: int = field("the harmonic m")
+    k: float = field("the wave number 2 pi m / L, in units 1 / l")
+    error: str = field("why it gave no rate (for example: noise swamps its mean amplitude in the window)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class TransverseRow(_SlabRun, _TransverseSettings):
+    """One transverse slab (``hcs_box.transverse_box``): its settings, box and run, the homogeneous state, the
+    eta* of the predictions and each wave's rate."""
+
+    dt_over_tau: float = field("the time step over the mean free time tau_c at T_st (docs/box.md)")
+    cell_over_lambda: list[float] = field("the cell side along each axis over the mean free path lambda")
+    predicted_eta_error: float = field(
+        "the relative error of eta* that the discretisation error law predicts for the largest cell side and this "
+        "step (jaxdsmc.geometry.error_law, docs/box.md)"
+    )
+    omega0: float = field("rate omega0 of the accelerating streaming")
+    homogeneous: HomogeneousState = field("the homogeneous state the slab starts from")
+    eta_star: dict[str, Series] = field(
+        f"the eta* of the predictions by route (response: shear response, j_prime: Green-Kubo of J'), {_PAIR}"
+    )
+    waves: list[TransverseWave | FailedWave] = field("one per harmonic, in the order of settings.harmonics")
+    wall_s: float = field("wall time of the slab's run, in seconds")
+    compile_s: float = field("of which compilation, in seconds")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class BoxModesResult(Result):
+    """``jaxdsmc reproduce --box``: box_modes.json, the transverse slabs of docs/box_cooling.md ("lambda_perp
+    against Navier-Stokes"); box_modes.csv, box_l_perp.csv and box_modes.md are made from these rows."""
+
+    SCHEMA = "box_modes"
+    machine: str = field("the machine: architecture, cores, JAX version")
+    rows: list[TransverseRow] = field("one per slab, in the order of the sets")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class HeatCoefficients(Result):
+    """One set of heat-flux coefficients of the longitudinal predictions (docs/heat_response.md)."""
+
+    kappa_star: list[float] = field(f"kappa*, {_PAIR}")
+    mu_star: list[float] = field(f"mu*, {_PAIR}")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class LongitudinalCoefficients(Result):
+    """The coefficients of the longitudinal predictions at (d, alpha) (``hcs_box.longitudinal_coefficients``)."""
+
+    eta_star: list[float] = field(
+        "eta* by the shear response (Chapman-Enskog at alpha = 1, first Sonine where the routes table has none), "
+        + _PAIR
+    )
+    heat: dict[str, HeatCoefficients] = field(
+        "kappa* and mu* per set: green_kubo (the Green-Kubo routes, disks), chapman_enskog (alpha = 1), "
+        "modified_sonine (the modified first Sonine approximation)"
+    )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class LongitudinalPrediction(Result):
+    """The linearised Navier-Stokes equations of the steady representation with one set of coefficients
+    (``instability.longitudinal_modes``, docs/box_cooling.md, "Longitudinal modes"): their eigenvalues, and the
+    same fit as the measured wave's of their signal from the same start over the same window."""
+
+    fitted: Series = field(
+        f"the fitted gamma of the Navier-Stokes signal (a longitudinal wave: [gamma, omega]), {_UNIT_RATE}"
+    )
+    fitted_err: Series = field("its errors from those of eta*, kappa*, mu* (independent, finite differences)")
+    heat_eigenvalue: Number = field("the real eigenvalue, the heat mode's growth rate (null: all three real)")
+    sound: Series | None = field("the complex pair as [Re, |Im|] (null: no propagating pair)")
+    real: Series = field("the real eigenvalues, largest first")
+    kappa_minus_mu: list[float] = field(f"kappa* - mu* of the set, {_PAIR}")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class LongitudinalRow(_SlabRun, _LongitudinalSettings):
+    """One heat or longitudinal slab (``hcs_box.longitudinal_box``): its settings, box and run, the homogeneous
+    state, the coefficients, the wave's fitted rate against each set's Navier-Stokes signal, and its traces."""
+
+    omega0: float = field("rate omega0 of the accelerating streaming (0 at alpha = 1)")
+    homogeneous: HomogeneousState = field("the homogeneous state the slab starts from")
+    coefficients: LongitudinalCoefficients = field("the coefficients of the predictions")
+    k: float = field("the wave number 2 pi / L, in units 1 / l")
+    k_lambda: float = field("k times the mean free path lambda")
+    rate: Series = field(
+        f"the decay rate gamma of the amplitude, a(t) ~ exp(-gamma t) (a longitudinal wave: times cos(omega t)), "
+        f"{_UNIT_RATE}, {_PAIR}"
+    )
+    omega: Series | None = field(f"the longitudinal wave's omega, {_PAIR} (null: a heat wave)")
+    window: Series = field(f"the fitted [t_min, t_max], {_UNIT_T}")
+    temperature: Number = field("the window's mean thermal temperature T_w (the rate is at T_w)")
+    predicted: dict[str, LongitudinalPrediction] = field("per set of coefficients: the Navier-Stokes prediction")
+    times: Series = field(f"the trace's times, {_UNIT_T}")
+    amplitude: Series = field("the walkers' mean amplitude a(t) / a(0)")
+    shear_times: Series = field(f"the times of the transverse mode's trace, {_UNIT_T}")
+    shear_amplitude: Series = field(
+        "the rms over the walkers of the transverse-momentum mode at the wave's k over sqrt(T_st) (the fit ends "
+        "where it reaches shear_max)"
+    )
+    shear_max: float = field("the set's shear_max")
+    wall_s: float = field("wall time of the slab's run, in seconds")
+    compile_s: float = field("of which compilation, in seconds")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class BoxLongitudinalResult(Result):
+    """``jaxdsmc reproduce --box``: box_longitudinal.json, the heat and longitudinal slabs of docs/box_cooling.md
+    ("Longitudinal modes"); box_longitudinal.csv and box_longitudinal.md are made from these rows."""
+
+    SCHEMA = "box_longitudinal"
+    machine: str = field("the machine: architecture, cores, JAX version")
+    rows: list[LongitudinalRow] = field("one per slab, in the order of the sets")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class BoxClustersResult(Result):
+    """``jaxdsmc reproduce --box``: box_clusters.json, the cluster run of docs/box_cooling.md ("Vortices and
+    clusters", ``hcs_box.clusters``): the energy per particle over Haff's law and the energies of the smallest
+    transverse and density modes against time, against the Navier-Stokes lambda_perp and L_perp."""
+
+    SCHEMA = "box_clusters"
+    settings: ClusterSettings = field("the run's settings")
+    omega0: float = field("rate omega0 of the accelerating streaming, zeta0_Sonine / 2")
+    temperature_st: float = field("the box's T_st (the steady temperature the run starts from)")
+    eta_star_response: float = field("the shear-response eta* of the predictions (the routes table of docs/shear.md)")
+    lambda_perp_predicted: float = field(
+        f"Navier-Stokes lambda_perp = omega0 - nu_st k^2 at k = 2 pi / size, T_st, {_UNIT_RATE}"
+    )
+    l_perp_predicted: float = field("Navier-Stokes L_perp = 2 pi / sqrt(omega0 / nu_st), in units l")
+    box_over_l_perp: float = field("the box's side over l_perp_predicted")
+    times: Series = field(f"the times of the energies, {_UNIT_T}")
+    energy_over_haff: Series = field(
+        "T(t) / T_st, the temperature at the end of each sweep over the homogeneous T_st (Haff's law in the steady "
+        "representation: 1)"
+    )
+    mode_times: Series = field(f"the times of the mode energies (those of times), {_UNIT_T}")
+    transverse_energy: Series = field(
+        "|A(k)|^2 / N of the transverse momentum at the smallest k of each axis, the two axes averaged"
+    )
+    density_energy: Series = field("|A(k)|^2 / N of the density at the smallest k of each axis, the two axes averaged")
+    wall_s: float = field("wall time of the run, in seconds")
+    compile_s: float = field("of which compilation, in seconds")
+    machine: str = field("the machine: architecture, cores, JAX version")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class TransverseSet(Result):
+    """A transverse set of docs/box_cooling.md: its settings and boxes."""
+
+    settings: SlabSettings = field("the set's settings")
+    boxes: str = field('its slabs, "L:m,m;L:m" (lengths in units l and their harmonics)')
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class LongitudinalSet(Result):
+    """A heat or longitudinal set of docs/box_cooling.md: its settings and slab lengths."""
+
+    settings: SlabSettings = field("the set's settings")
+    lengths: list[float] = field("its slabs' lengths, in units l")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class _Case(Result):
+    dim: int = field("dimension d: 2 (disks) or 3 (spheres)")
+    alpha: float = field("restitution coefficient")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class HomogeneousCase(HomogeneousState, _Case):
+    """The homogeneous state of one (d, alpha), shared by its transverse and longitudinal slabs."""
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class CriticalFit(Result):
+    """The weighted least-squares fit lambda_perp(k) = sum_j c_j k^(2 j), j = 0 .. order, of the rates moved to
+    T_st (``instability.critical_size``) and where it crosses zero (docs/box_cooling.md, "The critical size
+    L_perp")."""
+
+    k_perp: Series = field(f"k_perp, in units 1 / l, {_PAIR}")
+    l_perp: Series = field(f"L_perp = 2 pi / k_perp, in units l, {_PAIR}")
+    coefficients: Series = field("c_0 .. c_order")
+    errors: Series = field("their standard errors (the stated errors of the rates, not rescaled by chi2)")
+    chi2: Number = field("chi2 of the rates about the fit")
+    dof: int = field("its degrees of freedom")
+    order: int = field("the order of the polynomial in k^2")
+    k_range: list[float] = field("the smallest and largest k fitted")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class CriticalPrediction(Result):
+    """The Navier-Stokes critical size, k_perp l = sqrt(nu0-hat zeta0 / eta*), at T_st."""
+
+    k_perp: Series = field(f"k_perp, in units 1 / l, {_PAIR} (from those of zeta0 and eta*)")
+    l_perp: Series = field(f"L_perp = 2 pi / k_perp, in units l, {_PAIR}")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class CriticalSummary(_Case):
+    """L_perp of one (d, alpha), measured against predicted (part of ``hcs_box.summary``'s entry; box_l_perp.csv has
+    all of it)."""
+
+    points: int = field("the waves fitted (those with k lambda at most hcs_box.K_LAMBDA_MAX = 0.5)")
+    measured: CriticalFit | None = field("the fit, linear in k^2 (null: fewer than 3 waves, or no crossing)")
+    predicted_response: CriticalPrediction | None = field("with the shear-response eta* (null: none at this alpha)")
+    predicted_j_prime: CriticalPrediction | None = field("with the Green-Kubo eta* of J' (null: none at this alpha)")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class BoxWallTimes(Result):
+    """The wall times of reproduce --box, in seconds."""
+
+    transverse_s: float = field("the transverse slabs (with their homogeneous runs)")
+    longitudinal_s: float = field("the heat and longitudinal slabs")
+    clusters_s: float = field("the cluster run")
+    total_s: float = field("everything, the figures included")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+class BoxReproduceResult(Result):
+    """``jaxdsmc reproduce --box``: box_reproduce.json, the summary of the folder (docs/box_cooling.md,
+    "Reproducing this page"): the settings of every set, the homogeneous states, the L_perp fits, the files and
+    the wall times."""
+
+    SCHEMA = "box_reproduce"
+    machine: str = field("the machine: architecture, cores, JAX version")
+    quick: bool = field("the reduced sets (--quick): their numbers test the pipeline, not the physics")
+    transverse: list[TransverseSet] = field("the transverse sets")
+    longitudinal: list[LongitudinalSet] = field("the heat and longitudinal sets")
+    clusters: ClusterSettings = field("the cluster run's settings")
+    homogeneous: list[HomogeneousCase] = field("the homogeneous state of each (d, alpha), in the order they were run")
+    l_perp: list[CriticalSummary] = field("the L_perp fit of each (d, alpha) of the transverse sets")
+    files: list[str] = field("the files written into the folder, sorted")
+    wall_time_s: BoxWallTimes = field("the wall times")
+
+
 #: The JSON Schema files of docs/schema/: name -> (result type, a list of them?).
 SCHEMAS: dict[str, tuple[type[Result], bool]] = {
     "cool": (CoolResult, False),
@@ -904,6 +1269,10 @@ SCHEMAS: dict[str, tuple[type[Result], bool]] = {
     "heat_routes": (HeatRoutesRow, True),
     "box": (BoxResult, False),
     "box_scan": (BoxScanResult, False),
+    "box_reproduce": (BoxReproduceResult, False),
+    "box_modes": (BoxModesResult, False),
+    "box_longitudinal": (BoxLongitudinalResult, False),
+    "box_clusters": (BoxClustersResult, False),
 }
 
 

@@ -9,6 +9,7 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import conforms
 from conftest import run_cli as _main
 
 from jaxdsmc import box_reproduce, hcs_box
@@ -71,13 +72,16 @@ def test_reproduce_box_refuses_standard_output(tmp_path):
 
 @pytest.mark.slow
 def test_reproduce_box_quick_writes_every_figure_and_table(tmp_path):
-    """--quick: every file of ``box_reproduce.FILES``, the JSON strict, the markdown tables those of the library's
-    functions on the JSON's rows, the CSV one line per fitted wave with the JSON's numbers, the L_perp fit of the
-    three harmonics. (About a minute of CPU: four compilations; 6 min of wall time at a load of 16 on 2 cores.)"""
+    """--quick: every file of ``box_reproduce.FILES``, the JSON strict and valid under its schema of docs/schema/,
+    the markdown tables those of the library's functions on the JSON's rows, the CSV one line per fitted wave with
+    the JSON's numbers, the L_perp fit of the three harmonics. (About a minute of CPU: four compilations; 6 min of
+    wall time at a load of 16 on 2 cores.)"""
     out = tmp_path / "box"
     code, stdout, err = _main(["reproduce", "--box", "--quick", "--out", str(out), "--quiet"])
     assert code == 0, err
     assert sorted(p.name for p in out.iterdir()) == sorted(box_reproduce.FILES)
+    for name in ("box_reproduce", "box_modes", "box_longitudinal", "box_clusters"):
+        conforms(_strict((out / f"{name}.json").read_text()), name)
     report = _strict((out / "box_reproduce.json").read_text())
     assert report["quick"] and report["files"] == sorted(box_reproduce.FILES)
     rows = _strict((out / "box_modes.json").read_text())["rows"]

@@ -39,11 +39,12 @@ def test_schema_accepts_a_result_and_rejects_a_changed_one(name):
     schema = results.schema(name)
     wrap = (lambda d: [d]) if listed else (lambda d: d)  # noqa: E731
     jsonschema.validate(wrap(data), schema)
-    first_number = next(f.name for f, h in _fields(cls) if h in (float, int))
+    # the first key of a plain type, given a value of another (a number as a string, a string as a number)
+    name, hint = next((f.name, h) for f, h in _fields(cls) if h in (float, int, str, bool))
     for broken in (
         {k: v for k, v in data.items() if k != "warnings"} if "warnings" in data else {**data, "law": None},
         {**data, "eta_star_typo": 1.0},
-        {**data, first_number: "1.0"},
+        {**data, name: 1.0 if hint is str else "1.0"},
         {**data, "schema_version": _io.SCHEMA_VERSION - 1},
     ):
         with pytest.raises(jsonschema.ValidationError):
@@ -130,3 +131,21 @@ def test_stored_schemas_are_the_declared_ones():
     for name in results.SCHEMAS:
         with open(os.path.join(folder, f"{name}.json")) as fh:
             assert json.load(fh) == results.schema(name), name
+
+
+def test_a_union_of_results_builds_the_member_that_fits():
+    """A transverse slab's waves are fitted waves or failed ones (box_modes.json of reproduce --box): each mapping
+    is built as the member of the union whose keys it has, and written back unchanged; one that fits neither is a
+    TypeError naming both, and the schema refuses it."""
+    row = _sample(results.TransverseRow).to_data()
+    failed = {"harmonic": 2, "k": 0.5, "error": "noise swamps it"}
+    r = results.TransverseRow.build({**row, "waves": [row["waves"][0], failed]})
+    assert [type(w) for w in r.waves] == [results.TransverseWave, results.FailedWave]
+    assert r.to_data()["waves"][1] == failed
+    schema = results.schema("box_modes")
+    jsonschema.validate(_io.stamped({"machine": "x", "rows": [r.to_data()]}), schema)
+    neither = {"harmonic": 2, "k": 0.5}
+    with pytest.raises(TypeError, match=r"TransverseWave: missing keys .*; or FailedWave: missing keys \['error'\]"):
+        results.TransverseRow.build({**row, "waves": [neither]})
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(_io.stamped({"machine": "x", "rows": [{**row, "waves": [neither]}]}), schema)
