@@ -896,6 +896,7 @@ _UNIT_T = "in units l / v0(T(0))"
 _UNIT_RATE = "in units v0(T(0)) / l"
 
 
+# The settings compare (and hash, without list fields) by their fields, as the plain dataclasses they were.
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class SlabSettings(Result):
     """A set of slabs L x ``width`` (x ``width`` in d = 3) of ``density`` particles per l^d, ``replicas`` walkers,
@@ -939,7 +940,7 @@ class ClusterSettings(Result):
     seed: int = field("the seed of the run", default=1)
 
 
-@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class _Slab(SlabSettings):
     """The settings of a set and the slab's own length."""
 
@@ -949,7 +950,7 @@ class _Slab(SlabSettings):
 _PARTICLES = "particles of the slab, round(density L width^(d-1))"
 
 
-@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class TransverseSlab(_Slab):
     """One transverse slab: the settings of its set, its length, harmonics and particles."""
 
@@ -957,7 +958,7 @@ class TransverseSlab(_Slab):
     particles: int = field(_PARTICLES)
 
 
-@dataclasses.dataclass(frozen=True, kw_only=True, eq=False)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class LongitudinalSlab(_Slab):
     """One heat or longitudinal slab (harmonic 1): the settings of its set, its length and particles."""
 

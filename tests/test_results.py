@@ -149,3 +149,13 @@ def test_a_union_of_results_builds_the_member_that_fits():
         results.TransverseRow.build({**row, "waves": [neither]})
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(_io.stamped({"machine": "x", "rows": [{**row, "waves": [neither]}]}), schema)
+
+
+def test_the_slab_settings_compare_by_all_their_fields():
+    """SlabSettings and ClusterSettings are results and stay the plain frozen dataclasses they were: equal (and of
+    one hash) when their fields are, a slab's settings (its set's and its own length) different when its length is."""
+    assert results.SlabSettings(alpha=0.8) == results.SlabSettings() != results.SlabSettings(alpha=0.7)
+    assert hash(results.ClusterSettings()) == hash(results.ClusterSettings(size=20.0))
+    slab = {"length": 5.0, "harmonics": [1], "particles": 10}
+    assert results.TransverseSlab(**slab) == results.TransverseSlab(**slab)
+    assert results.TransverseSlab(**slab) != results.TransverseSlab(**{**slab, "length": 6.0})
