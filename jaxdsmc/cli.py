@@ -34,8 +34,21 @@ _SHEAR_DEFAULTS = {
 }
 
 
-#: --target-error of the Green-Kubo commands: what the cap is and what a run that reaches it says.
-_CAP = " (--time is the cap: a run that reaches it first says so in its JSON and report)"
+def _target_help(what: str, batches: str | None = None) -> str:
+    """The help of --target-error: the relative error of ``what`` a run aims at. A Green-Kubo run's first error
+    check sets its length (--time the cap); a command that adds batches (of ``batches``) sets their number from the
+    first one's error (experiments.pilot_length, docs/reliability.md)."""
+    if batches is None:
+        how = "its first error check sets the run's length for it (--time is the cap)"
+    else:
+        how = (
+            f"the first batch's error sets the number of batches of {batches} (each with its own seed) for it, "
+            f"at most {MAX_BATCHES}"
+        )
+    return (
+        f"the relative error of {what} to aim at, in (0, 1]: {how}; the final error, the whole run's own estimate, "
+        "lies on either side of it, and the JSON and the report say whether it is within"
+    )
 
 
 class _Parser(argparse.ArgumentParser):
@@ -229,8 +242,7 @@ def _box_parser(sub) -> None:
     g.add_argument(
         "--target-error",
         default=None,
-        help="add batches of --replicas walkers per size (each with its own seed) until the relative error of L_perp "
-        f"is at most this, in (0, 1], or {MAX_BATCHES} batches have run; default: one batch",
+        help=_target_help("L_perp", "--replicas walkers per size") + "; default: one batch",
     )
 
 
@@ -262,9 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("viscosity", help="Green-Kubo shear viscosity eta* (Eqs. 24-29)")
     _common(p, **VISCOSITY)
     p.add_argument("--omega0", default=None, help=OMEGA0_HELP)
-    p.add_argument(
-        "--target-error", default=None, help="stop once the relative error of eta* is at most this, in (0, 1]" + _CAP
-    )
+    p.add_argument("--target-error", default=None, help=_target_help("eta*"))
     _origins_flag(p)
     p = sub.add_parser("calibrate", help="fit the restitution law to a measured free-cooling curve T(t)")
     p.add_argument("--data", required=True, metavar="CSV", help="header t,T or t,T,T_err; t from 0, T(0) initial")
@@ -291,7 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--target-error",
         default=None,
-        help="stop once the relative errors of eta*, kappa*, mu* are at most this, in (0, 1]" + _CAP,
+        help=_target_help("eta*, kappa* and mu* (the largest)"),
     )
     _origins_flag(p)
     p = sub.add_parser("shear", help="uniform shear flow: the steady flow, or (--navier-stokes) eta* by response")
@@ -313,9 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument(
         "--target-error",
         default=None,
-        help="add batches of --replicas replicas (each with its own seed) until the relative error of eta* is at "
-        f"most this, in (0, 1], or {MAX_BATCHES} batches have run (the JSON and the report then say it was not "
-        "reached)",
+        help=_target_help("eta*", "--replicas replicas"),
     )
     p = sub.add_parser("heat", help="kappa* - mu*/2 by the response to the heat-flux force (docs/heat_response.md)")
     _common(
@@ -339,9 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--target-error",
         default=None,
-        help="add batches of --replicas replicas (each with its own seed) until the relative error of kappa'* is at "
-        f"most this, in (0, 1], or {MAX_BATCHES} batches have run (the JSON and the report then say it was not "
-        "reached)",
+        help=_target_help("kappa'*", "--replicas replicas"),
     )
     _box_parser(sub)
     p = sub.add_parser(

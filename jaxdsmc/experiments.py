@@ -26,43 +26,34 @@ from jaxdsmc.viscosity import measure
 
 #: Collisions per particle discarded as the relaxation from the initial Maxwellian.
 TRANSIENT_COLLISIONS = 5.0
-#: With a target error, an error check runs only once the time since the transient is at least this fraction
-#: of the time at which the last check's error, falling as 1 / t, would reach the target: the checks cost a
-#: distribution fit each (docs/performance.md, "Accuracy and what it costs").
-CHECK_MARGIN = 0.8
-#: With a target error, a run whose error check is first within the target goes on to (1 + STOP_PAST) times that
-#: check's length (time since the transient; batches of the response) and stops at the first check from there
-#: within the target too (``stops``; 0: at that first check). The error estimate at the first crossing is
-#: selected low (optional stopping): docs/reliability.md, "Runs that stop themselves", measures what it does.
-STOP_PAST = 0.0
+#: A run with a target error stops at the length its first error check sets (``stops``, ``pilot_length``). A
+#: Green-Kubo run may stop at every STOP_GRID of its time cap (the length is rounded up to that grid) and makes
+#: its first check at the first of those times past FIRST_CHECK of the cap and two correlation windows after the
+#: transient.
+STOP_GRID = 0.01
+FIRST_CHECK = 0.05
 
 
-def stops(checks, target: float, past: float | None = None) -> bool:
+def stops(checks, target: float) -> bool:
     """Whether a run with the relative target error ``target`` stops after its error checks ``checks``
     ((length, largest relative error) each, in order; length the time since the transient or the batches run):
-    once a check is within the target, the run goes on to (1 + ``past``) times that check's length and stops at
-    the first check from there within the target too. ``past``: default STOP_PAST (0: at the first check within
-    the target)."""
-    return bool(checks) and checks[-1][1] <= target and checks[-1][0] >= continue_to(checks, target, past)
+    once a check reaches the length the first set (``pilot_length``), whatever its error."""
+    return bool(checks) and checks[-1][0] >= pilot_length(checks, target)
 
 
-def continue_to(checks, target: float, past: float | None = None) -> float:
-    """The length before which no error check can stop the run (``stops``): (1 + ``past``) times the length of
-    the first check within ``target`` (0 before there is one: a check within the target is then the first)."""
-    past = STOP_PAST if past is None else past
-    first = next((n for n, e in checks if e <= target), None)
+def pilot_length(checks, target: float) -> float:
+    """The length a run with a target error goes to: L1 (e1 / target)^2 from its first check (L1, e1) with a finite
+    error (errors fall as the inverse square root of the length, as a mean's over independent stretches does), L1
+    itself where e1 is within the target, and inf before such a check. Since it depends on the first check only,
+    the final error, the whole run's own estimate, is not selected by the stop (stopping at the first check within
+    the target would select estimates that happen to be low); its own scatter (about 18% for 16 replicas) leaves
+    it on either side of the target (docs/reliability.md, "Runs that stop themselves")."""
+    first = next(((n, e) for n, e in checks if math.isfinite(e)), None)
+    if first is None:
+        return math.inf
+    n, e = first
     # the relative 1e-9: a length on the grid of monitor times, computed in another order, is not just short
-    return 0.0 if first is None else (1 + past) * first * (1 - 1e-9)
-
-
-def check_due(t0: float, t1: float, e1: float, target: float, margin: float | None = None, power: float = 1.0):
-    """The time from which the next error check runs, after a check at ``t1`` gave the relative error ``e1``: the
-    error would reach ``target`` at t0 + (t1 - t0) (e1 / target)^(1 / power) if it fell as (t - t0)^(-power)
-    since the transient t0; the check waits for ``margin`` of that. power = 1, faster than the t^(-1/2) of long
-    runs, because early errors fall faster: a skipped check cannot have stopped the run unless the error fell
-    faster still. ``margin``: default CHECK_MARGIN."""
-    margin = CHECK_MARGIN if margin is None else margin
-    return t0 + margin * (t1 - t0) * (e1 / target) ** (1 / power)
+    return n * max(e / target, 1.0) ** 2 * (1 - 1e-9)
 
 
 _num = analysis.number
@@ -492,24 +483,40 @@ def target_outcome(target: float | None, errors: dict[str, float] | None, where:
     return {"target_reached": False, "error_reached": error}, [f"target error {target:g} not reached: {got} {where}"]
 
 
-class ErrorChecks:
-    """The monitor of a Green-Kubo run with a target error (``simulate``'s ``monitor``): at a monitor time past
-    two correlation windows after the transient ``start`` it measures the relative errors of the ``keys`` at
-    every one of the ``points`` (``measure_fn``), unless the last check's error, falling as 1 / t, says that they
-    cannot be within ``target`` yet (``check_due``) or the run has not yet gone on past its first check within it
-    (``continue_to``), and is True once they all are and the run has (``stops``). Its history (time, wall time,
-    largest relative error of each check) is kept in the run's checkpoint (``saved``, ``restore``), so that a
-    resumed run checks and stops where the uninterrupted one does."""
+def stopped_where(at: str, *, interrupted: bool, capped: bool, cap: str) -> str:
+    """Where a run with a target error stopped, for the warning of a target not reached: ``at`` (e.g. "at t =
+    2100", "after 11 batch(es)") and why: interrupted, at its ``cap`` (e.g. "at the time cap t = 6000"), or at the
+    length its first error check set (``pilot_length``), where the final error lies on either side of the
+    target."""
+    if interrupted:
+        return f"{at} (interrupted)"
+    if capped:
+        return cap
+    return (
+        f"{at}, the length its first error check set for the target (the final error, the whole run's own "
+        'estimate, scatters about the target: docs/reliability.md, "Runs that stop themselves")'
+    )
 
-    def __init__(self, measure_fn, points: int, keys, target: float | None, start: float, scene: Scene):
+
+class ErrorChecks:
+    """The monitor of a Green-Kubo run with a target error (``simulate``'s ``monitor``, every STOP_GRID of the
+    ``cap``): at the first monitor time past two correlation windows after the transient ``start`` and past
+    FIRST_CHECK of the cap it measures the relative errors of the ``keys`` at every one of the ``points``
+    (``measure_fn``), and again at the first monitor time past the length that check sets (``due``), where it is
+    True (``stops``). Its history (time, wall time, largest relative error of each check) is kept in the run's
+    checkpoint (``saved``, ``restore``), so that a resumed run checks and stops where the uninterrupted one
+    does."""
+
+    def __init__(self, measure_fn, points: int, keys, target: float | None, start: float, scene: Scene, cap: float):
         self.measure_fn, self.points, self.keys, self.target, self.start = measure_fn, points, keys, target, start
         self.first = start + 2 * scene.observables[1].window
+        self.first_check = FIRST_CHECK * cap * (1 - 1e-9)  # a time of the grid, computed in another order
         self.history: list[tuple[float, float, float]] = []
 
     def __call__(self, partial: Run) -> bool:
         if self.history and partial.time == self.history[-1][0]:  # checked already: a finished run resumed
             return stops(self.checks(), self.target)
-        if partial.time <= self.first:
+        if partial.time <= self.first or partial.time < self.first_check:
             return False
         if self.history and partial.time < self.due():
             return False
@@ -529,11 +536,8 @@ class ErrorChecks:
         return [(t - self.start, e) for t, _, e in self.history]
 
     def due(self) -> float:
-        """The time from which the next check runs: when the last check's error, falling as 1 / t, would reach
-        the target (``check_due``), and not before the run has gone on past its first check within it
-        (``continue_to``)."""
-        t1, _, e1 = self.history[-1]
-        return max(check_due(self.start, t1, e1, self.target), self.start + continue_to(self.checks(), self.target))
+        """The time from which the next check runs: the length the first check set (``pilot_length``)."""
+        return self.start + pilot_length(self.checks(), self.target)
 
     def saved(self) -> list[list[float]]:
         """The history, JSON-ready: what the checkpoint keeps and the result's "convergence"."""
@@ -583,7 +587,7 @@ def _green_kubo(
         _validate.real("transient", t0, 0.0, time, hi_open=True)
     params = Params(alpha=alpha, omega0=om)
     vscene, renewal = _time_origins(vscene, origins, speed)
-    checks = ErrorChecks(measure_fn, alpha.size, target_keys, target_error, float(np.max(start)), vscene)
+    checks = ErrorChecks(measure_fn, alpha.size, target_keys, target_error, float(np.max(start)), vscene, time)
 
     run = simulate(
         vscene,
@@ -593,7 +597,7 @@ def _green_kubo(
         window=(start, time),
         speed=speed,
         progress=progress,
-        monitor=checks if target_error else None,
+        **({"monitor": checks, "monitor_every": STOP_GRID * time} if target_error else {}),
         **renewal,
         **run_options,
     )
@@ -610,7 +614,12 @@ def _green_kubo(
         except analysis.Unmeasurable as exc:
             m = result.unmeasured()
             warnings.append(f"the Green-Kubo quantities are null: {exc}")
-        end = f"at t = {run.time:g} (interrupted)" if run.interrupted else f"at the time cap t = {time:g}"
+        end = stopped_where(
+            f"at t = {run.time:g}",
+            interrupted=run.interrupted,
+            capped=run.time >= time * (1 - 1e-9),
+            cap=f"at the time cap t = {time:g}",
+        )
         outcome, missed = target_outcome(target_error, _relative_errors({**m, "alpha": alpha[p]}, target_keys), end)
         warnings += missed
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -371,7 +371,12 @@ def _result(scene, alpha, amps, times, data, done, target_error, max_batches, se
         }
     )
     error = number(fit.eta_star_err / abs(fit.eta_star)) if fit.eta_star else None
-    where = f"after {batches} batch(es) (interrupted)" if run.interrupted else f"after the cap of {batches} batch(es)"
+    where = experiments.stopped_where(
+        f"after {batches} batch(es)",
+        interrupted=run.interrupted,
+        capped=batches >= max_batches,
+        cap=f"after the cap of {batches} batch(es)",
+    )
     outcome, missed = experiments.target_outcome(target_error, None if error is None else {"kappa'*": error}, where)
     out |= outcome
     warnings += missed

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from jaxdsmc.defaults import stress_names
+from jaxdsmc.experiments import stopped_where
 
 
 def fmt(value, err=None, digits=5, with_err=True) -> str:
@@ -132,12 +133,13 @@ def _target(r: dict) -> list[str]:
     error = "n/a" if r["error_reached"] is None else f"{r['error_reached']:.3g}"
     if r["target_reached"]:
         return [f"target error {r['target_error']:g} reached: largest relative error {error}"]
-    if r["interrupted"]:
-        where = f"at t = {r['time']:g} (interrupted)"
-    elif "max_batches" in r:
-        where = f"after the cap of {r['batches']} batches"
+    if "max_batches" in r:
+        at, capped, cap = f"after {r['batches']} batches", r["batches"] >= r["max_batches"], "after the cap of batches"
+        where = stopped_where(at, interrupted=r["interrupted"], capped=capped, cap=f"{cap}, {r['batches']}")
     else:
-        where = f"at the time cap t = {r['time_cap']:g}"
+        capped = r["time"] >= r["time_cap"] * (1 - 1e-9)
+        cap = f"at the time cap t = {r['time_cap']:g}"
+        where = stopped_where(f"at t = {r['time']:g}", interrupted=r["interrupted"], capped=capped, cap=cap)
     return [f"target error {r['target_error']:g} NOT REACHED: largest relative error {error} {where}"]
 
 

@@ -374,7 +374,12 @@ def navier_stokes(
         }
     )
     error = _finite(fit.eta_star_err / abs(fit.eta_star)) if fit.eta_star else None
-    end = f"after {batches} batch(es) (interrupted)" if last.interrupted else f"after the cap of {batches} batch(es)"
+    end = experiments.stopped_where(
+        f"after {batches} batch(es)",
+        interrupted=last.interrupted,
+        capped=batches >= max_batches,
+        cap=f"after the cap of {batches} batch(es)",
+    )
     outcome, missed = experiments.target_outcome(target_error, None if error is None else {"eta_star": error}, end)
     out |= outcome
     out["warnings"] += missed

@@ -133,7 +133,7 @@ def test_version_and_help(capsys):
         if "json" in flags:
             assert "- : standard output" in flags["json"], name
         if "target_error" in flags:
-            assert "at most this, in (0, 1]" in flags["target_error"], name
+            assert "to aim at, in (0, 1]" in flags["target_error"], name
     helps = lambda name: {a.dest: a.help for a in commands[name]._actions}  # noqa: E731
     assert "1000 (the steady flow), 2000 (--navier-stokes)" in helps("shear")["particles"]
     assert "N = 2000, 8 replicas per alpha, t = 800" in helps("reproduce")["quick"]

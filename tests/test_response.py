@@ -79,26 +79,25 @@ def test_a_target_error_not_reached_in_the_cap_of_batches_is_said():
     assert "target error 0.99 reached" in report_shear(r)
 
 
-def test_target_error_stops_at_the_first_batch_within_it(monkeypatch):
-    """--target-error: batches are added until the relative error of the fitted eta* is at most the target,
-    and no longer: the fit of all the batches run is within it and the same fit without the last batch was
-    not (N = 100, 6 replicas per batch, target 30%: here three batches, 83%, 39%, 24%); the result is that fit."""
+def test_the_first_batch_sets_the_batches_of_a_target_error(monkeypatch):
+    """--target-error: the relative error e1 of the fitted eta* after the first batch sets the number of batches,
+    ceil((e1 / target)^2) (``experiments.pilot_length``), and the result is the fit of all of them, whatever its
+    error (N = 100, 6 replicas per batch, target 30%: here e1 = 83%, so 8 batches, which reach 18%)."""
     import jax
 
     rows, estimates = [], response._replica_estimates
     monkeypatch.setattr(response, "_replica_estimates", lambda *a: rows.append(estimates(*a)) or rows[-1])
     target = 0.3
     r = response.navier_stokes(Scene(particles=100, replicas=6), 0.6, amplitudes=(0.15, 0.2), target_error=target,
-                               max_batches=8, seed=3, progress=False)  # fmt: skip
+                               max_batches=12, seed=3, progress=False)  # fmt: skip
 
     def rel(batches):
         data = jax.tree.map(lambda *b: np.concatenate(b), *rows[:batches])
         fit = response._gls(data.a2.mean(0), data.plain)
         return fit, fit.eta_star_err / abs(fit.eta_star)
 
-    assert r.batches == len(rows) >= 2 and len(r.seeds) == r.batches
-    assert r.eta_star_err <= target * abs(r.eta_star) and rel(r.batches)[1] <= target
-    assert rel(r.batches - 1)[1] > target
+    e1 = rel(1)[1]
+    assert r.batches == len(rows) == len(r.seeds) == math.ceil((e1 / target) ** 2) < 12, (e1, r.batches)
     assert (r.eta_star, r.eta_star_err) == pytest.approx((rel(r.batches)[0].eta_star, rel(r.batches)[0].eta_star_err))
 
 

@@ -11,27 +11,66 @@ import jaxdsmc as jd
 from jaxdsmc import experiments
 
 
-def test_a_run_goes_on_past_its_first_check_within_the_target():
-    """Within the target first at length 300: no stop before (1 + past) x 300, and the first check from there
-    within the target stops the run; one above it there does not."""
-    past, first = 1.0, 300.0
-    checks = [(150.0, 0.05), (first, 0.018)]
-    assert not experiments.stops(checks, 0.02, past)
-    assert experiments.continue_to(checks, 0.02, past) == pytest.approx((1 + past) * first)
-    assert not experiments.stops([*checks, (450.0, 0.015)], 0.02, past)
-    assert not experiments.stops([*checks, (600.0, 0.021)], 0.02, past)
-    assert experiments.stops([*checks, (600.0, 0.019)], 0.02, past)
-    assert experiments.stops([*checks, (600.0, 0.021), (900.0, 0.019)], 0.02, past)
-    # past = 0: the first check within the target stops the run
-    assert experiments.stops(checks, 0.02, 0.0) and not experiments.stops(checks[:1], 0.02, 0.0)
-    assert experiments.continue_to(checks[:1], 0.02, past) == 0.0 and not experiments.stops([], 0.02, past)
+def test_the_first_check_sets_the_length():
+    """The first check with a finite error (e1 at L1) sets the length L1 (e1 / target)^2, and the first check from
+    there stops the run whatever its error; nothing stops it before; a first check within the target stops it at
+    once."""
+    checks = [(100.0, math.inf), (150.0, 0.04)]  # the first check's error not measurable: the next one decides
+    assert experiments.pilot_length(checks, 0.02) == pytest.approx(150.0 * 4)
+    assert experiments.pilot_length(checks[:1], 0.02) == math.inf and not experiments.stops([], 0.02)
+    assert not experiments.stops(checks, 0.02)
+    assert not experiments.stops([*checks, (450.0, 0.01)], 0.02)  # within the target, but short of 600
+    assert experiments.stops([*checks, (450.0, 0.01), (600.0, 0.021)], 0.02)  # at 600, above the target
+    assert experiments.stops([(150.0, 0.019)], 0.02)
+    # a length on the grid computed in another order: 3 (0.07 / 0.01)^2 is 147.00000000000006 in floating point
+    assert 3 * (0.07 / 0.01) ** 2 > 147 and experiments.stops([(3, 0.07), (147, 0.011)], 0.01)
 
 
-def test_a_length_on_the_grid_is_not_just_short():
-    """A continuation to (1 + past) x first that lands on a length of the grid stops there, whatever the rounding
-    of the product: past = 0.12 from 25 batches is 28.000000000000004 in floating point, and 28 batches stop."""
-    checks = [(25, 0.01), (28, 0.01)]
-    assert (1 + 0.12) * 25 > 28 and experiments.stops(checks, 0.02, 0.12)
+def _first_within(checks, target: float) -> bool:
+    """The rule before 2026-12-25, the counterexample of the coverage test: stop at the first check within the
+    target."""
+    return checks[-1][1] <= target
+
+
+def _synthetic_coverage(rule, runs: int = 4000, replicas: int = 16) -> tuple[float, float]:
+    """Runs of a model where the rule alone decides coverage: at the checks (lengths 4, 6, ..., 80; the target is
+    reached at length 20), the value's error is sigma(L) = target sqrt(20 / L) times a Brownian path's mean, and
+    its reported error sigma(L) s_L with s_L^2 ~ chi2_15 / 15, independent at every check and of the value: the
+    jackknife over 16 replicas, with a new fit at every check. Over a fixed length, or a length set before the
+    reported error is seen, |value - truth| / error is Student's t with 15 degrees of freedom. Returns the fractions
+    of runs stopped by ``rule(checks, target)`` within 1 and 2 reported errors of the truth."""
+    rng = np.random.default_rng(11)
+    target, lengths = 0.01, np.arange(4.0, 81.0, 2.0)
+    steps = rng.standard_normal((runs, lengths.size)) * np.sqrt(np.diff(lengths, prepend=0.0))
+    sigma = target * np.sqrt(20.0 / lengths)
+    deviation = sigma * np.cumsum(steps, axis=1) / np.sqrt(lengths)  # (value - truth): sigma(L) x a N(0, 1) path
+    error = sigma * np.sqrt(rng.chisquare(replicas - 1, (runs, lengths.size)) / (replicas - 1))
+    z = []
+    for dev, err in zip(deviation, error, strict=True):
+        checks = []
+        for k, length in enumerate(lengths):
+            checks.append((length, err[k]))
+            if rule(checks, target) or k == lengths.size - 1:
+                z.append(abs(dev[k]) / err[k])
+                break
+    z = np.array(z)
+    return float(np.mean(z < 1)), float(np.mean(z < 2))
+
+
+#: Student's t with 15 degrees of freedom: P(|t| < 1), P(|t| < 2).
+T15_WITHIN = (0.66687, 0.93614)
+
+
+@pytest.mark.parametrize("rule", [experiments.stops, _first_within], ids=["stops", "first_within"])
+def test_the_rule_does_not_select_the_error_it_reports(rule):
+    """On the model of ``_synthetic_coverage``, ``experiments.stops`` covers as a fixed-length run does (Student's
+    t with 15 degrees of freedom, within 3 binomial standard errors of 4000 runs), since its length depends on the
+    first check only; the rule before it (``_first_within``), which stops where the reported error first dips
+    below the target, does not: within 1 and 2 errors 0.55 and 0.87 (binomial standard errors 0.008, 0.005)."""
+    w1, w2 = _synthetic_coverage(rule)
+    n = 4000
+    ok = [abs(w - p) <= 3 * math.sqrt(p * (1 - p) / n) for w, p in zip((w1, w2), T15_WITHIN, strict=True)]
+    assert all(ok) == (rule is experiments.stops), (rule, w1, w2)
 
 
 #: The coverage test's size (that of benchmarks/results/stopping_coverage_viscosity.json, seeds 0-39): viscosity at

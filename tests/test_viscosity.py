@@ -92,37 +92,18 @@ def _stop_early(target=0.25):
     )[0]
 
 
-def test_target_error_stops_early():
-    out = _stop_early()
-    assert out["time"] < 2000.0
-    assert out["eta_star_fit_err"] / out["eta_star_fit"] <= 0.25
-    assert out["convergence"] and out["convergence"][-1][2] <= 0.25
-
-
-def test_error_checks_wait_for_the_predicted_time(monkeypatch):
-    """An error check runs at the first monitor time (every 5% of the cap) at which the time since the transient
-    reaches CHECK_MARGIN times the time at which the last check's error, falling as 1 / t, would reach the target."""
-    target = 0.02
+def test_a_target_error_run_goes_to_the_length_its_first_check_sets():
+    """With a target error, the first check runs at the first monitor time (every STOP_GRID = 1% of the cap) past
+    FIRST_CHECK = 5% of the cap, and the run stops at the first monitor time past the length it sets
+    (``experiments.pilot_length``), where the second and last check runs, whatever its error."""
+    target, cap = 0.03, 2000.0
     out = _stop_early(target)
-    t0, every = out["transient"], 2000.0 / 20
-    checks = [(t, e) for t, _, e in out["convergence"]]
-    for (t1, e1), (t2, _) in zip(checks, checks[1:], strict=False):
-        due = t0 + experiments.CHECK_MARGIN * (t1 - t0) * e1 / target
-        # monitor time k is the end of the first step past k * every
-        assert math.floor(t2 / every) == max(math.floor(t1 / every) + 1, math.ceil(due / every)), (t1, e1, t2)
-    assert len(checks) < math.floor(out["time"] / every)
-    # checking at every monitor time stops no later: here earlier, at t = 200, where the error of this small run
-    # (4 replicas: its own error is large) dipped to 1.99% after 6.5% at t = 100; the skipped check at t = 200
-    # would have needed a fall faster than 1 / t
-    monkeypatch.setattr(experiments, "CHECK_MARGIN", 0.0)
-    every_time = _stop_early(target)
-    assert len(every_time["convergence"]) == math.floor(every_time["time"] / every)
-    assert every_time["time"] < out["time"]
-    # skipping checks leaves the run alone: every check of the skipping run up to where the other stopped is one
-    # of the other's, with the same error to the bit
-    both = {round(t / every): e for t, _, e in every_time["convergence"]}
-    shared = [(t, e) for t, e in checks if t <= every_time["time"]]
-    assert shared and all(both.get(round(t / every)) == e for t, e in shared), (shared, both)
+    t0, every = out["transient"], cap * experiments.STOP_GRID
+    (t1, _, e1), (t2, _, _) = out["convergence"]  # two checks
+    # monitor time k is the end of the first step past k * every
+    assert math.floor(t1 / every) == round(cap * experiments.FIRST_CHECK / every) and e1 > target
+    due = t0 + experiments.pilot_length([(t1 - t0, e1)], target)
+    assert t2 == out["time"] < cap and t2 >= due and math.floor(t2 / every) == math.ceil(due / every), (due, t2)
 
 
 def test_a_resumed_run_checks_and_stops_where_the_uninterrupted_one_does(tmp_path, monkeypatch):
@@ -133,11 +114,11 @@ def test_a_resumed_run_checks_and_stops_where_the_uninterrupted_one_does(tmp_pat
     Resumed again from the finished run's checkpoint, it adds no check."""
     scene = jd.Scene(particles=300, replicas=4)  # the size of _stop_early: one compilation
     run = lambda **k: experiments.viscosity(  # noqa: E731
-        scene, 0.7, time=400.0, seed=3, target_error=0.04, progress=False, **k
+        scene, 0.7, time=400.0, seed=3, target_error=0.15, progress=False, **k
     )[0]
     whole = run()
     checks = lambda r: [(t, e) for t, _, e in r.convergence]  # noqa: E731 (the wall times differ)
-    assert len(whole.convergence) >= 2 and whole.time < 400.0 and whole.target_reached
+    assert len(whole.convergence) == 2 and whole.time < 400.0
     call = experiments.ErrorChecks.__call__
 
     def ctrl_c_after_the_first_check(self, partial):

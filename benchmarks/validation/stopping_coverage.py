@@ -26,10 +26,12 @@ was loaded.) ``viscosity`` and ``transport`` are the Green-Kubo runs (``experime
 quantity (e.g. a docs value), or else one run of the same command and size with ``--reference-factor`` (default 4)
 times smaller a target error and times longer a cap, seed ``--reference-seed`` (its error is reported beside the
 runs': it must be well below theirs for the fractions to mean what they say). The seeds are ``--first-seed`` + k:
-independent runs since every sub-run's seed derives from its run's (``jaxdsmc.rng.sub_seed``). ``--past F``
-measures the rule with the continuation F past the first check within the target (``experiments.STOP_PAST``);
-``--fixed`` runs the seeds to their cap without a rule (the control). Results: ``--json`` (strict JSON), with each
-run's length (simulated time, or batches) and their mean: the rule's cost.
+independent runs since every sub-run's seed derives from its run's (``jaxdsmc.rng.sub_seed``). The rule is the
+code's (``experiments.stops``: the length set by the first error check); the stored results made under the rule
+before it, the first check within the target (with ``--past F``, its continuation to 1 + F times that check),
+came from the script at commit b24b7b7. ``--fixed`` runs the seeds to their cap without a rule (the control).
+Results: ``--json`` (strict JSON), with each run's length (simulated time, or batches), its error checks
+(length, largest relative error) and their mean length: the rule's cost.
 
 Cited by: docs/reliability.md, "Runs that stop themselves", and docs/performance.md, "Time to a 1% eta*".
 Stored results: benchmarks/results/stopping_coverage_viscosity.json,
@@ -160,22 +162,12 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--reference-factor", type=float, default=4.0)
     ap.add_argument("--reference-seed", type=int, default=10**9)
     ap.add_argument(
-        "--past",
-        type=float,
-        default=None,
-        help=f"the stopping rule's continuation past the first check within the target (experiments.STOP_PAST; "
-        f"default the code's, {experiments.STOP_PAST:g}; 0: stop at that check)",
-    )
-    ap.add_argument(
         "--fixed", action="store_true", help="the control: the seeds' runs go to their cap without stopping rule"
     )
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     if args.seeds < 2:
         ap.error("--seeds must be at least 2 (the scatter)")
-    if args.past is not None:
-        experiments.STOP_PAST = args.past
-    args.past = experiments.STOP_PAST
     cpu = time.process_time()
     names = QUANTITIES[args.command]
     start = time.perf_counter()
@@ -191,7 +183,9 @@ def main(argv: list[str] | None = None) -> dict:
     for k in range(args.seeds):
         seed = args.first_seed + k
         r = run_once(args.command, args, seed, fixed=args.fixed)
+        checks = [[t, e] for t, _, e in r["convergence"]] if "convergence" in r else None  # (time, largest error)
         rows.append({n: (r[n], r[f"{n}_err"]) for n in names} | {"seed": seed, "length": run_length(r)})
+        rows[-1]["checks"] = checks
         print(
             f"seed {seed}: "
             + ", ".join(f"{n} {r[n]:.4f}({r[f'{n}_err']:.4f})" for n in names)
@@ -205,6 +199,7 @@ def main(argv: list[str] | None = None) -> dict:
         "reference_run": reference_run,
         "length": LENGTH[args.command],
         "lengths": lengths,
+        "checks": [row["checks"] for row in rows],
         "mean_length": float(np.mean(lengths)),
         "mean_length_err": float(np.std(lengths, ddof=1) / math.sqrt(len(lengths))),
         "quantities": {},
