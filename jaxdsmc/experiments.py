@@ -32,6 +32,8 @@ TRANSIENT_COLLISIONS = 5.0
 #: transient.
 STOP_GRID = 0.01
 FIRST_CHECK = 0.05
+#: The name of the rule, kept with the cached runs of the routes tables so that a change of rule reruns them.
+STOP_RULE = "pilot"
 
 
 def stops(checks, target: float) -> bool:

@@ -162,7 +162,8 @@ def runs(
         error = (errors or {}).get(r.name, r.error * target_error)
         time = (times or {}).get(r.name, r.quick_time if quick and r.quick_time is not None else r.time)
         run_seed = seeds[r.seed_key]
-        settings = common | {"target_error": error} | ({} if time is None else {"time": time}) | {"run_seed": run_seed}
+        settings = common | {"target_error": error, "stop_rule": experiments.STOP_RULE}
+        settings |= ({} if time is None else {"time": time}) | {"run_seed": run_seed}
 
         def compute(r=r, error=error, time=time, run_seed=run_seed):
             return r.run(scene, alpha, target_error=error, time=time, seed=run_seed, progress=progress)
