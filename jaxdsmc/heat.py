@@ -296,7 +296,7 @@ def _nan_fit():
     from jaxdsmc.response import Fit
 
     nan = float("nan")
-    return Fit(eta_star=nan, eta_star_err=nan, c=nan, c_err=nan, chi2=nan, dof=0)
+    return Fit(eta_star=nan, eta_star_err=nan, c=nan, c_err=nan, chi2=nan, dof=0, replicas=0)
 
 
 def _result(scene, alpha, amps, times, data, done, target_error, max_batches, seed) -> HeatResult:

@@ -81,6 +81,15 @@ class Fit:
     c_err: float
     chi2: float
     dof: int
+    replicas: int
+
+    def batches_worth(self, batches: int) -> float:
+        """How many batches' worth of information the fit of ``batches`` batches holds: its error^2 is that of
+        the means with the true covariance times the Hartlap factor (r - 1) / (r - k - 2) of its r replicas and k
+        amplitudes (``_gls``), 1.36 at one batch of 16 replicas and 3 amplitudes, so a target's batches follow
+        from the first batch's error (``experiments.pilot_length``) in these units, not in batches."""
+        k = self.dof + 2
+        return batches * (self.replicas - k - 2) / (self.replicas - 1) if self.replicas > k + 2 else 0.0
 
 
 @pytree
@@ -139,6 +148,7 @@ def _gls(x2: np.ndarray, y: np.ndarray) -> Fit:
         c_err=float(math.sqrt(beta_cov[1, 1])),
         chi2=float(resid @ inv @ resid),
         dof=k - 2,
+        replicas=r,
     )
 
 
@@ -220,11 +230,12 @@ def run_batches(
     scene, params, *, time, seed, window, progress, max_batches, target_error, estimate, run_options, **simulate_options
 ) -> Batches:
     """Batches of ``scene.replicas`` replicas with the seeds ``sub_seed(seed, k)``, each fitted with all before it
-    by ``estimate(run) -> Fit``, until the fit's relative error is within ``target_error`` (``experiments.stops``),
-    a run is interrupted or ``max_batches`` have run. A ``checkpoint`` in ``run_options`` is one file per batch,
+    by ``estimate(run) -> Fit``, as many as the first fit's relative error sets for ``target_error``
+    (``experiments.stops``, in units of ``Fit.batches_worth``), until a run is interrupted or ``max_batches`` have
+    run. A ``checkpoint`` in ``run_options`` is one file per batch,
     PATH.k: a resumed command replays the finished batches from theirs. The response routes' loop (shear,
     ``jaxdsmc.heat``)."""
-    checks: list[tuple[int, float]] = []  # (batches, relative error) after each batch
+    checks: list[tuple[float, float]] = []  # (batches' worth, relative error) after each batch
     wall = compile_time = collisions = candidates = 0.0
     checkpoint = run_options.pop("checkpoint", None)
     for batch in range(max_batches):
@@ -244,7 +255,8 @@ def run_batches(
         collisions += float(np.sum(run.states.collisions))
         candidates += float(np.sum(run.states.candidates))
         fit = estimate(run)
-        checks.append((batch + 1, fit.eta_star_err / abs(fit.eta_star) if fit.eta_star else math.inf))
+        worth = fit.batches_worth(batch + 1)
+        checks.append((worth, fit.eta_star_err / abs(fit.eta_star) if fit.eta_star else math.inf))
         if run.interrupted or target_error is None or experiments.stops(checks, target_error):
             break
     return Batches(run, fit, batch + 1, wall, compile_time, collisions, candidates)

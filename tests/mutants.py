@@ -256,6 +256,14 @@ ESTIMATORS = (
         ),
     ),
     Mutant(
+        "response-batches-worth-dropped",
+        "the response's batches counted as batches, without the Hartlap factor of the first batch's few replicas",
+        "jaxdsmc/response.py",
+        "checks.append((worth, fit.eta_star_err / abs(fit.eta_star) if fit.eta_star else math.inf))",
+        "checks.append((batch + 1, fit.eta_star_err / abs(fit.eta_star) if fit.eta_star else math.inf))",
+        ("tests/test_response.py::test_the_first_batch_sets_the_batches_of_a_target_error",),
+    ),
+    Mutant(
         "batch-seeds-consecutive",
         "batch k of a shear response run with seed + k (the seeds of neighbouring runs shared)",
         "jaxdsmc/response.py",

@@ -81,8 +81,10 @@ def test_a_target_error_not_reached_in_the_cap_of_batches_is_said():
 
 def test_the_first_batch_sets_the_batches_of_a_target_error(monkeypatch):
     """--target-error: the relative error e1 of the fitted eta* after the first batch sets the number of batches,
-    ceil((e1 / target)^2) (``experiments.pilot_length``), and the result is the fit of all of them, whatever its
-    error (N = 100, 6 replicas per batch, target 30%: here e1 = 83%, so 8 batches, which reach 18%)."""
+    the first b whose fit is worth (e1 / target)^2 times the first's (``experiments.pilot_length`` in units of
+    ``Fit.batches_worth``: the Hartlap factor of a fit of few replicas inflates its error), and the result is the
+    fit of all of them, whatever its error (N = 100, 6 replicas per batch, target 30%: here e1 = 83%, so 4
+    batches, which reach 19%)."""
     import jax
 
     rows, estimates = [], response._replica_estimates
@@ -96,8 +98,12 @@ def test_the_first_batch_sets_the_batches_of_a_target_error(monkeypatch):
         fit = response._gls(data.a2.mean(0), data.plain)
         return fit, fit.eta_star_err / abs(fit.eta_star)
 
-    e1 = rel(1)[1]
-    assert r.batches == len(rows) == len(r.seeds) == math.ceil((e1 / target) ** 2) < 12, (e1, r.batches)
+    e1, worth = rel(1)[1], lambda b: rel(b)[0].batches_worth(b)  # noqa: E731
+    # 6 replicas, 2 amplitudes: one batch is worth (6 - 4) / (6 - 1) = 0.4, b batches b (6 b - 4) / (6 b - 1)
+    assert worth(1) == pytest.approx(0.4) and worth(3) == pytest.approx(3 * 14 / 17)
+    goal = worth(1) * (e1 / target) ** 2
+    assert r.batches == len(rows) == len(r.seeds) < 12, (e1, r.batches)
+    assert worth(r.batches) >= goal > worth(r.batches - 1), (e1, goal, r.batches)
     assert (r.eta_star, r.eta_star_err) == pytest.approx((rel(r.batches)[0].eta_star, rel(r.batches)[0].eta_star_err))
 
 
