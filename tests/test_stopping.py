@@ -73,30 +73,31 @@ def test_the_rule_does_not_select_the_error_it_reports(rule):
     assert all(ok) == (rule is experiments.stops), (rule, w1, w2)
 
 
-#: The coverage test's size (that of benchmarks/results/stopping_coverage_viscosity.json, seeds 0-39): viscosity at
-#: alpha = 0.6, 200 particles x 16 replicas, a target of 2% (where today's rule covers, in the table of
-#: docs/reliability.md, "Runs that stop themselves"), against that file's reference run (the rule at 0.02 / 6).
-COVERAGE = {"particles": 200, "replicas": 16, "alpha": 0.6, "target": 0.02, "cap": 6000.0, "seeds": 40}
+#: The coverage test's size (that of benchmarks/results/stopping_coverage_viscosity_pilot.json, whose seeds 300-339
+#: it reruns): viscosity at alpha = 0.6, 200 particles x 16 replicas, a target of 1% (where the rule before
+#: 2026-12-25 undercovered: docs/reliability.md, "Runs that stop themselves"), against the weighted mean of three
+#: long runs at that size (the table's reference: 1.1055 +- 0.0020).
+COVERAGE = {"particles": 200, "replicas": 16, "alpha": 0.6, "target": 0.01, "cap": 6000.0, "seeds": range(300, 340)}
+REFERENCE = (1.1055, 0.0020)
 
 
 @pytest.mark.slow
 def test_runs_that_stop_themselves_cover():
     """The error bars of viscosity runs that stop themselves at a target error cover the reference: within 1
     error at least 0.683 and within 2 at least 0.954 of the runs, each less 3 binomial standard errors of 40 runs
-    (one-sided); the reference's error is added to each run's in quadrature. Errors reported 0.8 times too small
-    fail it (within 2 errors 0.80 of these runs, against at least 0.855)."""
+    (one-sided); the reference's error is added to each run's in quadrature. These 40 runs give 0.65 and 1.00.
+    What 40 seeds resolve: errors reported 0.7 times too small fail it (within 2 errors 0.85 of these runs,
+    against at least 0.855), 0.8 times do not (0.925), nor does the old rule's shortfall at 1% (0.87 within 2
+    over 100 seeds): the synthetic test above is the one that tells the rules apart. About 9 min of CPU."""
     c = COVERAGE
     scene = jd.Scene(particles=c["particles"], replicas=c["replicas"])
-    ref = experiments.viscosity(
-        scene, c["alpha"], time=c["cap"] * 36, target_error=c["target"] / 6, seed=10**9, progress=False
-    )[0]
     z = []
-    for seed in range(c["seeds"]):
+    for seed in c["seeds"]:
         r = experiments.viscosity(
             scene, c["alpha"], time=c["cap"], target_error=c["target"], seed=seed, progress=False
         )[0]
-        assert r.target_reached
-        z.append(abs(r.eta_star - ref.eta_star) / math.hypot(r.eta_star_err, ref.eta_star_err))
+        assert r.time < c["cap"]
+        z.append(abs(r.eta_star - REFERENCE[0]) / math.hypot(r.eta_star_err, REFERENCE[1]))
     n, z = len(z), np.array(z)
     assert np.mean(z < 1) >= 0.683 - 3 * math.sqrt(0.683 * 0.317 / n), np.mean(z < 1)
     assert np.mean(z < 2) >= 0.954 - 3 * math.sqrt(0.954 * 0.046 / n), np.mean(z < 2)

@@ -22,7 +22,9 @@ this reports each seed's stop, eta* and wall time and the medians (docs/performa
 
 Cited by: docs/performance.md, "Time to a 1% eta*", and docs/performance.md, "Compilation".
 Stored results: benchmarks/results/time_to_target.json, benchmarks/results/time_to_target_cache.json,
-benchmarks/results/time_to_target_jackknife.json.
+benchmarks/results/time_to_target_jackknife.json, benchmarks/results/time_to_target_2026-12-25.json,
+benchmarks/results/time_to_target_shear.json, and under the stopping rule of 2026-12-25
+benchmarks/results/time_to_target_pilot.json, benchmarks/results/time_to_target_shear_pilot.json.
 Run time: about 9 min at 5 seeds.
 """
 

@@ -3,6 +3,20 @@ reduced size, each stopped by its own error check, against a reference value; pe
 runs within 1 and 2 reported errors of the reference (0.683 and 0.954 for honest Gaussian errors) and the
 ratio of the mean reported error to the scatter of the values (1 for honest errors; below 1: optimistic).
 
+    python benchmarks/validation/stopping_coverage.py viscosity --seeds 100 --first-seed 300 --particles 200 \
+        --target-error 0.01 --reference eta_star=1.1055:0.0020 \
+        --json benchmarks/results/stopping_coverage_viscosity_pilot.json                     # 22 min of CPU
+    python benchmarks/validation/stopping_coverage.py viscosity --seeds 70 --first-seed 200 --particles 200 \
+        --fixed --time 2100 --target-error 0.01 --reference eta_star=1.1055:0.0020 \
+        --json benchmarks/results/stopping_coverage_viscosity_e0.01_fixed2100_s200.json      # 12 min of CPU
+    python benchmarks/validation/stopping_coverage.py shear --seeds 40 --particles 500 --target-error 0.03 \
+        --reference eta_star=1.0997:0.0082 --json benchmarks/results/stopping_coverage_shear_pilot.json  # 4 min
+    python benchmarks/validation/stopping_coverage.py transport --seeds 30 --particles 200 --target-error 0.08 \
+        --reference eta_star=1.1067:0.0036 --reference kappa_star=1.281:0.011 --reference mu_star=0.746:0.014 \
+        --json benchmarks/results/stopping_coverage_transport_pilot.json                     # 8 min of CPU
+
+and, under the rule before 2026-12-25 (the script at commit b24b7b7):
+
     python benchmarks/validation/stopping_coverage.py viscosity --seeds 40 --particles 200 --target-error 0.02 \
         --reference-factor 6 --json benchmarks/results/stopping_coverage_viscosity.json      # 6 min
     python benchmarks/validation/stopping_coverage.py viscosity --seeds 30 --first-seed 100 --particles 200 \
@@ -34,7 +48,10 @@ Results: ``--json`` (strict JSON), with each run's length (simulated time, or ba
 (length, largest relative error) and their mean length: the rule's cost.
 
 Cited by: docs/reliability.md, "Runs that stop themselves", and docs/performance.md, "Time to a 1% eta*".
-Stored results: benchmarks/results/stopping_coverage_viscosity.json,
+Stored results: benchmarks/results/stopping_coverage_viscosity_pilot.json,
+benchmarks/results/stopping_coverage_shear_pilot.json, benchmarks/results/stopping_coverage_transport_pilot.json,
+benchmarks/results/stopping_coverage_viscosity_e0.01_fixed2100_s200.json; under the old rule
+benchmarks/results/stopping_coverage_viscosity.json,
 benchmarks/results/stopping_coverage_viscosity_e0.01.json,
 benchmarks/results/stopping_coverage_viscosity_e0.01_past1.json,
 benchmarks/results/stopping_coverage_viscosity_references.json,
