@@ -30,15 +30,15 @@ from jaxdsmc.scene import Scene
 #: the routes table of docs/shear.md ("Routes to eta*", benchmarks/results/routes/routes.csv; tests/test_box_scan.py
 #: checks that the two agree).
 ETA_ROUTES = {
-    (2, 1.0): {"response": (1.03211, 0.0101549), "j_prime": (1.02449, 0.0114906)},
-    (2, 0.9): {"response": (1.03083, 0.0100792), "j_prime": (1.07592, 0.00991873)},
-    (2, 0.8): {"response": (1.061, 0.0104908), "j_prime": (1.0766, 0.0118139)},
-    (2, 0.6): {"response": (1.08504, 0.010626), "j_prime": (1.12299, 0.0106355)},
-    (2, 0.4): {"response": (1.17517, 0.0114874), "j_prime": (1.26997, 0.0124398)},
-    (2, 0.2): {"response": (1.30181, 0.0129377), "j_prime": (1.46586, 0.0137059)},
-    (3, 1.0): {"response": (1.01657, 0.00945291), "j_prime": (1.01522, 0.00907509)},
-    (3, 0.8): {"response": (1.08719, 0.0104608), "j_prime": (1.07536, 0.01037)},
-    (3, 0.5): {"response": (1.23317, 0.0121235), "j_prime": (1.26739, 0.0124381)},
+    (2, 1.0): {"response": (1.02462, 0.0124652), "j_prime": (1.03184, 0.0142398)},
+    (2, 0.9): {"response": (1.03933, 0.0110814), "j_prime": (1.03816, 0.0153824)},
+    (2, 0.8): {"response": (1.05187, 0.00944342), "j_prime": (1.05297, 0.0136547)},
+    (2, 0.6): {"response": (1.09972, 0.01541), "j_prime": (1.11784, 0.00940131)},
+    (2, 0.4): {"response": (1.17373, 0.0113282), "j_prime": (1.24981, 0.00868484)},
+    (2, 0.2): {"response": (1.31092, 0.0117745), "j_prime": (1.48725, 0.0134017)},
+    (3, 1.0): {"response": (1.01379, 0.0105187), "j_prime": (1.01456, 0.00788761)},
+    (3, 0.8): {"response": (1.08285, 0.00966356), "j_prime": (1.08688, 0.0101641)},
+    (3, 0.5): {"response": (1.26367, 0.0106771), "j_prime": (1.25991, 0.0151718)},
 }
 #: kappa* and mu* of disks by the N-particle Green-Kubo integrals (N = 1000, the fitted values), (value, error):
 #: benchmarks/results/heat_2d.csv (docs/validation.md; tests/test_box_scan.py checks that the two agree).

@@ -19,9 +19,10 @@ from jaxdsmc._validate import BadInput
 
 Z = 3.0  # standard errors allowed
 ETA_CE = 1.021971  # disks, Chapman-Enskog (docs/box.md, "Modes")
-#: alpha = 0.8, d = 2: eta* by the shear response (docs/shear.md, routes table) and the homogeneous engine's
-#: zeta0 = 2 omega0 / v0_st (benchmarks/results/reproduce_results.csv)
-ETA_RESPONSE, ZETA0 = 1.061, 0.448905
+#: alpha = 0.8, d = 2: eta* by the shear response (docs/shear.md, routes table: 1.052(9) since its rerun of
+#: 2026-12-25, 1.061(10) before) and the homogeneous engine's zeta0 = 2 omega0 / v0_st
+#: (benchmarks/results/reproduce_results.csv)
+ETA_RESPONSE, ZETA0 = 1.052, 0.448905
 
 
 def hcs_run(length, alpha=0.8, time=6.0, density=1000.0, replicas=16, amplitude=0.3, seed=2):

@@ -194,7 +194,8 @@ def test_scan_command_finds_the_predicted_l_perp(tmp_path):
     conforms(data, "box_scan")
     assert out.startswith("jaxdsmc box --scan-sizes: d=2  alpha=0.8") and "L_perp measured" in out
     lp, pred = data["l_perp"], data["l_perp_predicted"]
-    assert data["eta_star_source"].startswith("shear response") and data["eta_star"]["value"] == 1.061
+    assert data["eta_star_source"].startswith("shear response")
+    assert data["eta_star"]["value"] == hcs_box.ETA_ROUTES[(2, 0.8)]["response"][0]
     assert 0 < lp["err"] < 0.02 * lp["value"]
     assert abs(lp["value"] - pred["value"]) < Z * math.hypot(lp["err"], pred["err"])
     assert [x["batches"] for x in data["rates"]] == [1, 1, 1] and data["fit"]["dof"] == 1
