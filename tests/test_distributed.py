@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 
-from jaxdsmc import cli, distributed
+from jaxdsmc import cli, distributed, experiments
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TIMING = {"wall_time_s", "compile_time_s", "collisions_per_s", "convergence"}
@@ -127,7 +127,10 @@ def test_two_processes_stop_at_target_error(tmp_path):
     for code, _, err in (_finish(p) for p in pair):
         assert code == 0, err
     result = json.load(open(tmp_path / "p0.json"))
-    assert result["time"] < 2000 and result["eta_star_err"] <= 0.5 * result["eta_star"]
+    # stopped at the first check past the length its first check set (experiments.pilot_length), before the cap
+    (t1, _, e1), *_ = result["convergence"]
+    due = result["transient"] + experiments.pilot_length([(t1 - result["transient"], e1)], 0.5)
+    assert due <= result["time"] == result["convergence"][-1][0] < 2000, (result["convergence"], due)
 
 
 def _one_error_line(err: str) -> str:
