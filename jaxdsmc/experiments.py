@@ -54,8 +54,9 @@ def pilot_length(checks, target: float) -> float:
     if first is None:
         return math.inf
     n, e = first
+    ratio = max(e / target, 1.0)  # a product, not ** 2: a tiny target makes it inf instead of an OverflowError
     # the relative 1e-9: a length on the grid of monitor times, computed in another order, is not just short
-    return n * max(e / target, 1.0) ** 2 * (1 - 1e-9)
+    return n * ratio * ratio * (1 - 1e-9)
 
 
 _num = analysis.number

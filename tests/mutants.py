@@ -228,8 +228,8 @@ ESTIMATORS = (
         "stop-length-as-one-over-t",
         "the length set by the first check for errors falling as 1 / L instead of L^(-1/2)",
         "jaxdsmc/experiments.py",
-        "return n * max(e / target, 1.0) ** 2 * (1 - 1e-9)",
-        "return n * max(e / target, 1.0) * (1 - 1e-9)",
+        "return n * ratio * ratio * (1 - 1e-9)",
+        "return n * ratio * (1 - 1e-9)",
         (
             "tests/test_stopping.py::test_the_first_check_sets_the_length",
             "tests/test_viscosity.py::test_a_target_error_run_goes_to_the_length_its_first_check_sets",

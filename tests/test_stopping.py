@@ -22,6 +22,7 @@ def test_the_first_check_sets_the_length():
     assert not experiments.stops([*checks, (450.0, 0.01)], 0.02)  # within the target, but short of 600
     assert experiments.stops([*checks, (450.0, 0.01), (600.0, 0.021)], 0.02)  # at 600, above the target
     assert experiments.stops([(150.0, 0.019)], 0.02)
+    assert experiments.pilot_length([(150.0, 0.04)], 1e-300) == math.inf  # not an OverflowError
     # a length on the grid computed in another order: 3 (0.07 / 0.01)^2 is 147.00000000000006 in floating point
     assert 3 * (0.07 / 0.01) ** 2 > 147 and experiments.stops([(3, 0.07), (147, 0.011)], 0.01)
 
