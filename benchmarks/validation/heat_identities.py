@@ -1,19 +1,24 @@
 """The heat flux's equal-time identities over independent seeds, and the decorrelated kappa*, mu* error bars.
 
 Runs ``jaxdsmc transport`` (natural or decorrelated origins) at several alphas in one batched run per seed, and
-analyses every run twice: with the distribution fit as the analysis makes it (weights and shells from the model,
-``distribution.fit_log_chi(..., volumes=...)``) and as it was before 2026-12-25 (each shell's weight and cut from its
-own count). Per alpha and fit it prints, for <S_x Phi_kappa,x>(0) and <S_x Phi_mu,x>(0), the mean deviation from
+analyses every run twice: "new", with the two-pass distribution fit (weights and shells from the first pass's model,
+``distribution.fit_log_chi(..., volumes=...)``, the analysis's from 2233bb5 to 08519db), and "old", with the
+single-pass one (each shell's weight and cut from its own count: the analysis's before and since). Until 2026-12-25
+(later) "new" was the fit as the analysis called it, so after 08519db both were the single pass. Per alpha and fit
+it prints, for <S_x Phi_kappa,x>(0) and <S_x Phi_mu,x>(0), the mean deviation from
 the exact value over the seeds with its standard error (from the seeds' scatter) and the ratio of the scatter to the
 rms reported error; for kappa*, mu* and kappa'* = kappa* - mu*/2 the same ratio (1 for error bars that hold, with a
 standard error of about 1 / sqrt(2 (S - 1)) for S seeds).
 
     python benchmarks/validation/heat_identities.py --dim 2 --origins natural --seeds 16 --time 200
     python benchmarks/validation/heat_identities.py --origins decorrelated --alphas 0.9,0.6,0.3,0.2 --time 400
+    python benchmarks/validation/heat_identities.py --particles 1000 --replicas 16 --time 600 --seeds 10 \
+        --json benchmarks/results/heat_identities/2d_natural_n1000.json       # 6 min
 
 Cited by: docs/validation.md, "The fit's bias at small samples"; docs/validation.md, "The one-particle heat-flux
 Green-Kubo".
-Stored results: benchmarks/results/heat_identities/<dim>_<origins>.json (one row per seed and alpha).
+Stored results: benchmarks/results/heat_identities/<dim>_<origins>.json (one row per seed and alpha), and
+benchmarks/results/heat_identities/2d_natural_n1000.json.
 Run time: d = 2 natural, 16 seeds of N = 200, 4 replicas, t = 200 at three alphas: 8 min on the loaded 2-core
 machine; decorrelated, t = 400, four alphas: about 5 min per seed there.
 """
@@ -54,8 +59,21 @@ KEYS = (
 
 
 def _former_fit(*args, volumes=None, **kwargs):
-    """The fit as before 2026-12-25: the shells' weights and cut from their own counts (no second pass)."""
+    """The single-pass fit (the analysis's since 08519db, and before 2026-12-25): the shells' weights and cut from
+    their own counts (no second pass)."""
     return FIT(*args, **kwargs)
+
+
+def _two_pass_fit(dim: int):
+    """The two-pass fit (``volumes``: the shells' weights and cut from the first pass's model), whatever the analysis
+    passes: the shells of the speed bins centred on ``c`` (uniform), in ``dim`` dimensions."""
+
+    def fit(c, chi, chi_err, *args, volumes=None, **kwargs):
+        dv = float(c[1] - c[0])
+        shells = distribution.shell_volume(np.asarray(c) - dv / 2, np.asarray(c) + dv / 2, dim)
+        return FIT(c, chi, chi_err, *args, volumes=shells, **kwargs)
+
+    return fit
 
 
 FIT = distribution.fit_log_chi
@@ -85,7 +103,7 @@ def seed_rows(dim, particles, replicas, time_cap, alphas, origins, seed) -> list
     rows = []
     for run, p in kept:
         row = {"seed": seed, "alpha": alphas[p]}
-        for tag, fit in (("new", FIT), ("old", _former_fit)):
+        for tag, fit in (("new", _two_pass_fit(dim)), ("old", _former_fit)):
             distribution.fit_log_chi = fit
             try:
                 m = heat_transport.measure(run, p)
