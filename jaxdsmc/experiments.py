@@ -386,12 +386,13 @@ def viscosity(
 ) -> list[ViscosityResult]:
     """Green-Kubo shear viscosity (Eqs. 24-29 of the seed paper) at one or several alpha, batched.
 
-    All points run in one compiled call (``scene.replicas`` replicas each). With ``target_error`` the run
-    stops once the relative standard error of eta* (the direct integral, Eq. 24) is at most that at every point, with
-    ``time`` as the cap (the error is checked every 5% of ``time``, so the stopping point is a function of
-    the seed). Returns one JSON-ready dict per point (see ``jaxdsmc.viscosity.measure``); a quantity the
-    run cannot give is None, with the reason in "warnings". Keyword arguments: ``omega0``, ``seed``, ``origins``,
-    ``transient``, ``target_error``, ``progress``, and ``simulate``'s ``checkpoint``, ``checkpoint_every``.
+    All points run in one compiled call (``scene.replicas`` replicas each). With ``target_error`` the run's
+    length is set by its first error check for a relative standard error of eta* (the direct integral, Eq. 24) of
+    that at every point (``stops``, ``pilot_length``), with ``time`` as the cap (so the stopping point is a function
+    of the seed, and the final error lies on either side of the target). Returns one JSON-ready dict per point
+    (see ``jaxdsmc.viscosity.measure``); a quantity the run cannot give is None, with the reason in "warnings".
+    Keyword arguments: ``omega0``, ``seed``, ``origins``, ``transient``, ``target_error``, ``progress``, and
+    ``simulate``'s ``checkpoint``, ``checkpoint_every``.
     """
     return _green_kubo(
         viscosity_scene(scene, correlation),
@@ -409,8 +410,8 @@ def transport(
     scene: Scene, alpha, *, time: float, correlation: FluxCorrelation | None = None, **kwargs
 ) -> list[TransportResult]:
     """eta*, kappa* and mu* by Green-Kubo from one run (``jaxdsmc.transport``), as ``viscosity``; with
-    ``target_error`` the run stops once the relative errors of eta*, kappa* and mu* are all at most that
-    (mu* is left out at alpha = 1, where it vanishes)."""
+    ``target_error`` the run's length is set by the largest relative error of eta*, kappa* and mu* at its first
+    check (mu* is left out at alpha = 1, where it vanishes)."""
     return _green_kubo(
         transport_scene(scene, correlation),
         alpha,

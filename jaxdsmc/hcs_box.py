@@ -396,8 +396,8 @@ def scan(
     error; default the shear response of ``ETA_ROUTES``, else the modified first Sonine value with a warning).
 
     Each batch runs ``replicas`` walkers per size with the seed ``rng.sub_seed(seed, b)``; with ``target_error``
-    batches are added (the rates of a size combined over them) until the relative error of L_perp is at most that
-    (``experiments.stops``) or ``max_batches`` have run; without it one batch. The run of a size lasts until its
+    the first batch's relative error of L_perp sets the number of batches (the rates of a size combined over them;
+    ``experiments.stops``), at most ``max_batches``; without it one batch. The run of a size lasts until its
     wave is due to grow by ``growth`` = 2.5 or decay to a quarter, at most ``time`` (default 4 / omega0)."""
     alpha = _validate.real("alpha", alpha, 0.0, 1.0)
     dim = _validate.integer("dim", dim, 2, 3)

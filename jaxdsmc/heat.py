@@ -234,8 +234,8 @@ def heat_response(
     """kappa'* = kappa* - mu*/2 of the cooling gas (kappa* at alpha = 1) by the heat-flux force's response.
 
     Each batch runs ``scene.replicas`` replicas of every amplitude; with ``target_error`` further batches
-    (batch k with the seed ``rng.sub_seed(seed, k)``) run until the relative error of the fitted kappa'* is at
-    most that, or ``max_batches`` have run. route = "force_response"."""
+    (batch k with the seed ``rng.sub_seed(seed, k)``) run, as many as the first fit's relative error of kappa'* sets
+    for that (``response.run_batches``), at most ``max_batches``. route = "force_response"."""
     alpha = _validate.real("alpha", alpha, 0.0, 1.0)
     amps = check_amplitudes(amplitudes)
     if omega0 is not None:

@@ -280,8 +280,8 @@ def navier_stokes(
 
     Each batch runs ``scene.replicas`` replicas of an unsheared twin and of every amplitude (a* at the end of
     the window) on common random numbers; with ``target_error`` further batches (batch k with the seed
-    ``rng.sub_seed(seed, k)``, batch 0 with ``seed``: another seed shares no batch) run until the relative
-    error of the fitted eta* is at most that, or ``max_batches`` have run. Returns a JSON-ready
+    ``rng.sub_seed(seed, k)``, batch 0 with ``seed``: another seed shares no batch) run, as many as the first
+    fit's relative error of eta* sets for that (``run_batches``), at most ``max_batches``. Returns a JSON-ready
     dict: eta_star, eta_star_err, the points (a_star, eta_star, err each), the fit and its chi2, the window,
     the initial slope K(0)/T (exactly 1, docs/shear.md) and route = "shear_response". A ``checkpoint`` path
     P in ``run_options`` checkpoints batch b to P.b.
